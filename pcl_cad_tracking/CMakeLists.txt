@@ -23,3 +23,9 @@ find_package(OpenMP)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(pcl_cad_tracking PRIVATE OpenMP::OpenMP_CXX)
 endif()
+
+# The fused ICP's per-row projection loop vectorizes only when the compiler may assume that floating-point comparisons
+# do not trap (GCC otherwise keeps their branches). Values are unchanged: nothing here reads the FP exception flags.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(src/registration/fused_projective_icp.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+endif()

@@ -26,6 +26,9 @@ resizeFrame(DepthFrame& frame, int width, int height)
   frame.depth_m.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
 }
 
+/** Below this many pixels a level is done on one thread: starting the team would cost more than it saves. */
+constexpr int kParallelMinPixels = 20000;
+
 } // namespace
 
 void
@@ -40,6 +43,9 @@ downsampleDepth(const DepthFrame& fine, DepthFrame& coarse, float depth_band_m)
   const int height = fine.height / 2;
   resizeFrame(coarse, width, height);
   const float nan = std::numeric_limits<float>::quiet_NaN();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (width * height > kParallelMinPixels)
+#endif
   for (int v = 0; v < height; ++v) {
     const float* const row0 = &fine.depth_m[static_cast<std::size_t>(2 * v) * static_cast<std::size_t>(fine.width)];
     const float* const row1 = row0 + fine.width;
@@ -103,6 +109,68 @@ backProjectDepth(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
 }
 
 void
+backProjectDepth(const DepthFrame& depth, const CameraIntrinsics& intrinsics, VertexNormalMap& maps)
+{
+  if (depth.width != intrinsics.width || depth.height != intrinsics.height)
+    throw std::invalid_argument("backProjectDepth: depth frame is " + std::to_string(depth.width) + " x " +
+                                std::to_string(depth.height) + " but the intrinsics are for " +
+                                std::to_string(intrinsics.width) + " x " + std::to_string(intrinsics.height));
+  if (maps.width != depth.width || maps.height != depth.height || maps.x_m.size() != maps.size())
+    maps.resize(depth.width, depth.height);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  // The same ray arithmetic as the cloud overload, so both give the same floats.
+  const double inv_fx = 1.0 / intrinsics.fx;
+  const double inv_fy = 1.0 / intrinsics.fy;
+  const int width = depth.width;
+  const int height = depth.height;
+  std::size_t valid = 0;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) reduction(+ : valid) if (width * height > kParallelMinPixels)
+#endif
+  for (int v = 0; v < height; ++v) {
+    const float ray_y = static_cast<float>((v - intrinsics.cy) * inv_fy);
+    const std::size_t row = static_cast<std::size_t>(v) * static_cast<std::size_t>(width);
+    const float* const z_in = &depth.depth_m[row];
+    float* const x = &maps.x_m[row];
+    float* const y = &maps.y_m[row];
+    float* const z = &maps.z_m[row];
+    for (int u = 0; u < width; ++u) {
+      const float depth_m = z_in[u];
+      if (isValidDepth(depth_m)) {
+        x[u] = static_cast<float>((u - intrinsics.cx) * inv_fx) * depth_m;
+        y[u] = ray_y * depth_m;
+        z[u] = depth_m;
+        ++valid;
+      } else {
+        x[u] = y[u] = z[u] = nan;
+      }
+    }
+  }
+  maps.num_valid_points = valid;
+}
+
+void
+vertexNormalMapToPointCloud(const VertexNormalMap& maps, pcl::PointCloud<pcl::PointNormal>& points_camera)
+{
+  if (points_camera.size() != maps.size())
+    points_camera.resize(maps.size());
+  points_camera.width = static_cast<std::uint32_t>(maps.width);
+  points_camera.height = static_cast<std::uint32_t>(maps.height);
+  points_camera.is_dense = false;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < maps.size(); ++i) {
+    pcl::PointNormal& point = points_camera[i];
+    point.x = maps.x_m[i];
+    point.y = maps.y_m[i];
+    point.z = maps.z_m[i];
+    point.normal_x = maps.normal_x[i];
+    point.normal_y = maps.normal_y[i];
+    point.normal_z = maps.normal_z[i];
+    point.curvature = nan;
+  }
+}
+
+void
 DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics, const DepthPyramidOptions& options)
 {
   intrinsics.validate("DepthPyramid::build");
@@ -139,8 +207,25 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
     } else {
       downsampleDepth(levels_[static_cast<std::size_t>(l - 1)].depth, current.depth, options.downsample_depth_band_m);
     }
-    backProjectDepth(current.depth, current.intrinsics, current.points_camera);
-    normal_estimation_.compute(current.points_camera, l);
+    backProjectDepth(current.depth, current.intrinsics, current.maps);
+    if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT) {
+      computeCrossProductNormals(current.maps, options.normals.max_depth_jump_ratio,
+                                 options.normals.max_crease_angle_deg);
+      if (options.build_point_clouds)
+        vertexNormalMapToPointCloud(current.maps, current.points_camera);
+      else
+        current.points_camera.clear(); // keeps its capacity
+    } else {
+      // PCL's integral-image estimators need the cloud; their normals (and curvature) are copied back to the maps.
+      vertexNormalMapToPointCloud(current.maps, current.points_camera);
+      normal_estimation_.compute(current.points_camera, l);
+      for (std::size_t i = 0; i < current.maps.size(); ++i) {
+        const pcl::PointNormal& point = current.points_camera[i];
+        current.maps.normal_x[i] = point.normal_x;
+        current.maps.normal_y[i] = point.normal_y;
+        current.maps.normal_z[i] = point.normal_z;
+      }
+    }
   }
 }
 

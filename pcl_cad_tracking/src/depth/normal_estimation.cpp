@@ -66,44 +66,110 @@ toString(NormalEstimationMethod method)
   return "unknown";
 }
 
+namespace {
+
+/** The kernel's view of an organized cloud: reads points, writes normals and curvature. */
+class CloudAccess
+{
+public:
+  explicit CloudAccess(Cloud& cloud)
+      : points_(cloud.points.data())
+  {}
+  Eigen::Vector3f point(std::size_t i) const
+  {
+    return points_[i].getVector3fMap();
+  }
+  float z(std::size_t i) const
+  {
+    return points_[i].z;
+  }
+  void setNormal(std::size_t i, const Eigen::Vector3f& normal) const
+  {
+    points_[i].getNormalVector3fMap() = normal;
+    points_[i].curvature = std::numeric_limits<float>::quiet_NaN();
+  }
+  void setNoNormal(std::size_t i) const
+  {
+    setNaNNormal(points_[i]);
+  }
+
+private:
+  pcl::PointNormal* points_;
+};
+
+/** The kernel's view of a VertexNormalMap: reads the vertex planes, writes the normal planes. */
+class MapAccess
+{
+public:
+  explicit MapAccess(VertexNormalMap& map)
+      : x_(map.x_m.data()), y_(map.y_m.data()), z_(map.z_m.data()), nx_(map.normal_x.data()),
+        ny_(map.normal_y.data()), nz_(map.normal_z.data())
+  {}
+  Eigen::Vector3f point(std::size_t i) const
+  {
+    return {x_[i], y_[i], z_[i]};
+  }
+  float z(std::size_t i) const
+  {
+    return z_[i];
+  }
+  void setNormal(std::size_t i, const Eigen::Vector3f& normal) const
+  {
+    nx_[i] = normal.x();
+    ny_[i] = normal.y();
+    nz_[i] = normal.z();
+  }
+  void setNoNormal(std::size_t i) const
+  {
+    nx_[i] = ny_[i] = nz_[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+
+private:
+  const float *x_, *y_, *z_;
+  float *nx_, *ny_, *nz_;
+};
+
+/** The CROSS_PRODUCT method, one implementation for both storage layouts (the same float operations, hence the same
+ * normals). Rows are independent, so they run in parallel when OpenMP is there. */
+template <typename Access>
 void
-computeCrossProductNormals(pcl::PointCloud<pcl::PointNormal>& cloud_camera, float max_depth_jump_ratio,
-                           float max_crease_angle_deg)
+crossProductNormals(const Access& access, int width, int height, float max_depth_jump_ratio,
+                    float max_crease_angle_deg)
 {
   const float min_crease_cosine = std::cos(max_crease_angle_deg * static_cast<float>(M_PI) / 180.0f);
-  checkOrganized(cloud_camera, "computeCrossProductNormals");
-  const int width = static_cast<int>(cloud_camera.width);
-  const int height = static_cast<int>(cloud_camera.height);
+  const std::size_t stride = static_cast<std::size_t>(width);
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > 20000)
+#endif
   for (int v = 0; v < height; ++v) {
-    pcl::PointNormal* const row = &cloud_camera[static_cast<std::size_t>(v) * static_cast<std::size_t>(width)];
+    const std::size_t row = static_cast<std::size_t>(v) * stride;
     for (int u = 0; u < width; ++u) {
-      pcl::PointNormal& centre = row[u];
+      const std::size_t i = row + static_cast<std::size_t>(u);
+      const float centre_z = access.z(i);
       // Central differences need all four neighbours; the image border has no normal rather than a one-sided one.
-      if (u == 0 || v == 0 || u + 1 == width || v + 1 == height || !std::isfinite(centre.z)) {
-        setNaNNormal(centre);
+      if (u == 0 || v == 0 || u + 1 == width || v + 1 == height || !std::isfinite(centre_z)) {
+        access.setNoNormal(i);
         continue;
       }
-      const pcl::PointNormal& left = row[u - 1];
-      const pcl::PointNormal& right = row[u + 1];
-      const pcl::PointNormal& up = row[u - width];
-      const pcl::PointNormal& down = row[u + width];
       // A NaN neighbour fails the comparison too, so one test rejects missing pixels and silhouettes alike.
-      const float max_jump_m = max_depth_jump_ratio * centre.z;
-      if (!(std::abs(left.z - centre.z) <= max_jump_m && std::abs(right.z - centre.z) <= max_jump_m &&
-            std::abs(up.z - centre.z) <= max_jump_m && std::abs(down.z - centre.z) <= max_jump_m)) {
-        setNaNNormal(centre);
+      const float max_jump_m = max_depth_jump_ratio * centre_z;
+      if (!(std::abs(access.z(i - 1) - centre_z) <= max_jump_m && std::abs(access.z(i + 1) - centre_z) <= max_jump_m &&
+            std::abs(access.z(i - stride) - centre_z) <= max_jump_m &&
+            std::abs(access.z(i + stride) - centre_z) <= max_jump_m)) {
+        access.setNoNormal(i);
         continue;
       }
+      const Eigen::Vector3f centre = access.point(i);
       // A pixel next to a crease mixes both faces into its central differences: its normal is a blend, wrong by up to
       // half the crease angle, and it would bias point-to-plane ICP along every edge of a CAD model. The one-sided
       // differences on either side turn by the crease angle there, and by a fraction of a degree on smooth surfaces.
-      const Eigen::Vector3f back_u = centre.getVector3fMap() - left.getVector3fMap();
-      const Eigen::Vector3f ahead_u = right.getVector3fMap() - centre.getVector3fMap();
-      const Eigen::Vector3f back_v = centre.getVector3fMap() - up.getVector3fMap();
-      const Eigen::Vector3f ahead_v = down.getVector3fMap() - centre.getVector3fMap();
+      const Eigen::Vector3f back_u = centre - access.point(i - 1);
+      const Eigen::Vector3f ahead_u = access.point(i + 1) - centre;
+      const Eigen::Vector3f back_v = centre - access.point(i - stride);
+      const Eigen::Vector3f ahead_v = access.point(i + stride) - centre;
       if (back_u.dot(ahead_u) < min_crease_cosine * back_u.norm() * ahead_u.norm() ||
           back_v.dot(ahead_v) < min_crease_cosine * back_v.norm() * ahead_v.norm()) {
-        setNaNNormal(centre);
+        access.setNoNormal(i);
         continue;
       }
       const Eigen::Vector3f d_du = back_u + ahead_u;
@@ -112,16 +178,36 @@ computeCrossProductNormals(pcl::PointCloud<pcl::PointNormal>& cloud_camera, floa
       Eigen::Vector3f normal = d_dv.cross(d_du);
       const float norm = normal.norm();
       if (!(norm > 0.0f)) {
-        setNaNNormal(centre);
+        access.setNoNormal(i);
         continue;
       }
       normal /= norm;
-      if (normal.dot(centre.getVector3fMap()) > 0.0f)
+      if (normal.dot(centre) > 0.0f)
         normal = -normal;
-      centre.getNormalVector3fMap() = normal;
-      centre.curvature = std::numeric_limits<float>::quiet_NaN();
+      access.setNormal(i, normal);
     }
   }
+}
+
+} // namespace
+
+void
+computeCrossProductNormals(pcl::PointCloud<pcl::PointNormal>& cloud_camera, float max_depth_jump_ratio,
+                           float max_crease_angle_deg)
+{
+  checkOrganized(cloud_camera, "computeCrossProductNormals");
+  crossProductNormals(CloudAccess(cloud_camera), static_cast<int>(cloud_camera.width),
+                      static_cast<int>(cloud_camera.height), max_depth_jump_ratio, max_crease_angle_deg);
+}
+
+void
+computeCrossProductNormals(VertexNormalMap& map, float max_depth_jump_ratio, float max_crease_angle_deg)
+{
+  if (map.x_m.size() != map.size() || map.y_m.size() != map.size() || map.z_m.size() != map.size() ||
+      map.normal_x.size() != map.size() || map.normal_y.size() != map.size() || map.normal_z.size() != map.size())
+    throw std::invalid_argument("computeCrossProductNormals: a plane of the " + std::to_string(map.width) + " x " +
+                                std::to_string(map.height) + " vertex/normal map has the wrong size");
+  crossProductNormals(MapAccess(map), map.width, map.height, max_depth_jump_ratio, max_crease_angle_deg);
 }
 
 /** PCL's IntegralImage2D updates its width only when an input is larger than every earlier one, and allocates its

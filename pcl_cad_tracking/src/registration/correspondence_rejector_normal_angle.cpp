@@ -1,5 +1,7 @@
 #include <pcl/cad_tracking/registration/correspondence_rejector_normal_angle.h>
 
+#include "normal_angle_test.h"
+
 #include <pcl/conversions.h>
 #include <pcl/registration/correspondence_rejection_surface_normal.h>
 
@@ -71,7 +73,7 @@ CorrespondenceRejectorNormalAngle::getRemainingCorrespondences(const pcl::Corres
   const std::size_t source_size = source_normals_->size();
   const std::size_t target_size = target_normals_->size();
   std::size_t out_of_range = 0;
-  // At 180 degrees every valid pair is kept; testing dot >= -|a||b| could fail by one rounding error.
+  // At 180 degrees every valid pair is kept; the inequality could fail by one rounding error.
   const bool keep_all_valid = max_angle_deg_ >= 180.0;
   for (const pcl::Correspondence& pair : original_correspondences) {
     if (pair.index_query < 0 || pair.index_match < 0 || static_cast<std::size_t>(pair.index_query) >= source_size ||
@@ -85,10 +87,11 @@ CorrespondenceRejectorNormalAngle::getRemainingCorrespondences(const pcl::Corres
         target_normals_->normal(static_cast<std::size_t>(pair.index_match)).cast<double>();
     if (!source_normal.allFinite() || !target_normal.allFinite())
       continue;
-    const double length_product = source_normal.norm() * target_normal.norm();
-    if (!(length_product > 0.0))
+    const double squared_length_product = source_normal.squaredNorm() * target_normal.squaredNorm();
+    if (!(squared_length_product > 0.0))
       continue;
-    if (keep_all_valid || source_normal.dot(target_normal) >= min_cosine_ * length_product)
+    if (keep_all_valid || detail::withinNormalAngle(source_normal.dot(target_normal), squared_length_product,
+                                                    min_cosine_, min_cosine_ * min_cosine_))
       kept.push_back(pair);
   }
   if (out_of_range > 0)

@@ -1,5 +1,8 @@
+#include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
 #include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
+
+#include "normal_angle_test.h"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -9,6 +12,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -21,45 +25,286 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/** Source points per parallel chunk when the source is not organized (an organized source is split by rows). */
-constexpr std::size_t kUnorganizedChunk = 1024;
+/** Valid source points per parallel chunk: enough to amortize a chunk's set-up, few enough that a coarse level
+ * still splits across the threads (level 2 of a VGA frame has a few thousand). */
+constexpr std::size_t kPointsPerChunk = 512;
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-} // namespace
+// Four pairs per step in double lanes; GCC and Clang lower the lanes to AVX registers in the AVX2 clone and to pairs
+// of SSE2 registers in the default one, which the loader picks at run time (an ifunc).
+typedef double Lanes __attribute__((vector_size(32)));
+typedef long long LaneMask __attribute__((vector_size(32)));
 
-/** The Tukey-weighted terms of one known pair (source point `s` already moved, target index `j`), formed exactly as
- * in runPass(). */
-void
-FusedProjectiveIcp::weightedPairTerms(const float* s, std::size_t j, const float* dx, const float* dy, const float* dz,
-                                      const float* dnx, const float* dny, const float* dnz, double tukey_bound_m,
-                                      Sums& sums)
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define PCL_CAD_TRACKING_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define PCL_CAD_TRACKING_AVX2_CLONES
+#endif
+
+/** Adds the pairs [0, count) to the upper triangle `a` (column-major) and to `b`: w r r^T and w r residual for the
+ * row r = [s x n, n]. Tukey: w = (1 - u^2)^2 for u = residual / bound inside the bound, 0 outside; least squares:
+ * w = 1 (and the products are the same as without a weight). The products are those of
+ * TransformationEstimationPointToPlaneCholesky; only the order of the sums differs (four lanes, then the lanes). */
+template <bool kTukey>
+inline __attribute__((always_inline)) void
+accumulatePairsBody(const float* sx, const float* sy, const float* sz, const float* nx, const float* ny,
+                    const float* nz, const double* residual_m, std::size_t count, double tukey_bound_m, double* a,
+                    double* b)
 {
-  const float d[3] = {dx[j], dy[j], dz[j]};
-  const float n[3] = {dnx[j], dny[j], dnz[j]};
-  const Eigen::Map<const Eigen::Vector3f> s_f(s);
-  const Eigen::Map<const Eigen::Vector3f> d_f(d);
-  const Eigen::Map<const Eigen::Vector3f> n_f(n);
-  const double residual_m = n_f.cast<double>().dot((d_f - s_f).cast<double>());
-  const Eigen::Vector3d s_m = s_f.cast<double>();
-  const Eigen::Vector3d n_m = n_f.cast<double>();
-  Vector6d row;
-  row << s_m.cross(n_m), n_m;
-  const double ratio = residual_m / tukey_bound_m;
-  const double weight = std::abs(ratio) < 1.0 ? (1.0 - ratio * ratio) * (1.0 - ratio * ratio) : 0.0;
-  int k = 0;
-  for (int col = 0; col < 6; ++col) {
-    const double weighted = weight * row(col);
-    for (int r = 0; r <= col; ++r)
-      sums.a[k++] += weighted * row(r);
+  const Lanes zero = {0.0, 0.0, 0.0, 0.0};
+  Lanes lanes_a[21];
+  Lanes lanes_b[6];
+  for (Lanes& lane : lanes_a)
+    lane = zero;
+  for (Lanes& lane : lanes_b)
+    lane = zero;
+  std::size_t k = 0;
+  for (; k + 4 <= count; k += 4) {
+    const Lanes s0 = {sx[k], sx[k + 1], sx[k + 2], sx[k + 3]};
+    const Lanes s1 = {sy[k], sy[k + 1], sy[k + 2], sy[k + 3]};
+    const Lanes s2 = {sz[k], sz[k + 1], sz[k + 2], sz[k + 3]};
+    const Lanes n0 = {nx[k], nx[k + 1], nx[k + 2], nx[k + 3]};
+    const Lanes n1 = {ny[k], ny[k + 1], ny[k + 2], ny[k + 3]};
+    const Lanes n2 = {nz[k], nz[k + 1], nz[k + 2], nz[k + 3]};
+    const Lanes residual = {residual_m[k], residual_m[k + 1], residual_m[k + 2], residual_m[k + 3]};
+    const Lanes row[6] = {s1 * n2 - s2 * n1, s2 * n0 - s0 * n2, s0 * n1 - s1 * n0, n0, n1, n2};
+    Lanes weight = zero + 1.0;
+    if (kTukey) {
+      const Lanes ratio = residual / tukey_bound_m;
+      const Lanes one_minus = 1.0 - ratio * ratio;
+      const LaneMask inside = (ratio < 1.0) & (ratio > -1.0);
+      weight = inside ? one_minus * one_minus : zero;
+    }
+    int index = 0;
+    for (int col = 0; col < 6; ++col) {
+      const Lanes weighted = kTukey ? weight * row[col] : row[col];
+      for (int r = 0; r <= col; ++r)
+        lanes_a[index++] += weighted * row[r];
+    }
+    const Lanes weighted_residual = kTukey ? weight * residual : residual;
+    for (int r = 0; r < 6; ++r)
+      lanes_b[r] += row[r] * weighted_residual;
   }
-  const double weighted_residual = weight * residual_m;
-  for (int r = 0; r < 6; ++r)
-    sums.b[r] += row(r) * weighted_residual;
+  double tail_a[21] = {};
+  double tail_b[6] = {};
+  for (; k < count; ++k) {
+    const double s0 = sx[k], s1 = sy[k], s2 = sz[k], n0 = nx[k], n1 = ny[k], n2 = nz[k];
+    const double row[6] = {s1 * n2 - s2 * n1, s2 * n0 - s0 * n2, s0 * n1 - s1 * n0, n0, n1, n2};
+    double weight = 1.0;
+    if (kTukey) {
+      const double ratio = residual_m[k] / tukey_bound_m;
+      weight = std::abs(ratio) < 1.0 ? (1.0 - ratio * ratio) * (1.0 - ratio * ratio) : 0.0;
+    }
+    int index = 0;
+    for (int col = 0; col < 6; ++col) {
+      const double weighted = kTukey ? weight * row[col] : row[col];
+      for (int r = 0; r <= col; ++r)
+        tail_a[index++] += weighted * row[r];
+    }
+    const double weighted_residual = kTukey ? weight * residual_m[k] : residual_m[k];
+    for (int r = 0; r < 6; ++r)
+      tail_b[r] += row[r] * weighted_residual;
+  }
+  for (int i = 0; i < 21; ++i)
+    a[i] += ((lanes_a[i][0] + lanes_a[i][1]) + (lanes_a[i][2] + lanes_a[i][3])) + tail_a[i];
+  for (int i = 0; i < 6; ++i)
+    b[i] += ((lanes_b[i][0] + lanes_b[i][1]) + (lanes_b[i][2] + lanes_b[i][3])) + tail_b[i];
 }
 
-namespace {} // namespace
+PCL_CAD_TRACKING_AVX2_CLONES void
+accumulateLeastSquares(const float* sx, const float* sy, const float* sz, const float* nx, const float* ny,
+                       const float* nz, const double* residual_m, std::size_t count, double* a, double* b)
+{
+  accumulatePairsBody<false>(sx, sy, sz, nx, ny, nz, residual_m, count, 1.0, a, b);
+}
+
+PCL_CAD_TRACKING_AVX2_CLONES void
+accumulateTukeyWeighted(const float* sx, const float* sy, const float* sz, const float* nx, const float* ny,
+                        const float* nz, const double* residual_m, std::size_t count, double tukey_bound_m, double* a,
+                        double* b)
+{
+  accumulatePairsBody<true>(sx, sy, sz, nx, ny, nz, residual_m, count, tukey_bound_m, a, b);
+}
+
+/** The branch-free half of the association, vectorizable: moves `count` source points by the estimate `m` (the first
+ * three rows of a 4x4, row-major, float, with pcl::transformPointCloudWithNormals' operation order) into (sx, sy, sz)
+ * and writes the index of the target pixel each projects to, or -1: for a non-finite point, one behind the camera or
+ * one outside the image. The projection is CorrespondenceEstimationProjective's (double, nearest pixel centre), so
+ * both paths pick the same pixels. */
+PCL_CAD_TRACKING_AVX2_CLONES void
+projectRow(const float* px, const float* py, const float* pz, std::size_t count, const float* m, double fx, double fy,
+           double cx, double cy, double width, double height, float* sx, float* sy, float* sz,
+           std::int32_t* target_index)
+{
+  constexpr float kMaxFloat = std::numeric_limits<float>::max();
+#ifdef _OPENMP
+#pragma omp simd
+#endif
+  for (std::size_t k = 0; k < count; ++k) {
+    const float x = px[k], y = py[k], z = pz[k];
+    const float s0 = m[0] * x + (m[1] * y + (m[2] * z + m[3]));
+    const float s1 = m[4] * x + (m[5] * y + (m[6] * z + m[7]));
+    const float s2 = m[8] * x + (m[9] * y + (m[10] * z + m[11]));
+    sx[k] = s0;
+    sy[k] = s1;
+    sz[k] = s2;
+    // |value| <= max is false for NaN and for infinities: std::isfinite, in a form that vectorizes.
+    // Bitwise & rather than &&: no branches, so that the loop vectorizes.
+    const bool finite = (std::abs(x) <= kMaxFloat) & (std::abs(y) <= kMaxFloat) & (std::abs(z) <= kMaxFloat) &
+                        (std::abs(s0) <= kMaxFloat) & (std::abs(s1) <= kMaxFloat) & (std::abs(s2) <= kMaxFloat);
+    const double z_m = s2;
+    const double u = std::floor(fx * static_cast<double>(s0) / z_m + cx + 0.5);
+    const double v = std::floor(fy * static_cast<double>(s1) / z_m + cy + 0.5);
+    const bool inside = finite & (z_m > 0.0) & (u >= 0.0) & (u < width) & (v >= 0.0) & (v < height);
+    const double index = inside ? v * width + u : -1.0;
+    target_index[k] = static_cast<std::int32_t>(index);
+  }
+}
+
+/** Everything one row's association reads and writes (pointers to whole planes; a row indexes into them). */
+struct AssociationJob
+{
+  const float *sx, *sy, *sz, *snx, *sny, *snz; ///< source points and normals
+  const float *dx, *dy, *dz, *dnx, *dny, *dnz; ///< target points and normals
+  float moved[12];                             ///< the estimate's first three rows, row-major
+  double fx, fy, cx, cy, width, height;        ///< the target camera at this level
+  float max_squared_distance_m2;
+  double min_cosine;
+  bool keep_all_normals;
+  float *pair_sx, *pair_sy, *pair_sz, *pair_nx, *pair_ny, *pair_nz; ///< compact inliers, per row
+  double* pair_residual_m;
+  std::int32_t* target_index; ///< scratch, per source point
+};
+
+/** The statistics of one row's inliers. */
+struct RowStatistics
+{
+  double sum_squared_residual_m2 = 0.0;
+  double sum_squared_report_residual_m2 = 0.0;
+  double sum_source_m[3] = {0.0, 0.0, 0.0};
+  double sum_squared_source_norm_m2 = 0.0;
+  std::size_t correspondences = 0;
+  std::size_t inliers = 0;
+};
+
+/** Associates and gates the source points [begin, end) (one row), writing the inliers compactly from `begin` on;
+ * returns how many. A free function rather than the body of the parallel loop so that it gets its own registers and
+ * its AVX2 clone. */
+PCL_CAD_TRACKING_AVX2_CLONES std::size_t
+associateRow(const AssociationJob& job, std::size_t begin, std::size_t end, RowStatistics& row)
+{
+  const float *sx = job.sx, *sy = job.sy, *sz = job.sz, *snx = job.snx, *sny = job.sny, *snz = job.snz;
+  const float *dx = job.dx, *dy = job.dy, *dz = job.dz, *dnx = job.dnx, *dny = job.dny, *dnz = job.dnz;
+  float *pair_sx = job.pair_sx, *pair_sy = job.pair_sy, *pair_sz = job.pair_sz;
+  float *pair_nx = job.pair_nx, *pair_ny = job.pair_ny, *pair_nz = job.pair_nz;
+  double* pair_residual_m = job.pair_residual_m;
+  std::int32_t* target_index = job.target_index;
+  const float r00 = job.moved[0], r01 = job.moved[1], r02 = job.moved[2];
+  const float r10 = job.moved[4], r11 = job.moved[5], r12 = job.moved[6];
+  const float r20 = job.moved[8], r21 = job.moved[9], r22 = job.moved[10];
+  const float max_squared_distance_m2 = job.max_squared_distance_m2;
+  const double min_cosine = job.min_cosine;
+  const double squared_min_cosine = job.min_cosine * job.min_cosine;
+  const bool keep_all_normals = job.keep_all_normals;
+  // Local sums: through `row` they would be a chain of loads and stores the compiler must keep (it may alias the
+  // pair arrays).
+  double sum_squared_residual_m2 = 0.0, sum_squared_report_residual_m2 = 0.0;
+  double sum_x_m = 0.0, sum_y_m = 0.0, sum_z_m = 0.0, sum_squared_source_norm_m2 = 0.0;
+  std::size_t correspondences = 0, inliers = 0;
+std::size_t kept = begin;
+  // Moved points go to the pair arrays at their own index first; the gates below then compact the inliers to the
+  // front of the row in place (an inlier is written at or before the index it is read from).
+  projectRow(sx + begin, sy + begin, sz + begin, end - begin, job.moved, job.fx, job.fy, job.cx, job.cy, job.width,
+             job.height, pair_sx + begin, pair_sy + begin, pair_sz + begin, target_index + begin);
+  for (std::size_t i = begin; i < end; ++i) {
+    if (target_index[i] < 0)
+      continue;
+    const std::size_t j = static_cast<std::size_t>(target_index[i]);
+    // Plain scalars in Eigen's operation order for three-element vectors, ((x0 y0 + x1 y1) + x2 y2), which is how
+    // CorrespondenceEstimationProjective, CorrespondenceRejectorNormalAngle and the Cholesky estimation compute
+    // these with Eigen: the same roundings, so the same pairs and sums. (Eigen objects here made the compiler
+    // bounce the vectors through the stack, which cost a third of the pass.)
+    const float s0 = pair_sx[i], s1 = pair_sy[i], s2 = pair_sz[i];
+    const float d0 = dx[j], d1 = dy[j], d2 = dz[j];
+    if (!(std::isfinite(d0) && std::isfinite(d1) && std::isfinite(d2)))
+      continue;
+    const float e0 = s0 - d0, e1 = s1 - d1, e2 = s2 - d2;
+    const float squared_distance_m2 = (e0 * e0 + e1 * e1) + e2 * e2;
+    if (!std::isfinite(squared_distance_m2))
+      continue;
+    ++correspondences;
+    if (!(squared_distance_m2 < max_squared_distance_m2))
+      continue;
+    // Normal gate, as CorrespondenceRejectorNormalAngle: in double, not assuming unit normals.
+    const double a0 = r00 * snx[i] + (r01 * sny[i] + r02 * snz[i]);
+    const double a1 = r10 * snx[i] + (r11 * sny[i] + r12 * snz[i]);
+    const double a2 = r20 * snx[i] + (r21 * sny[i] + r22 * snz[i]);
+    const float n0 = dnx[j], n1 = dny[j], n2 = dnz[j];
+    const double b0 = n0, b1 = n1, b2 = n2;
+    if (!(std::isfinite(a0) && std::isfinite(a1) && std::isfinite(a2) && std::isfinite(b0) && std::isfinite(b1) &&
+          std::isfinite(b2)))
+      continue;
+    const double squared_length_product = ((a0 * a0 + a1 * a1) + a2 * a2) * ((b0 * b0 + b1 * b1) + b2 * b2);
+    if (!(squared_length_product > 0.0))
+      continue;
+    if (!(keep_all_normals || detail::withinNormalAngle((a0 * b0 + a1 * b1) + a2 * b2, squared_length_product,
+                                                        min_cosine, squared_min_cosine)))
+      continue;
+    ++inliers;
+
+    // n . (d - s), the difference in float as the estimation forms it.
+    const double residual_m =
+        (b0 * static_cast<double>(-e0) + b1 * static_cast<double>(-e1)) + b2 * static_cast<double>(-e2);
+    // ProjectiveIcp's report sums the residual component by component.
+    const double report_residual_m = b0 * e0 + b1 * e1 + b2 * e2;
+    sum_squared_report_residual_m2 += report_residual_m * report_residual_m;
+    sum_squared_residual_m2 += residual_m * residual_m;
+    const double x_m = s0, y_m = s1, z_m = s2;
+    sum_x_m += x_m;
+    sum_y_m += y_m;
+    sum_z_m += z_m;
+    sum_squared_source_norm_m2 += (x_m * x_m + y_m * y_m) + z_m * z_m;
+    pair_sx[kept] = s0;
+    pair_sy[kept] = s1;
+    pair_sz[kept] = s2;
+    pair_nx[kept] = n0;
+    pair_ny[kept] = n1;
+    pair_nz[kept] = n2;
+    pair_residual_m[kept] = residual_m;
+    ++kept;
+  }
+  row.sum_squared_residual_m2 = sum_squared_residual_m2;
+  row.sum_squared_report_residual_m2 = sum_squared_report_residual_m2;
+  row.sum_source_m[0] = sum_x_m;
+  row.sum_source_m[1] = sum_y_m;
+  row.sum_source_m[2] = sum_z_m;
+  row.sum_squared_source_norm_m2 = sum_squared_source_norm_m2;
+  row.correspondences = correspondences;
+  row.inliers = inliers;
+  return kept - begin;
+}
+
+/** Key of the median's radix selection: the top 16 bits of a non-negative double, which order like the values. */
+inline std::uint32_t
+radixKey(double value)
+{
+  std::uint64_t bits;
+  std::memcpy(&bits, &value, sizeof bits);
+  return static_cast<std::uint32_t>(bits >> 48);
+}
+
+} // namespace
+
+void
+FusedProjectiveIcp::Pairs::resize(std::size_t points, std::size_t chunks)
+{
+  for (std::vector<float>* plane : {&sx, &sy, &sz, &nx, &ny, &nz})
+    plane->resize(points);
+  residual_m.resize(points);
+  count.resize(chunks);
+}
 
 void
 FusedProjectiveIcp::Sums::clear()
@@ -97,50 +342,111 @@ FusedProjectiveIcp::FusedProjectiveIcp()
 }
 
 void
-FusedProjectiveIcp::copyLevel(const Cloud::ConstPtr& cloud, Level& level)
+FusedProjectiveIcp::viewOf(const VertexNormalMap& map, bool organized, Level& level)
 {
-  level.present = static_cast<bool>(cloud);
+  level.present = true;
+  level.organized = organized;
+  level.width = map.width;
+  level.height = map.height;
+  level.size = map.size();
+  level.valid = map.num_valid_points;
+  level.x = map.x_m.data();
+  level.y = map.y_m.data();
+  level.z = map.z_m.data();
+  level.nx = map.normal_x.data();
+  level.ny = map.normal_y.data();
+  level.nz = map.normal_z.data();
+}
+
+void
+FusedProjectiveIcp::copyLevel(const Cloud::ConstPtr& cloud, VertexNormalMap& storage, Level& level)
+{
   if (!cloud) {
-    level.width = level.height = 0;
-    level.organized = false;
-    level.valid = 0;
+    level = Level();
     return;
   }
   const std::size_t n = cloud->size();
-  level.organized = cloud->isOrganized();
-  level.width = static_cast<int>(cloud->width);
-  level.height = static_cast<int>(cloud->height);
-  // resize() keeps the capacity: a pyramid of the same size as the last one allocates nothing.
-  for (std::vector<float>* channel : {&level.x, &level.y, &level.z, &level.nx, &level.ny, &level.nz})
-    channel->resize(n);
+  // resize() keeps the capacity: a pyramid of the same size as the last one allocates nothing. An unorganized cloud
+  // is stored as one row of n points.
+  if (cloud->isOrganized())
+    storage.resize(static_cast<int>(cloud->width), static_cast<int>(cloud->height));
+  else
+    storage.resize(static_cast<int>(n), 1);
   std::size_t valid = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const pcl::PointNormal& point = (*cloud)[i];
-    level.x[i] = point.x;
-    level.y[i] = point.y;
-    level.z[i] = point.z;
-    level.nx[i] = point.normal_x;
-    level.ny[i] = point.normal_y;
-    level.nz[i] = point.normal_z;
+    storage.x_m[i] = point.x;
+    storage.y_m[i] = point.y;
+    storage.z_m[i] = point.z;
+    storage.normal_x[i] = point.normal_x;
+    storage.normal_y[i] = point.normal_y;
+    storage.normal_z[i] = point.normal_z;
     valid += (std::isfinite(point.x) && std::isfinite(point.y) && std::isfinite(point.z)) ? 1 : 0;
   }
-  level.valid = valid;
+  storage.num_valid_points = valid;
+  viewOf(storage, cloud->isOrganized(), level);
+  // The cloud's own shape, for the size check and its message.
+  level.width = static_cast<int>(cloud->width);
+  level.height = static_cast<int>(cloud->height);
+}
+
+void
+FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& compact)
+{
+  compact.resize(static_cast<int>(level.valid), 1);
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < level.size && k < level.valid; ++i) {
+    if (!(std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i])))
+      continue;
+    compact.x_m[k] = level.x[i];
+    compact.y_m[k] = level.y[i];
+    compact.z_m[k] = level.z[i];
+    compact.normal_x[k] = level.nx[i];
+    compact.normal_y[k] = level.ny[i];
+    compact.normal_z[k] = level.nz[i];
+    ++k;
+  }
+  compact.num_valid_points = k;
 }
 
 void
 FusedProjectiveIcp::setInputSourcePyramid(const std::vector<Cloud::ConstPtr>& levels)
 {
   source_levels_.resize(levels.size());
+  if (source_storage_.size() < levels.size())
+    source_storage_.resize(levels.size());
   for (std::size_t l = 0; l < levels.size(); ++l)
-    copyLevel(levels[l], source_levels_[l]);
+    copyLevel(levels[l], source_storage_[l], source_levels_[l]);
 }
 
 void
 FusedProjectiveIcp::setInputTargetPyramid(const std::vector<Cloud::ConstPtr>& levels)
 {
   target_levels_.resize(levels.size());
+  if (target_storage_.size() < levels.size())
+    target_storage_.resize(levels.size());
   for (std::size_t l = 0; l < levels.size(); ++l)
-    copyLevel(levels[l], target_levels_[l]);
+    copyLevel(levels[l], target_storage_[l], target_levels_[l]);
+}
+
+void
+FusedProjectiveIcp::setInputSourcePyramid(const DepthPyramid& pyramid)
+{
+  source_levels_.resize(static_cast<std::size_t>(pyramid.numLevels()));
+  for (int l = 0; l < pyramid.numLevels(); ++l) {
+    const VertexNormalMap& map = pyramid.level(l).maps;
+    viewOf(map, map.height > 1, source_levels_[static_cast<std::size_t>(l)]);
+  }
+}
+
+void
+FusedProjectiveIcp::setInputTargetPyramid(const DepthPyramid& pyramid)
+{
+  target_levels_.resize(static_cast<std::size_t>(pyramid.numLevels()));
+  for (int l = 0; l < pyramid.numLevels(); ++l) {
+    const VertexNormalMap& map = pyramid.level(l).maps;
+    viewOf(map, map.height > 1, target_levels_[static_cast<std::size_t>(l)]);
+  }
 }
 
 void
@@ -184,7 +490,12 @@ FusedProjectiveIcp::setMinimumReciprocalConditionNumber(double min_reciprocal_co
 bool
 FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
 {
-  result_ = ProjectiveIcpResult();
+  // Reset without giving back the capacity of the report's vector and string: steady state allocates nothing.
+  result_.valid = false;
+  result_.failure_reason.clear();
+  result_.levels.clear();
+  result_.last_system_matrix.setZero();
+  result_.last_system_vector.setZero();
   final_transformation_ = guess;
   auto fail = [&](const std::string& reason) {
     result_.valid = false;
@@ -193,16 +504,17 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
     return false;
   };
   // The checks and their wording are ProjectiveIcp::computeTransformation()'s, in the same order.
-  std::vector<int> iterations = iterations_per_level_;
-  if (source_levels_.size() == 1 && target_levels_.size() == 1)
-    iterations = {max_iterations_};
+  // Single clouds are a one-level pyramid run for setMaximumIterations(), as in ProjectiveIcp.
+  const bool single_level = source_levels_.size() == 1 && target_levels_.size() == 1;
+  const int* const iterations = single_level ? &max_iterations_ : iterations_per_level_.data();
+  const std::size_t num_iteration_counts = single_level ? 1 : iterations_per_level_.size();
   if (!has_intrinsics_)
     return fail("setTargetIntrinsics() was not called");
   if (source_levels_.size() != target_levels_.size())
     return fail("the source pyramid has " + std::to_string(source_levels_.size()) + " levels, the target pyramid " +
                 std::to_string(target_levels_.size()));
-  if (iterations.size() != source_levels_.size())
-    return fail("setIterationsPerLevel() lists " + std::to_string(iterations.size()) + " levels, the pyramids have " +
+  if (num_iteration_counts != source_levels_.size())
+    return fail("setIterationsPerLevel() lists " + std::to_string(num_iteration_counts) + " levels, the pyramids have " +
                 std::to_string(source_levels_.size()));
   if (source_levels_.empty())
     return fail("no source and target pyramids were given");
@@ -211,9 +523,9 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
   const int num_levels = static_cast<int>(source_levels_.size());
   for (int i = 0; i < num_levels; ++i) {
     const int level = num_levels - 1 - i; // coarsest first
-    if (iterations[static_cast<std::size_t>(i)] == 0)
+    if (iterations[i] == 0)
       continue;
-    if (!alignLevel(level, iterations[static_cast<std::size_t>(i)], estimate))
+    if (!alignLevel(level, iterations[i], estimate))
       return fail(result_.failure_reason);
   }
   final_transformation_ = estimate;
@@ -221,21 +533,17 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
   return true;
 }
 
-template <FusedProjectiveIcp::Pass kPass>
 void
-FusedProjectiveIcp::runPass(const Level& source, const Level& target, const CameraIntrinsics& intrinsics,
-                            const Eigen::Matrix4f& estimate, double tukey_bound_m)
+FusedProjectiveIcp::associate(const Level& source, const Level& target, const CameraIntrinsics& intrinsics,
+                              const Eigen::Matrix4f& estimate, bool accumulate_least_squares)
 {
-  const std::size_t num_points = source.x.size();
-  const std::size_t chunk =
-      source.organized && source.width > 0 ? static_cast<std::size_t>(source.width) : kUnorganizedChunk;
+  const std::size_t num_points = source.size;
+  const std::size_t chunk = kPointsPerChunk;
   const std::size_t num_chunks = (num_points + chunk - 1) / chunk;
   row_sums_.resize(num_chunks);
-  if (kPass == Pass::kCollectResiduals) {
-    abs_residuals_m_.resize(num_points);
-    chunk_counts_.resize(num_chunks);
-    pair_target_index_.resize(num_points);
-  }
+  pairs_.resize(num_points, num_chunks);
+  pairs_.chunk = chunk;
+  target_index_.resize(num_points);
 
   // The estimate's entries as pcl::transformPointCloudWithNormals uses them (float), and the operation order of its
   // SSE Transformer<float>: x' = r00 x + (r01 y + (r02 z + t0)), n' = r00 nx + (r01 ny + r02 nz). The same order
@@ -246,29 +554,27 @@ FusedProjectiveIcp::runPass(const Level& source, const Level& target, const Came
   const double fx = intrinsics.fx, fy = intrinsics.fy, cx = intrinsics.cx, cy = intrinsics.cy;
   const double width = static_cast<double>(target.width);
   const double height = static_cast<double>(target.height);
-  const std::size_t target_stride = static_cast<std::size_t>(target.width);
   // CorrespondenceRejectorDistance squares its float threshold in float and keeps distance < that square.
   const float max_distance_f = static_cast<float>(max_distance_m_);
   const float max_squared_distance_m2 = max_distance_f * max_distance_f;
-  const double min_cosine = min_cosine_;
-  const bool keep_all_normals = max_angle_deg_ >= 180.0;
 
-  const float* sx = source.x.data();
-  const float* sy = source.y.data();
-  const float* sz = source.z.data();
-  const float* snx = source.nx.data();
-  const float* sny = source.ny.data();
-  const float* snz = source.nz.data();
-  const float* dx = target.x.data();
-  const float* dy = target.y.data();
-  const float* dz = target.z.data();
-  const float* dnx = target.nx.data();
-  const float* dny = target.ny.data();
-  const float* dnz = target.nz.data();
+  AssociationJob job;
+  job.sx = source.x, job.sy = source.y, job.sz = source.z;
+  job.snx = source.nx, job.sny = source.ny, job.snz = source.nz;
+  job.dx = target.x, job.dy = target.y, job.dz = target.z;
+  job.dnx = target.nx, job.dny = target.ny, job.dnz = target.nz;
+  const float moved[12] = {r00, r01, r02, t0, r10, r11, r12, t1, r20, r21, r22, t2};
+  std::copy(moved, moved + 12, job.moved);
+  job.fx = fx, job.fy = fy, job.cx = cx, job.cy = cy, job.width = width, job.height = height;
+  job.max_squared_distance_m2 = max_squared_distance_m2;
+  job.min_cosine = min_cosine_;
+  job.keep_all_normals = max_angle_deg_ >= 180.0;
+  job.pair_sx = pairs_.sx.data(), job.pair_sy = pairs_.sy.data(), job.pair_sz = pairs_.sz.data();
+  job.pair_nx = pairs_.nx.data(), job.pair_ny = pairs_.ny.data(), job.pair_nz = pairs_.nz.data();
+  job.pair_residual_m = pairs_.residual_m.data();
+  job.target_index = target_index_.data();
   Sums* sums_of_chunk = row_sums_.data();
-  double* abs_residuals_m = abs_residuals_m_.data();
-  std::size_t* counts = chunk_counts_.data();
-  std::int32_t* pair_target_index = pair_target_index_.data();
+  std::size_t* pair_count = pairs_.count.data();
 
   const std::ptrdiff_t num_chunks_signed = static_cast<std::ptrdiff_t>(num_chunks);
 #ifdef _OPENMP
@@ -279,116 +585,99 @@ FusedProjectiveIcp::runPass(const Level& source, const Level& target, const Came
     sums.clear();
     const std::size_t begin = static_cast<std::size_t>(c) * chunk;
     const std::size_t end = std::min(num_points, begin + chunk);
-    std::size_t collected = 0;
-    for (std::size_t i = begin; i < end; ++i) {
-      if (kPass == Pass::kCollectResiduals)
-        pair_target_index[i] = -1;
-      // The second Tukey pass revisits the first pass's inliers only: same estimate, hence the same pairs.
-      if (kPass == Pass::kWeightedSystemOnly && pair_target_index[i] < 0)
-        continue;
-      const float px = sx[i], py = sy[i], pz = sz[i];
-      if (!(std::isfinite(px) && std::isfinite(py) && std::isfinite(pz)))
-        continue;
-      // The point and its normal as moved by the estimate.
-      float s[3];
-      s[0] = r00 * px + (r01 * py + (r02 * pz + t0));
-      s[1] = r10 * px + (r11 * py + (r12 * pz + t1));
-      s[2] = r20 * px + (r21 * py + (r22 * pz + t2));
-      if (!(std::isfinite(s[0]) && std::isfinite(s[1]) && std::isfinite(s[2])))
-        continue;
-      if (kPass == Pass::kWeightedSystemOnly) {
-        weightedPairTerms(s, static_cast<std::size_t>(pair_target_index[i]), dx, dy, dz, dnx, dny, dnz, tukey_bound_m,
-                          sums);
-        continue;
-      }
-      // Projective association (camera_from_target = identity): the nearest pixel centre.
-      const double z_m = s[2];
-      if (!(z_m > 0.0))
-        continue;
-      const double u = std::floor(fx * static_cast<double>(s[0]) / z_m + cx + 0.5);
-      const double v = std::floor(fy * static_cast<double>(s[1]) / z_m + cy + 0.5);
-      if (!(u >= 0.0 && u < width && v >= 0.0 && v < height))
-        continue;
-      const std::size_t j = static_cast<std::size_t>(v) * target_stride + static_cast<std::size_t>(u);
-      float d[3] = {dx[j], dy[j], dz[j]};
-      if (!(std::isfinite(d[0]) && std::isfinite(d[1]) && std::isfinite(d[2])))
-        continue;
-      const Eigen::Map<const Eigen::Vector3f> s_f(s);
-      const Eigen::Map<const Eigen::Vector3f> d_f(d);
-      // Eigen's own expression, so that the float sum is rounded as CorrespondenceEstimationProjective's.
-      const float squared_distance_m2 = (Eigen::Vector3f(s_f) - Eigen::Vector3f(d_f)).squaredNorm();
-      if (!std::isfinite(squared_distance_m2))
-        continue;
-      ++sums.correspondences;
-      if (!(squared_distance_m2 < max_squared_distance_m2))
-        continue;
-      // Normal gate, as CorrespondenceRejectorNormalAngle: in double, not assuming unit normals.
-      const float sn[3] = {r00 * snx[i] + (r01 * sny[i] + r02 * snz[i]), r10 * snx[i] + (r11 * sny[i] + r12 * snz[i]),
-                           r20 * snx[i] + (r21 * sny[i] + r22 * snz[i])};
-      float n[3] = {dnx[j], dny[j], dnz[j]};
-      const Eigen::Vector3d source_normal = Eigen::Vector3f(sn[0], sn[1], sn[2]).cast<double>();
-      const Eigen::Vector3d target_normal = Eigen::Vector3f(n[0], n[1], n[2]).cast<double>();
-      if (!source_normal.allFinite() || !target_normal.allFinite())
-        continue;
-      const double length_product = source_normal.norm() * target_normal.norm();
-      if (!(length_product > 0.0))
-        continue;
-      if (!(keep_all_normals || source_normal.dot(target_normal) >= min_cosine * length_product))
-        continue;
-      ++sums.inliers;
-      if (kPass == Pass::kCollectResiduals)
-        pair_target_index[i] = static_cast<std::int32_t>(j);
-
-      const Eigen::Map<const Eigen::Vector3f> n_f(n);
-      const double residual_m = n_f.cast<double>().dot((d_f - s_f).cast<double>());
-      // ProjectiveIcp's report sums the residual component by component.
-      const double report_residual_m = static_cast<double>(n[0]) * (s[0] - d[0]) +
-                                       static_cast<double>(n[1]) * (s[1] - d[1]) +
-                                       static_cast<double>(n[2]) * (s[2] - d[2]);
-      sums.sum_squared_report_residual_m2 += report_residual_m * report_residual_m;
-      const Eigen::Vector3d s_m = s_f.cast<double>();
-      if (kPass == Pass::kCollectResiduals) {
-        abs_residuals_m[begin + collected++] = std::abs(residual_m);
-      } else {
-        // Least squares, weight 1; the upper triangle column by column, each term r_i r_j (Eigen's rank-one update
-        // forms (w r_i) r_j, the same product for w = 1).
-        const Eigen::Vector3d n_m = n_f.cast<double>();
-        Vector6d row;
-        row << s_m.cross(n_m), n_m;
-        int k = 0;
-        for (int col = 0; col < 6; ++col)
-          for (int r = 0; r <= col; ++r)
-            sums.a[k++] += row(col) * row(r);
-        for (int r = 0; r < 6; ++r)
-          sums.b[r] += row(r) * residual_m;
-      }
-      sums.sum_squared_residual_m2 += residual_m * residual_m;
-      sums.sum_source_m[0] += s_m.x();
-      sums.sum_source_m[1] += s_m.y();
-      sums.sum_source_m[2] += s_m.z();
-      sums.sum_squared_source_norm_m2 += s_m.squaredNorm();
-    }
+    RowStatistics row;
+    const std::size_t kept = associateRow(job, begin, end, row);
+    sums.sum_squared_residual_m2 = row.sum_squared_residual_m2;
+    sums.sum_squared_report_residual_m2 = row.sum_squared_report_residual_m2;
+    for (int k = 0; k < 3; ++k)
+      sums.sum_source_m[k] = row.sum_source_m[k];
+    sums.sum_squared_source_norm_m2 = row.sum_squared_source_norm_m2;
+    sums.correspondences = row.correspondences;
+    sums.inliers = row.inliers;
+    pair_count[c] = kept;
+    if (accumulate_least_squares)
+      accumulateLeastSquares(job.pair_sx + begin, job.pair_sy + begin, job.pair_sz + begin, job.pair_nx + begin,
+                             job.pair_ny + begin, job.pair_nz + begin, job.pair_residual_m + begin, kept, sums.a,
+                             sums.b);
     sums_of_chunk[c] = sums;
-    if (kPass == Pass::kCollectResiduals)
-      counts[c] = collected;
   }
 
   // Chunks in order: the same sums whatever the number of threads or the schedule.
   total_.clear();
   for (std::size_t c = 0; c < num_chunks; ++c)
     total_.add(row_sums_[c]);
-  if (kPass == Pass::kCollectResiduals) {
-    // Compact each chunk's residuals to the front; a destination never lies after its source.
-    std::size_t size = 0;
-    for (std::size_t c = 0; c < num_chunks; ++c) {
-      const std::size_t begin = c * chunk;
-      std::copy(abs_residuals_m_.begin() + static_cast<std::ptrdiff_t>(begin),
-                abs_residuals_m_.begin() + static_cast<std::ptrdiff_t>(begin + chunk_counts_[c]),
-                abs_residuals_m_.begin() + static_cast<std::ptrdiff_t>(size));
-      size += chunk_counts_[c];
-    }
-    abs_residuals_m_.resize(size);
+}
+
+void
+FusedProjectiveIcp::accumulateTukey(double tukey_bound_m)
+{
+  const std::size_t chunk = pairs_.chunk;
+  const std::ptrdiff_t num_chunks_signed = static_cast<std::ptrdiff_t>(row_sums_.size());
+  Sums* sums_of_chunk = row_sums_.data();
+  const Pairs& pairs = pairs_;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 4)
+#endif
+  for (std::ptrdiff_t c = 0; c < num_chunks_signed; ++c) {
+    Sums& sums = sums_of_chunk[c];
+    std::fill(sums.a, sums.a + 21, 0.0);
+    std::fill(sums.b, sums.b + 6, 0.0);
+    const std::size_t begin = static_cast<std::size_t>(c) * chunk;
+    accumulateTukeyWeighted(pairs.sx.data() + begin, pairs.sy.data() + begin, pairs.sz.data() + begin,
+                            pairs.nx.data() + begin, pairs.ny.data() + begin, pairs.nz.data() + begin,
+                            pairs.residual_m.data() + begin, pairs.count[static_cast<std::size_t>(c)], tukey_bound_m,
+                            sums.a, sums.b);
   }
+  total_.clear();
+  for (const Sums& sums : row_sums_)
+    total_.add(sums);
+}
+
+double
+FusedProjectiveIcp::medianAbsResidualM()
+{
+  // The element at rank n / 2 of the sorted |r| (what std::nth_element at size() / 2 gives ProjectiveIcp's
+  // estimation), by a radix histogram on the top 16 bits, then a selection inside the one bin that holds that rank:
+  // two linear passes instead of a selection over all the pairs.
+  const std::size_t chunk = pairs_.chunk;
+  std::size_t total = 0;
+  for (const std::size_t count : pairs_.count)
+    total += count;
+  if (total == 0)
+    return 0.0;
+  // The histogram stays zero between calls; only the bins between the smallest and largest key are cleared after
+  // use (a few hundred for residuals from micrometres to centimetres, instead of all 65536).
+  median_histogram_.resize(std::size_t{1} << 16, 0u);
+  std::uint32_t min_key = 0xffffu, max_key = 0u;
+  for (std::size_t c = 0; c < pairs_.count.size(); ++c) {
+    const double* residual_m = pairs_.residual_m.data() + c * chunk;
+    for (std::size_t k = 0; k < pairs_.count[c]; ++k) {
+      const std::uint32_t key = radixKey(std::abs(residual_m[k]));
+      ++median_histogram_[key];
+      min_key = std::min(min_key, key);
+      max_key = std::max(max_key, key);
+    }
+  }
+  const std::size_t rank = total / 2;
+  std::size_t below = 0;
+  std::uint32_t bin = min_key;
+  while (below + median_histogram_[bin] <= rank)
+    below += median_histogram_[bin++];
+  const std::uint32_t bin_count = median_histogram_[bin];
+  std::fill(median_histogram_.begin() + min_key, median_histogram_.begin() + max_key + 1, 0u);
+  median_candidates_m_.clear();
+  median_candidates_m_.reserve(bin_count); // allocates only for a bin larger than any before
+  for (std::size_t c = 0; c < pairs_.count.size(); ++c) {
+    const double* residual_m = pairs_.residual_m.data() + c * chunk;
+    for (std::size_t k = 0; k < pairs_.count[c]; ++k) {
+      const double magnitude_m = std::abs(residual_m[k]);
+      if (radixKey(magnitude_m) == bin)
+        median_candidates_m_.push_back(magnitude_m);
+    }
+  }
+  const auto middle = median_candidates_m_.begin() + static_cast<std::ptrdiff_t>(rank - below);
+  std::nth_element(median_candidates_m_.begin(), middle, median_candidates_m_.end());
+  return *middle;
 }
 
 bool
@@ -419,13 +708,15 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   if (report.valid_target == 0)
     return failLevel("the target has no valid points (is the model in view?)");
 
+  // Only the valid source points, in their order, once per level rather than once per iteration: most pixels of a
+  // frame are usually background without depth (80 % on Castle-simu), and they would cost every iteration a visit.
+  compactValidPoints(source, compact_source_storage_);
+  Level compact_source;
+  viewOf(compact_source_storage_, false, compact_source);
+
   for (int iteration = 0; iteration < iterations; ++iteration) {
-    // Least squares: one pass. Tukey: a pass for the statistics and |r| (the median), then the weighted system.
-    double tukey_bound_m = std::numeric_limits<double>::infinity();
-    if (tukey_weighting_)
-      runPass<Pass::kCollectResiduals>(source, target, intrinsics, estimate, tukey_bound_m);
-    else
-      runPass<Pass::kLeastSquares>(source, target, intrinsics, estimate, tukey_bound_m);
+    // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
+    associate(compact_source, target, intrinsics, estimate, !tukey_weighting_);
     const Sums statistics = total_;
     report.correspondences = statistics.correspondences;
     report.inliers = statistics.inliers;
@@ -437,14 +728,8 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     report.rms_residual_m =
         std::sqrt(statistics.sum_squared_report_residual_m2 / static_cast<double>(statistics.inliers));
     if (tukey_weighting_) {
-      if (!abs_residuals_m_.empty()) {
-        // The median's value does not depend on the order the residuals were collected in.
-        const auto middle = abs_residuals_m_.begin() + static_cast<std::ptrdiff_t>(abs_residuals_m_.size() / 2);
-        std::nth_element(abs_residuals_m_.begin(), middle, abs_residuals_m_.end());
-        const double sigma_m = std::max(1.4826 * *middle, tukey_min_scale_m_);
-        tukey_bound_m = 4.685 * sigma_m; // 95 % efficiency for Gaussian residuals
-      }
-      runPass<Pass::kWeightedSystemOnly>(source, target, intrinsics, estimate, tukey_bound_m);
+      const double sigma_m = std::max(1.4826 * medianAbsResidualM(), tukey_min_scale_m_);
+      accumulateTukey(4.685 * sigma_m); // 95 % efficiency for Gaussian residuals
     }
 
     Matrix6d system_matrix;

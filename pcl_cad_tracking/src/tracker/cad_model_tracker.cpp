@@ -91,6 +91,9 @@ CadModelTracker::CadModelTracker(const TriangleMesh& model, const CameraIntrinsi
     impl_->icp.addCorrespondenceRejector(median);
   }
   if (options.use_fused_path && options.median_rejection_factor <= 0.0) {
+    // The fused path needs no PCL clouds: the pyramids skip writing them.
+    impl_->raw_pyramid_options.build_point_clouds = false;
+    impl_->rendered_pyramid_options.build_point_clouds = false;
     impl_->fused.emplace();
     impl_->fused->setIterationsPerLevel(options.iterations_per_level);
     impl_->fused->setMaxCorrespondenceDistanceM(options.max_distance_m);
@@ -144,14 +147,27 @@ CadModelTracker::renderer()
 TrackingReport
 CadModelTracker::track(const DepthFrame& raw_depth)
 {
-  const Clock::time_point start = Clock::now();
   TrackingReport report;
+  track(raw_depth, report);
+  return report;
+}
+
+void
+CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
+{
+  const Clock::time_point start = Clock::now();
+  // Field by field rather than `report = TrackingReport()`, which would free the strings and vectors it holds.
+  report.tracked = false;
+  report.failure_reason.clear();
   report.camera_from_model = impl_->camera_from_model;
+  report.icp.valid = false;
+  report.icp.failure_reason.clear();
+  report.icp.levels.clear();
+  report.times = StageTimes();
   auto fail = [&](const std::string& reason) {
     report.tracked = false;
     report.failure_reason = reason;
     report.times.total_ms = millisecondsSince(start);
-    return report;
   };
   if (raw_depth.width != impl_->intrinsics.width || raw_depth.height != impl_->intrinsics.height)
     return fail("the frame is " + std::to_string(raw_depth.width) + " x " + std::to_string(raw_depth.height) +
@@ -187,8 +203,9 @@ CadModelTracker::track(const DepthFrame& raw_depth)
   stage = Clock::now();
   Eigen::Matrix4f previous_from_current_f;
   if (impl_->fused) {
-    impl_->fused->setInputSourcePyramid(levelClouds(impl_->raw_pyramid));
-    impl_->fused->setInputTargetPyramid(levelClouds(impl_->rendered_pyramid));
+    // In place: the fused path reads the pyramids' vertex and normal maps, nothing is copied.
+    impl_->fused->setInputSourcePyramid(impl_->raw_pyramid);
+    impl_->fused->setInputTargetPyramid(impl_->rendered_pyramid);
     impl_->fused->align();
     report.icp = impl_->fused->getResult();
     previous_from_current_f = impl_->fused->getFinalTransformation();
@@ -220,7 +237,6 @@ CadModelTracker::track(const DepthFrame& raw_depth)
   report.camera_from_model = impl_->camera_from_model;
   report.tracked = true;
   report.times.total_ms = millisecondsSince(start);
-  return report;
 }
 
 } // namespace cad_tracking

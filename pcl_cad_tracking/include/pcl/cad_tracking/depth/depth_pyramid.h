@@ -3,6 +3,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/depth/normal_estimation.h>
+#include <pcl/cad_tracking/depth/vertex_normal_map.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -37,6 +38,12 @@ struct DepthPyramidOptions
   /** \brief Normal estimation applied to every level; see NormalEstimationOptions for the default's measurements. */
   NormalEstimationOptions normals;
 
+  /** \brief Also fill DepthPyramidLevel::points_camera, the organized PCL cloud of every level (for ProjectiveIcp's
+   * modular path and other PCL code). The tracker's fused path reads DepthPyramidLevel::maps only and turns this off:
+   * writing the 48-byte points of three clouds costs about as much as the rest of the pyramid. The integral-image
+   * normal methods run on the cloud and fill it whatever this says. */
+  bool build_point_clouds = true;
+
   /** \brief The defaults, for raw sensor depth (no crease test: noise would remove every normal). */
   static DepthPyramidOptions forRawDepth()
   {
@@ -58,9 +65,12 @@ struct DepthPyramidLevel
 {
   CameraIntrinsics intrinsics; ///< CameraIntrinsics::scaledToLevel() of the input intrinsics
   DepthFrame depth;            ///< depth along the optical axis, metres, NaN where missing
-  /** Organized (width x height of the level) points and normals in the camera frame (x right, y down, z forward),
-   * metres; the point of pixel (u, v) is the back-projection of depth(u, v) with `intrinsics`. NaN points where the
-   * depth is missing, NaN normals where no normal could be estimated; normals are unit vectors with n . p < 0. */
+  /** Vertex and normal maps (width x height of the level) in the camera frame (x right, y down, z forward), metres;
+   * the point of pixel (u, v) is the back-projection of depth(u, v) with `intrinsics`. NaN points where the depth is
+   * missing, NaN normals where no normal could be estimated; normals are unit vectors with n . p < 0. Always built. */
+  VertexNormalMap maps;
+  /** The same points and normals as an organized PCL cloud (curvature NaN for the cross-product method), when
+   * DepthPyramidOptions::build_point_clouds is set; empty otherwise. */
   pcl::PointCloud<pcl::PointNormal> points_camera;
 };
 
@@ -74,7 +84,8 @@ struct DepthPyramidLevel
  * scaledToLevel() does.
  *
  * build() keeps every buffer between calls and reallocates only when the image size or the number of levels changes,
- * so that steady-state tracking allocates nothing (with the default, cross-product normals). Not thread-safe; use one
+ * so that steady-state tracking allocates nothing (with the default, cross-product normals). The per-pixel loops run
+ * across rows in parallel when OpenMP is there (the results do not depend on the number of threads). Not thread-safe; use one
  * pyramid per stream (one for the raw frames, one for the rendered ones). */
 class DepthPyramid
 {
@@ -110,6 +121,14 @@ private:
  * \param[out] coarse (fine.width / 2) x (fine.height / 2); resized only if its size differs
  * \param[in] depth_band_m band behind the nearest valid depth of each block whose pixels are averaged, metres */
 void downsampleDepth(const DepthFrame& fine, DepthFrame& coarse, float depth_band_m);
+
+/** \brief Back-projects a depth frame into the vertex planes of `maps` (normals untouched; NaN where the depth is
+ * missing) and counts the valid points. Resizes only if the size differs. Rows run in parallel with OpenMP.
+ * \throws std::invalid_argument if the intrinsics' size differs from the frame's */
+void backProjectDepth(const DepthFrame& depth, const CameraIntrinsics& intrinsics, VertexNormalMap& maps);
+
+/** \brief Copies a VertexNormalMap into an organized PointNormal cloud (curvature NaN); resizes only if needed. */
+void vertexNormalMapToPointCloud(const VertexNormalMap& maps, pcl::PointCloud<pcl::PointNormal>& points_camera);
 
 /** \brief Back-projects a depth frame into the points of an organized PointNormal cloud, leaving normals untouched
  * except at missing pixels (NaN). Resizes the cloud only if its size differs.

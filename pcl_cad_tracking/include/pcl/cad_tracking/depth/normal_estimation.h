@@ -1,5 +1,7 @@
 #pragma once
 
+#include <pcl/cad_tracking/depth/vertex_normal_map.h>
+
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -116,6 +118,11 @@ private:
  * \param[in] max_crease_angle_deg see NormalEstimationOptions::max_crease_angle_deg (degrees) */
 void computeCrossProductNormals(pcl::PointCloud<pcl::PointNormal>& cloud_camera, float max_depth_jump_ratio,
                                 float max_crease_angle_deg = 180.0f);
+
+/** \brief The CROSS_PRODUCT method on a VertexNormalMap: fills its normal planes from its vertex planes, with exactly
+ * the floats the cloud overload computes. Rows run in parallel with OpenMP. Allocation-free.
+ * \throws std::invalid_argument if a plane's size differs from width * height */
+void computeCrossProductNormals(VertexNormalMap& map, float max_depth_jump_ratio, float max_crease_angle_deg = 180.0f);
 
 } // namespace cad_tracking
 } // namespace pcl

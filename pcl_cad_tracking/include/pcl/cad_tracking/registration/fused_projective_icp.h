@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/depth/vertex_normal_map.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
 
 #include <pcl/pcl_macros.h>
@@ -16,6 +17,8 @@
 namespace pcl {
 namespace cad_tracking {
 
+class DepthPyramid;
+
 /** \brief ProjectiveIcp with its default components, fused into one pass over the source per iteration: the same
  * result without building a transformed cloud, a correspondence vector and two rejector outputs every iteration.
  *
@@ -30,13 +33,22 @@ namespace cad_tracking {
  * which the per-pair terms are summed differs (per source row, then rows in order), so the systems agree to rounding
  * and the results do not depend on the number of threads.
  *
- * With OpenMP (compiled with -fopenmp, i.e. _OPENMP defined) the rows run in parallel; without it the same code runs
- * serially.
+ * Each iteration is two steps per source row: the association and the gates, scalar, write the inliers' moved
+ * points, target normals and residuals into compact arrays; then the 21 + 6 sums are accumulated from those arrays in
+ * double, four pairs at a time (vector lanes; AVX2 where the CPU has it, chosen at run time). Tukey's biweight needs
+ * the median |r| before any weight is known: the first step runs for all rows, the median is selected from the
+ * compact residuals by a radix histogram (exact, linear time), and the second step then reads the compact arrays only.
+ * With OpenMP (compiled with -fopenmp, i.e. _OPENMP defined) rows run in parallel; without it the same code runs
+ * serially. Sums are combined per row and then in row order, so results do not depend on the number of threads.
  *
- * The clouds are copied into structure-of-arrays float buffers (x, y, z and normal per level) by the setters; the
- * buffers are kept and reused while the sizes repeat, so steady-state tracking allocates nothing. Change a cloud:
- * set it again. The target is seen by its own camera: camera_from_target is the identity (the target cloud in the
- * target camera's frame), which is how the tracker uses ProjectiveIcp. Not thread-safe; use one object per stream. */
+ * Input, either way:
+ * - setInputSourcePyramid(const DepthPyramid&) / setInputTargetPyramid(const DepthPyramid&) read the pyramids'
+ *   VertexNormalMap planes in place: nothing is copied, and the pyramids must stay alive and unchanged until align()
+ *   returns (the tracker's case);
+ * - the cloud setters copy pcl::PointNormal clouds into owned planes (ProjectiveIcp's case).
+ * Every buffer is kept and reused while the sizes repeat, so steady-state tracking allocates nothing. The target is
+ * seen by its own camera: camera_from_target is the identity (the target cloud in the target camera's frame), which is
+ * how the tracker uses ProjectiveIcp. Not thread-safe; use one object per stream. */
 class PCL_EXPORTS FusedProjectiveIcp
 {
 public:
@@ -52,6 +64,14 @@ public:
   /** \brief The target pyramid (level 0 = full resolution), organized, in the target camera's frame, metres; copied.
    */
   void setInputTargetPyramid(const std::vector<Cloud::ConstPtr>& levels);
+
+  /** \brief The raw frame's pyramid as the source, read in place (VertexNormalMap planes, level 0 = full
+   * resolution): not copied, so it must outlive the next align() unchanged. */
+  void setInputSourcePyramid(const DepthPyramid& pyramid);
+
+  /** \brief The rendered frame's pyramid as the target, read in place; see setInputSourcePyramid(const DepthPyramid&).
+   */
+  void setInputTargetPyramid(const DepthPyramid& pyramid);
 
   /** \brief Full-resolution intrinsics of the camera that sees the target; level l uses scaledToLevel(l).
    * \throws std::invalid_argument when the intrinsics are invalid (CameraIntrinsics::validate()) */
@@ -144,15 +164,17 @@ public:
   }
 
 private:
-  /** One pyramid level in structure-of-arrays form. */
+  /** One pyramid level as the passes read it: planes of a VertexNormalMap, owned here or by a DepthPyramid. */
   struct Level
   {
     bool present = false; ///< false for a null cloud
     bool organized = false;
     int width = 0;
     int height = 0;
+    std::size_t size = 0;  ///< points
     std::size_t valid = 0; ///< points with finite x, y, z
-    std::vector<float> x, y, z, nx, ny, nz;
+    const float *x = nullptr, *y = nullptr, *z = nullptr;
+    const float *nx = nullptr, *ny = nullptr, *nz = nullptr;
   };
 
   /** The per-row sums of one pass: the upper triangle of A (column-major order), b, and the statistics. */
@@ -170,19 +192,31 @@ private:
     void add(const Sums& other);
   };
 
-  enum class Pass {
-    kLeastSquares,      ///< everything, weight 1
-    kCollectResiduals,  ///< statistics and |r| per inlier (first Tukey pass)
-    kWeightedSystemOnly ///< A and b with Tukey weights (second Tukey pass)
+  /** The inliers of one iteration, compact per chunk of source points: chunk c's pairs are
+   * [c * chunk, c * chunk + count[c]). */
+  struct Pairs
+  {
+    std::vector<float> sx, sy, sz;    ///< source point moved by the estimate, metres
+    std::vector<float> nx, ny, nz;    ///< target normal
+    std::vector<double> residual_m;   ///< n . (d - s), metres
+    std::vector<std::size_t> count;   ///< pairs per row
+    std::size_t chunk = 0;            ///< source points per row
+    void resize(std::size_t points, std::size_t chunks);
   };
 
-  static void copyLevel(const Cloud::ConstPtr& cloud, Level& level);
-  static void weightedPairTerms(const float* s, std::size_t j, const float* dx, const float* dy, const float* dz,
-                                const float* dnx, const float* dny, const float* dnz, double tukey_bound_m, Sums& sums);
+  static void viewOf(const VertexNormalMap& map, bool organized, Level& level);
+  static void copyLevel(const Cloud::ConstPtr& cloud, VertexNormalMap& storage, Level& level);
+  /** The finite points of `level` and their normals, in order, as one row. */
+  static void compactValidPoints(const Level& level, VertexNormalMap& compact);
   bool alignLevel(int level, int iterations, Eigen::Matrix4f& estimate);
-  template <Pass kPass>
-  void runPass(const Level& source, const Level& target, const CameraIntrinsics& intrinsics,
-               const Eigen::Matrix4f& estimate, double tukey_bound_m);
+  /** Association and gates for every row; the compact pairs and the statistics, and the system too when
+   * `accumulate_least_squares` (then weight 1, in the same sweep over the rows). */
+  void associate(const Level& source, const Level& target, const CameraIntrinsics& intrinsics,
+                 const Eigen::Matrix4f& estimate, bool accumulate_least_squares);
+  /** The system from the compact pairs with Tukey weights for `tukey_bound_m`; the statistics stay. */
+  void accumulateTukey(double tukey_bound_m);
+  /** The median |residual| of the compact pairs (exact). */
+  double medianAbsResidualM();
 
   std::vector<Level> source_levels_;
   std::vector<Level> target_levels_;
@@ -201,10 +235,14 @@ private:
   double tukey_min_scale_m_ = 1e-4;
 
   // Reused between iterations and calls.
-  std::vector<Sums> row_sums_;                  ///< one per chunk of source points (a row when organized)
-  std::vector<double> abs_residuals_m_;         ///< |r| per inlier, chunk by chunk, for Tukey's median
-  std::vector<std::size_t> chunk_counts_;       ///< |r| values written per chunk
-  std::vector<std::int32_t> pair_target_index_; ///< per source point, its inlier's target index or -1 (Tukey)
+  std::vector<VertexNormalMap> source_storage_; ///< the cloud setters' copies
+  std::vector<VertexNormalMap> target_storage_;
+  VertexNormalMap compact_source_storage_; ///< the valid source points of the level being aligned
+  std::vector<Sums> row_sums_; ///< one per chunk of source points (a row when organized)
+  Pairs pairs_;
+  std::vector<std::int32_t> target_index_; ///< per source point, the target pixel it projects to or -1
+  std::vector<std::uint32_t> median_histogram_; ///< radix bins of the median selection
+  std::vector<double> median_candidates_m_;
   Sums total_;
 
   Eigen::Matrix4f final_transformation_ = Eigen::Matrix4f::Identity();

@@ -93,6 +93,11 @@ public:
   /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size). */
   TrackingReport track(const DepthFrame& raw_depth);
 
+  /** \brief The same, writing into `report`: a report reused from frame to frame keeps the capacity of its strings
+   * and per-level vector, so that steady-state tracking allocates nothing of its own (the VTK renderer does; see
+   * docs/PERFORMANCE.md). */
+  void track(const DepthFrame& raw_depth, TrackingReport& report);
+
   const Eigen::Isometry3d& pose() const;
 
   const CameraIntrinsics& intrinsics() const;
