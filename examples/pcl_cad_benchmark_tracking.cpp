@@ -8,6 +8,7 @@
 
 #include "benchmark_support.h"
 
+#include <pcl/cad_tracking/common/parallel.h>
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
@@ -17,6 +18,7 @@
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
 #include <pcl/console/parse.h>
+#include <pcl/registration/correspondence_rejection_surface_normal.h>
 #include <pcl/registration/icp.h>
 
 #include <algorithm>
@@ -147,11 +149,16 @@ runTracker(const BenchmarkSequence& sequence, const TrackerOptions& options)
   CadModelTracker tracker(sequence.model, sequence.intrinsics, options);
   tracker.reset(sequence.ground_truth.front());
   RunResult result;
+  // Room for every frame's numbers up front, so that the benchmark's own bookkeeping allocates nothing per frame.
+  for (std::vector<double>* series : {&result.render_ms, &result.raw_ms, &result.rendered_ms, &result.update_ms,
+                                      &result.total_ms, &result.translation_mm, &result.rotation_deg})
+    series->reserve(sequence.frames.size());
+  TrackingReport report;
   std::size_t allocations_after_warm_up = 0;
   for (std::size_t i = 0; i < sequence.frames.size(); ++i) {
     if (i == 2)
       allocations_after_warm_up = allocation_count.load();
-    const TrackingReport report = tracker.track(sequence.frames[i]);
+    tracker.track(sequence.frames[i], report); // the report is reused, as a real-time caller would
     result.failures += report.tracked ? 0 : 1;
     result.render_ms.push_back(report.times.render_ms);
     result.raw_ms.push_back(report.times.raw_preprocessing_ms);
@@ -203,7 +210,12 @@ runStockPcl(const BenchmarkSequence& sequence, int iterations)
       if (std::isfinite(point.z) && std::isfinite(point.normal_z))
         target->push_back(point);
     pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal> icp;
-    icp.setMaxCorrespondenceDistance(0.05);
+    icp.setMaxCorrespondenceDistance(0.05); // the 50 mm gate, inside the kd-tree correspondence search
+    // The 20 degree gate: PCL's surface-normal rejector, whose threshold is a cosine; the ICP hands it the transformed
+    // source and the target every iteration.
+    auto normal_rejector = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
+    normal_rejector->setThreshold(std::cos(20.0 * M_PI / 180.0));
+    icp.addCorrespondenceRejector(normal_rejector);
     icp.setMaximumIterations(iterations);
     icp.setTransformationEpsilon(1e-12);
     icp.setInputSource(source);
@@ -257,9 +269,10 @@ main(int argc, char** argv)
   int max_frames = 40, stock_frames = 10;
   pcl::console::parse_argument(argc, argv, "-frames", max_frames);
   pcl::console::parse_argument(argc, argv, "-stock_frames", stock_frames);
-  std::printf("Tracking benchmark, 640x480; machine: %s, %u hardware threads (the fused path uses them all through "
-              "OpenMP, the others one)\n",
-              cpuModel().c_str(), std::thread::hardware_concurrency());
+  std::printf("Tracking benchmark, 640x480; machine: %s, %u hardware threads; the library's parallel loops (pyramids, "
+              "normals, fused ICP) use %d OpenMP thread(s)%s; the modular ICP and stock PCL run on one\n",
+              cpuModel().c_str(), std::thread::hardware_concurrency(), parallelThreads(),
+              builtWithOpenMP() ? "" : " (built without OpenMP)");
   std::printf("Cells: median / p90 over the frames; accuracy against ground truth (translation ||tg - tc||, "
               "rotation angle); allocations: heap allocations per frame after two warm-up frames\n");
   DepthRenderer sequence_renderer;
@@ -271,33 +284,52 @@ main(int argc, char** argv)
                 "translation error mm | rotation error deg | failures | allocations / frame |\n");
     std::printf("|---|---|---|---|---|---|---|---|---:|---:|\n");
     TrackerOptions fused;
-    fused.tukey_weighting = false; // least squares everywhere, as stock PCL's point-to-plane ICP
+    fused.tukey_weighting = false; // least squares, as stock PCL's point-to-plane ICP
     TrackerOptions fused_quick = fused;
     fused_quick.iterations_per_level = {1, 1, 1};
     TrackerOptions modular = fused, modular_quick = fused_quick;
     modular.use_fused_path = modular_quick.use_fused_path = false;
+    TrackerOptions tukey, tukey_quick; // the tracker's defaults
+    tukey_quick.iterations_per_level = {1, 1, 1};
+    TrackerOptions tukey_modular = tukey, tukey_modular_quick = tukey_quick;
+    tukey_modular.use_fused_path = tukey_modular_quick.use_fused_path = false;
     const RunResult a = runTracker(sequence, fused);
-    printRow("(a) fused, {10,5,4}", a);
+    printRow("(a) fused, least squares, {10,5,4}", a);
     const RunResult a_quick = runTracker(sequence, fused_quick);
-    printRow("(a) fused, {1,1,1}", a_quick);
+    printRow("(a) fused, least squares, {1,1,1}", a_quick);
     const RunResult b = runTracker(sequence, modular);
-    printRow("(b) modular, {10,5,4}", b);
+    printRow("(b) modular, least squares, {10,5,4}", b);
     const RunResult b_quick = runTracker(sequence, modular_quick);
-    printRow("(b) modular, {1,1,1}", b_quick);
-    const RunResult tukey = runTracker(sequence, TrackerOptions());
-    printRow("(a) fused, {10,5,4}, Tukey (the tracker's default)", tukey);
+    printRow("(b) modular, least squares, {1,1,1}", b_quick);
+    const RunResult a_tukey = runTracker(sequence, tukey);
+    printRow("(a) fused, Tukey, {10,5,4} (the tracker's default)", a_tukey);
+    const RunResult a_tukey_quick = runTracker(sequence, tukey_quick);
+    printRow("(a) fused, Tukey, {1,1,1}", a_tukey_quick);
+    const RunResult b_tukey = runTracker(sequence, tukey_modular);
+    printRow("(b) modular, Tukey, {10,5,4}", b_tukey);
+    const RunResult b_tukey_quick = runTracker(sequence, tukey_modular_quick);
+    printRow("(b) modular, Tukey, {1,1,1}", b_tukey_quick);
     BenchmarkSequence first = sequence;
     first.frames.resize(std::min<std::size_t>(first.frames.size(), static_cast<std::size_t>(stock_frames)));
     first.ground_truth.resize(first.frames.size());
     const RunResult stock = runStockPcl(first, 19);
     printRow("(c) stock PCL ICPWithNormals, 19 iterations (first " + std::to_string(first.frames.size()) + " frames)",
              stock);
-    std::printf("\nratios of median pose-update time, {10,5,4}: (b)/(a) %.1f, (c)/(a) %.1f; of median total per frame: "
-                "(b)/(a) %.1f, (c)/(a) %.1f\n",
-                percentile(b.update_ms, 0.5) / percentile(a.update_ms, 0.5),
-                percentile(stock.update_ms, 0.5) / percentile(a.update_ms, 0.5),
-                percentile(b.total_ms, 0.5) / percentile(a.total_ms, 0.5),
-                percentile(stock.total_ms, 0.5) / percentile(a.total_ms, 0.5));
+    auto ratio = [](const std::vector<double>& numerator, const std::vector<double>& denominator) {
+      return percentile(numerator, 0.5) / percentile(denominator, 0.5);
+    };
+    std::printf("\nratios of medians, same run | pose update | total per frame |\n|---|---:|---:|\n");
+    std::printf("| (b)/(a), least squares, {10,5,4} | %.1f | %.1f |\n", ratio(b.update_ms, a.update_ms),
+                ratio(b.total_ms, a.total_ms));
+    std::printf("| (b)/(a), least squares, {1,1,1} | %.1f | %.1f |\n", ratio(b_quick.update_ms, a_quick.update_ms),
+                ratio(b_quick.total_ms, a_quick.total_ms));
+    std::printf("| (b)/(a), Tukey, {10,5,4} | %.1f | %.1f |\n", ratio(b_tukey.update_ms, a_tukey.update_ms),
+                ratio(b_tukey.total_ms, a_tukey.total_ms));
+    std::printf("| (b)/(a), Tukey, {1,1,1} | %.1f | %.1f |\n",
+                ratio(b_tukey_quick.update_ms, a_tukey_quick.update_ms),
+                ratio(b_tukey_quick.total_ms, a_tukey_quick.total_ms));
+    std::printf("| (c)/(a), least squares, 19 iterations vs {10,5,4} | %.1f | %.1f |\n",
+                ratio(stock.update_ms, a.update_ms), ratio(stock.total_ms, a.total_ms));
     std::fflush(stdout);
   }
 

@@ -165,20 +165,23 @@ main(int argc, char** argv)
     DifferenceHistogram all_a, all_b;
     DepthFrame rendered_at_estimate, rendered_at_truth;
     ProgressBar progress("tracking " + sequence->name(), num_frames);
+    TrackingReport report; // reused: the tracker then allocates nothing of its own per frame
     for (int i = 0; i < num_frames; ++i) {
       SequenceFrame frame;
-      TrackingReport report;
       std::string failure;
       try {
         frame = sequence->frame(i);
-        report = tracker.track(frame.depth);
+        tracker.track(frame.depth, report);
         failure = report.failure_reason;
       } catch (const InputError& error) {
         // An unreadable frame is one failed frame, not the end of the run.
         failure = error.what();
         frame.index = i;
         frame.timestamp_s = 0.0;
+        report.tracked = false;
         report.camera_from_model = tracker.pose();
+        report.times = StageTimes(); // not the previous frame's
+        report.icp.levels.clear();
       }
       if (!failure.empty())
         failed_frames.push_back(i);

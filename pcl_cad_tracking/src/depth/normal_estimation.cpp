@@ -137,6 +137,8 @@ crossProductNormals(const Access& access, int width, int height, float max_depth
                     float max_crease_angle_deg)
 {
   const float min_crease_cosine = std::cos(max_crease_angle_deg * static_cast<float>(M_PI) / 180.0f);
+  // 180 degrees turns the test off (its four square roots are most of the method's cost).
+  const bool test_creases = max_crease_angle_deg < 180.0f;
   const std::size_t stride = static_cast<std::size_t>(width);
 #ifdef _OPENMP
 #pragma omp parallel for schedule(static) if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > 20000)
@@ -167,8 +169,8 @@ crossProductNormals(const Access& access, int width, int height, float max_depth
       const Eigen::Vector3f ahead_u = access.point(i + 1) - centre;
       const Eigen::Vector3f back_v = centre - access.point(i - stride);
       const Eigen::Vector3f ahead_v = access.point(i + stride) - centre;
-      if (back_u.dot(ahead_u) < min_crease_cosine * back_u.norm() * ahead_u.norm() ||
-          back_v.dot(ahead_v) < min_crease_cosine * back_v.norm() * ahead_v.norm()) {
+      if (test_creases && (back_u.dot(ahead_u) < min_crease_cosine * back_u.norm() * ahead_u.norm() ||
+                           back_v.dot(ahead_v) < min_crease_cosine * back_v.norm() * ahead_v.norm())) {
         access.setNoNormal(i);
         continue;
       }

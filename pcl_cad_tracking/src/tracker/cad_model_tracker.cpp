@@ -8,6 +8,9 @@
 #include <pcl/registration/correspondence_rejection_median_distance.h>
 
 #include <chrono>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <optional>
 #include <stdexcept>
 
@@ -173,14 +176,25 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
     return fail("the frame is " + std::to_string(raw_depth.width) + " x " + std::to_string(raw_depth.height) +
                 ", the intrinsics " + std::to_string(impl_->intrinsics.width) + " x " +
                 std::to_string(impl_->intrinsics.height));
-  if (raw_depth.countValid() == 0)
-    return fail("the frame has no valid depth");
+#ifdef _OPENMP
+  // Restores the caller's OpenMP thread count on every way out of this function.
+  struct ThreadCountScope
+  {
+    int previous = omp_get_max_threads();
+    explicit ThreadCountScope(int threads)
+    {
+      if (threads > 0)
+        omp_set_num_threads(threads);
+    }
+    ~ThreadCountScope()
+    {
+      omp_set_num_threads(previous);
+    }
+  } thread_count_scope(impl_->options.num_threads);
+#endif
 
+  // The raw frame first: its pyramid counts the valid pixels, so an empty frame costs no rendering.
   Clock::time_point stage = Clock::now();
-  impl_->renderer.render(impl_->camera_from_model, impl_->rendered_depth);
-  report.times.render_ms = millisecondsSince(stage);
-
-  stage = Clock::now();
   const DepthFrame* raw = &raw_depth;
   if (impl_->undistorter) {
     impl_->undistorter->undistort(*raw, impl_->undistorted_depth);
@@ -195,6 +209,12 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   }
   impl_->raw_pyramid.build(*raw, impl_->intrinsics, impl_->raw_pyramid_options);
   report.times.raw_preprocessing_ms = millisecondsSince(stage);
+  if (impl_->raw_pyramid.level(0).maps.num_valid_points == 0)
+    return fail("the frame has no valid depth");
+
+  stage = Clock::now();
+  impl_->renderer.render(impl_->camera_from_model, impl_->rendered_depth);
+  report.times.render_ms = millisecondsSince(stage);
 
   stage = Clock::now();
   impl_->rendered_pyramid.build(impl_->rendered_depth, impl_->intrinsics, impl_->rendered_pyramid_options);

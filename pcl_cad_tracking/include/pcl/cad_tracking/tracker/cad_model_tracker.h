@@ -43,6 +43,10 @@ struct TrackerOptions
    * model. The fraction is of the model rather than of the raw frame, because real frames also see background that
    * the model does not have. 0 disables the test. */
   double min_model_inlier_ratio = 0.3;
+  /** Threads for the per-pixel stages (pyramids, normals, fused ICP) through OpenMP; 0 = OpenMP's default
+   * (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each frame. On a
+   * machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices. */
+  int num_threads = 0;
 };
 
 /** \brief Wall time of one frame's stages, in milliseconds, as in the paper's Table 1. */
