@@ -434,6 +434,71 @@ TEST(DepthPyramid, BuildReusesItsBuffersWhenTheSizeRepeats)
   EXPECT_FLOAT_EQ(pyramid.level(2).depth.at(80, 60), (15.0f * 0.6f + 0.61f) / 16.0f); // the changed pixel's block
 }
 
+TEST(DepthPyramid, MapsAndCloudsHoldTheSameFloatsAndCloudsAreOptional)
+{
+  // A tilted plane and a disc in front of it: valid, missing and edge pixels, normals and no normals at every level.
+  const CameraIntrinsics k = vgaIntrinsics();
+  DepthFrame depth = discOnBackground(640, 480, 300.0, 200.0, 90.0, 0.6f, 0.9f);
+  for (int v = 0; v < depth.height; ++v)
+    for (int u = 0; u < depth.width; ++u)
+      if (depth.at(u, v) > 0.8f)
+        depth.at(u, v) = 0.9f + 0.0004f * static_cast<float>(u); // a slope behind the disc
+  for (int u = 0; u < 40; ++u)
+    depth.at(u, 100) = 0.0f; // a run of missing pixels
+  auto same = [](float a, float b) { return (std::isnan(a) && std::isnan(b)) || a == b; };
+  for (const DepthPyramidOptions& base : {DepthPyramidOptions::forRawDepth(), DepthPyramidOptions::forRenderedDepth()}) {
+    DepthPyramid with_clouds, maps_only;
+    DepthPyramidOptions options = base;
+    with_clouds.build(depth, k, options);
+    options.build_point_clouds = false;
+    maps_only.build(depth, k, options);
+    for (int l = 0; l < with_clouds.numLevels(); ++l) {
+      const VertexNormalMap& maps = with_clouds.level(l).maps;
+      const pcl::PointCloud<pcl::PointNormal>& cloud = with_clouds.level(l).points_camera;
+      ASSERT_EQ(cloud.size(), maps.size()) << "level " << l;
+      EXPECT_EQ(static_cast<int>(cloud.width), maps.width);
+      EXPECT_EQ(static_cast<int>(cloud.height), maps.height);
+      EXPECT_TRUE(maps_only.level(l).points_camera.empty()) << "level " << l;
+      std::size_t mismatches = 0, valid = 0, with_normal = 0;
+      for (std::size_t i = 0; i < maps.size(); ++i) {
+        const pcl::PointNormal& point = cloud[i];
+        const VertexNormalMap& other = maps_only.level(l).maps;
+        mismatches += same(point.x, maps.x_m[i]) && same(point.y, maps.y_m[i]) && same(point.z, maps.z_m[i]) &&
+                              same(point.normal_x, maps.normal_x[i]) && same(point.normal_y, maps.normal_y[i]) &&
+                              same(point.normal_z, maps.normal_z[i]) && same(other.x_m[i], maps.x_m[i]) &&
+                              same(other.z_m[i], maps.z_m[i]) && same(other.normal_x[i], maps.normal_x[i]) &&
+                              same(other.normal_z[i], maps.normal_z[i])
+                          ? 0
+                          : 1;
+        valid += std::isfinite(maps.z_m[i]) ? 1 : 0;
+        with_normal += std::isfinite(maps.normal_z[i]) ? 1 : 0;
+      }
+      EXPECT_EQ(mismatches, 0u) << "level " << l;
+      EXPECT_EQ(maps.num_valid_points, valid) << "level " << l;
+      EXPECT_EQ(maps_only.level(l).maps.num_valid_points, valid) << "level " << l;
+      EXPECT_GT(with_normal, valid / 2) << "level " << l;
+      EXPECT_LT(with_normal, valid) << "level " << l; // edges and the missing run have none
+    }
+  }
+
+  // The map overload of the cross product gives the cloud overload's floats.
+  DepthPyramid pyramid;
+  pyramid.build(depth, k, DepthPyramidOptions::forRenderedDepth());
+  VertexNormalMap maps = pyramid.level(0).maps;
+  pcl::PointCloud<pcl::PointNormal> cloud = pyramid.level(0).points_camera;
+  computeCrossProductNormals(maps, 0.05f, 10.0f);
+  computeCrossProductNormals(cloud, 0.05f, 10.0f);
+  std::size_t mismatches = 0;
+  for (std::size_t i = 0; i < maps.size(); ++i)
+    mismatches += same(cloud[i].normal_x, maps.normal_x[i]) && same(cloud[i].normal_y, maps.normal_y[i]) &&
+                          same(cloud[i].normal_z, maps.normal_z[i])
+                      ? 0
+                      : 1;
+  EXPECT_EQ(mismatches, 0u);
+  maps.normal_y.pop_back();
+  EXPECT_THROW(computeCrossProductNormals(maps, 0.05f), std::invalid_argument);
+}
+
 // ---------------------------------------------------------------------------------------------------------- normals
 
 class NormalAccuracy : public ::testing::Test

@@ -291,6 +291,52 @@ TEST_F(FusedIcpCastle, FailureReasonsMatchProjectiveIcp)
   }
 }
 
+TEST_F(FusedIcpCastle, PyramidsReadInPlaceGiveTheCloudsResult)
+{
+  // The tracker's input (DepthPyramid planes, nothing copied) against ProjectiveIcp's (the same levels as clouds,
+  // copied in): the same pose and report, to the bit, least squares and Tukey, on the real pair.
+  const CameraIntrinsics k = dataset_->depthIntrinsics();
+  DepthPyramid raw, rendered;
+  DepthPyramidOptions raw_options = DepthPyramidOptions::forRawDepth(),
+                      rendered_options = DepthPyramidOptions::forRenderedDepth();
+  raw_options.build_point_clouds = rendered_options.build_point_clouds = false;
+  raw.build(dataset_->loadDepth(10), k, raw_options);
+  rendered.build(renderer_->render(dataset_->depthCameraFromModel(9)), k, rendered_options);
+  const Pair pair = realPair(10);
+  for (const bool tukey : {false, true}) {
+    FusedProjectiveIcp in_place, copied;
+    for (FusedProjectiveIcp* icp : {&in_place, &copied}) {
+      icp->setTargetIntrinsics(k);
+      icp->setTukeyWeighting(tukey);
+    }
+    in_place.setInputSourcePyramid(raw);
+    in_place.setInputTargetPyramid(rendered);
+    copied.setInputSourcePyramid(pair.source);
+    copied.setInputTargetPyramid(pair.target);
+    ASSERT_TRUE(in_place.align()) << in_place.getResult().failure_reason;
+    ASSERT_TRUE(copied.align()) << copied.getResult().failure_reason;
+    EXPECT_TRUE(in_place.getFinalTransformation() == copied.getFinalTransformation()) << "tukey " << tukey;
+    EXPECT_TRUE(in_place.getResult().last_system_matrix == copied.getResult().last_system_matrix);
+    ASSERT_EQ(in_place.getResult().levels.size(), 3u);
+    for (std::size_t l = 0; l < 3; ++l) {
+      EXPECT_EQ(in_place.getResult().levels[l].iterations, copied.getResult().levels[l].iterations);
+      EXPECT_EQ(in_place.getResult().levels[l].inliers, copied.getResult().levels[l].inliers);
+      EXPECT_EQ(in_place.getResult().levels[l].valid_source, copied.getResult().levels[l].valid_source);
+      EXPECT_EQ(in_place.getResult().levels[l].valid_target, copied.getResult().levels[l].valid_target);
+    }
+    // Moving the model 2 mm between frames is recovered (the pair is real data: frame 10 against frame 9's pose).
+    const Eigen::Matrix4d previous_from_current = in_place.getFinalTransformation().cast<double>();
+    const Eigen::Isometry3d estimate =
+        Eigen::Isometry3d(previous_from_current).inverse() * dataset_->depthCameraFromModel(9);
+    const Eigen::Isometry3d truth = dataset_->depthCameraFromModel(10);
+    EXPECT_LT((estimate.translation() - truth.translation()).norm(), tukey ? 2e-4 : 2e-3) << "tukey " << tukey;
+    // Running again on the same input gives the same result (every buffer is reused, none is stale).
+    const Eigen::Matrix4f first = in_place.getFinalTransformation();
+    ASSERT_TRUE(in_place.align());
+    EXPECT_TRUE(in_place.getFinalTransformation() == first);
+  }
+}
+
 TEST_F(FusedIcpCastle, PrintsTimePerAlign)
 {
   printTimes(renderedPair(perturbations().front()), false, "rendered pair, least squares");
