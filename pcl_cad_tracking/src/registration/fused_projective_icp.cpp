@@ -1,6 +1,8 @@
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
+#include <pcl/cad_tracking/registration/impl/projective_icp_steps.hpp>
 #include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
+#include <pcl/cad_tracking/registration/impl/transformation_estimation_point_to_plane_cholesky.hpp>
 
 #include "normal_angle_test.h"
 
@@ -508,16 +510,10 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
   const bool single_level = source_levels_.size() == 1 && target_levels_.size() == 1;
   const int* const iterations = single_level ? &max_iterations_ : iterations_per_level_.data();
   const std::size_t num_iteration_counts = single_level ? 1 : iterations_per_level_.size();
-  if (!has_intrinsics_)
-    return fail("setTargetIntrinsics() was not called");
-  if (source_levels_.size() != target_levels_.size())
-    return fail("the source pyramid has " + std::to_string(source_levels_.size()) + " levels, the target pyramid " +
-                std::to_string(target_levels_.size()));
-  if (num_iteration_counts != source_levels_.size())
-    return fail("setIterationsPerLevel() lists " + std::to_string(num_iteration_counts) + " levels, the pyramids have " +
-                std::to_string(source_levels_.size()));
-  if (source_levels_.empty())
-    return fail("no source and target pyramids were given");
+  const std::string input_problem =
+      detail::checkIcpInputs(has_intrinsics_, source_levels_.size(), target_levels_.size(), num_iteration_counts);
+  if (!input_problem.empty())
+    return fail(input_problem);
 
   Eigen::Matrix4f estimate = guess;
   const int num_levels = static_cast<int>(source_levels_.size());
@@ -697,16 +693,13 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   if (!source.present || !target.present)
     return failLevel("missing source or target cloud");
   const CameraIntrinsics intrinsics = target_intrinsics_.scaledToLevel(level);
-  if (!target.organized || target.width != intrinsics.width || target.height != intrinsics.height)
-    return failLevel("the target must be an organized " + std::to_string(intrinsics.width) + " x " +
-                     std::to_string(intrinsics.height) + " cloud (the target intrinsics at this level), got " +
-                     std::to_string(target.width) + " x " + std::to_string(target.height));
   report.valid_source = source.valid;
-  if (report.valid_source == 0)
-    return failLevel("the source has no valid points");
   report.valid_target = target.valid;
-  if (report.valid_target == 0)
-    return failLevel("the target has no valid points (is the model in view?)");
+  const std::string level_problem =
+      detail::checkIcpLevel(intrinsics, target.organized, static_cast<std::size_t>(target.width),
+                            static_cast<std::size_t>(target.height), report.valid_source, report.valid_target);
+  if (!level_problem.empty())
+    return failLevel(level_problem);
 
   // Only the valid source points, in their order, once per level rather than once per iteration: most pixels of a
   // frame are usually background without depth (80 % on Castle-simu), and they would cost every iteration a visit.
@@ -722,9 +715,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     report.inliers = statistics.inliers;
     report.inlier_ratio = static_cast<double>(statistics.inliers) / static_cast<double>(report.valid_source);
     if (statistics.inliers < min_inliers_)
-      return failLevel("only " + std::to_string(statistics.inliers) + " inliers of " +
-                       std::to_string(statistics.correspondences) + " pairs (minimum " + std::to_string(min_inliers_) +
-                       "); no overlap with the model?");
+      return failLevel(detail::tooFewInliersMessage(statistics.inliers, statistics.correspondences, min_inliers_));
     report.rms_residual_m =
         std::sqrt(statistics.sum_squared_report_residual_m2 / static_cast<double>(statistics.inliers));
     if (tukey_weighting_) {
@@ -745,59 +736,24 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     result_.last_system_matrix = system_matrix;
     result_.last_system_vector = system_vector;
 
-    // TransformationEstimationPointToPlaneCholesky's degeneracy test (see its documentation): the reciprocal
-    // condition number of the system with the rotation about the centroid, scaled by the points' spread.
-    bool degenerate = true;
-    Vector6d parameters = Vector6d::Zero();
-    const std::size_t number_of_pairs = statistics.inliers;
-    if (number_of_pairs >= 6 && system_matrix.allFinite() && system_vector.allFinite()) {
-      const double count = static_cast<double>(number_of_pairs);
-      const Eigen::Vector3d centroid_m =
-          Eigen::Vector3d(statistics.sum_source_m[0], statistics.sum_source_m[1], statistics.sum_source_m[2]) / count;
-      const double spread_m2 = statistics.sum_squared_source_norm_m2 / count - centroid_m.squaredNorm();
-      if (spread_m2 > 0.0) {
-        Matrix6d about_centroid = Matrix6d::Identity();
-        about_centroid.bottomLeftCorner<3, 3>() << 0.0, -centroid_m.z(), centroid_m.y(), centroid_m.z(), 0.0,
-            -centroid_m.x(), -centroid_m.y(), centroid_m.x(), 0.0;
-        Vector6d scale;
-        scale << Eigen::Vector3d::Constant(1.0 / std::sqrt(spread_m2)), Eigen::Vector3d::Ones();
-        const Matrix6d normalized_matrix = scale.asDiagonal() *
-                                           (about_centroid.transpose() * system_matrix * about_centroid) *
-                                           scale.asDiagonal() / count;
-        const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen_solver(normalized_matrix, Eigen::EigenvaluesOnly);
-        if (eigen_solver.info() == Eigen::Success) {
-          const Vector6d& eigenvalues = eigen_solver.eigenvalues(); // ascending
-          const double reciprocal_condition =
-              eigenvalues(5) > 0.0 ? std::max(0.0, eigenvalues(0)) / eigenvalues(5) : 0.0;
-          if (reciprocal_condition >= min_reciprocal_condition_ && reciprocal_condition != 0.0) {
-            const Eigen::LDLT<Matrix6d> ldlt(system_matrix);
-            parameters = ldlt.solve(system_vector);
-            degenerate = ldlt.info() != Eigen::Success || !parameters.allFinite();
-          }
-        }
-      }
-    }
+    // TransformationEstimationPointToPlaneCholesky's solve and degeneracy test, the same function.
+    Vector6d parameters;
+    double reciprocal_condition = 0.0;
+    const bool degenerate = !detail::solvePointToPlaneSystem(
+        system_matrix, system_vector, statistics.inliers,
+        Eigen::Vector3d(statistics.sum_source_m[0], statistics.sum_source_m[1], statistics.sum_source_m[2]),
+        statistics.sum_squared_source_norm_m2, min_reciprocal_condition_, parameters, reciprocal_condition);
     if (degenerate)
-      return failLevel("the point-to-plane system is degenerate: the visible geometry does not constrain all six "
-                       "degrees of freedom");
+      return failLevel(detail::degenerateSystemMessage());
     const Eigen::Matrix4f increment =
         TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal,
                                                      float>::transformationFromParameters(parameters);
     if (!increment.allFinite())
-      return failLevel("the transformation estimation returned a non-finite increment");
-
-    estimate = increment * estimate;
-    // Keep the rotation exactly orthonormal however many increments are composed (as ProjectiveIcp).
-    const Eigen::Matrix3f rotation =
-        Eigen::Quaternionf(Eigen::Matrix3f(estimate.topLeftCorner<3, 3>())).normalized().toRotationMatrix();
-    estimate.topLeftCorner<3, 3>() = rotation;
+      return failLevel(detail::nonFiniteIncrementMessage());
+    const bool converged =
+        detail::composeIncrement<float>(increment, estimate, epsilon_translation_m_, epsilon_rotation_deg_);
     ++report.iterations;
-
-    const double increment_translation_m = increment.topRightCorner<3, 1>().norm();
-    const double cos_angle =
-        std::min(1.0, std::max(-1.0, (static_cast<double>(increment.topLeftCorner<3, 3>().trace()) - 1.0) / 2.0));
-    const double increment_rotation_deg = std::acos(cos_angle) * 180.0 / kPi;
-    if (increment_translation_m < epsilon_translation_m_ && increment_rotation_deg < epsilon_rotation_deg_) {
+    if (converged) {
       report.reached_epsilon = true;
       break;
     }

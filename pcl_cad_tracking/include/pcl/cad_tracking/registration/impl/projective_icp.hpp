@@ -3,6 +3,7 @@
 #include <pcl/cad_tracking/registration/correspondence_estimation_projective.h>
 #include <pcl/cad_tracking/registration/correspondence_rejector_normal_angle.h>
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
+#include <pcl/cad_tracking/registration/impl/projective_icp_steps.hpp>
 #include <pcl/cad_tracking/registration/projective_icp.h>
 #include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
 
@@ -140,14 +141,10 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeTransformation(PointClou
     final_transformation_ = guess;
     pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
   };
-  if (!has_intrinsics_)
-    return fail("setTargetIntrinsics() was not called");
-  if (source_levels_.size() != target_levels_.size())
-    return fail("the source pyramid has " + std::to_string(source_levels_.size()) + " levels, the target pyramid " +
-                std::to_string(target_levels_.size()));
-  if (iterations.size() != source_levels_.size())
-    return fail("setIterationsPerLevel() lists " + std::to_string(iterations.size()) + " levels, the pyramids have " +
-                std::to_string(source_levels_.size()));
+  const std::string input_problem =
+      detail::checkIcpInputs(has_intrinsics_, source_levels_.size(), target_levels_.size(), iterations.size());
+  if (!input_problem.empty())
+    return fail(input_problem);
 
   Matrix4 estimate = guess;
   const int num_levels = static_cast<int>(source_levels_.size());
@@ -237,20 +234,14 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
   if (!source || !target)
     return failLevel("missing source or target cloud");
   const CameraIntrinsics intrinsics = target_intrinsics_.scaledToLevel(level);
-  if (!target->isOrganized() || static_cast<int>(target->width) != intrinsics.width ||
-      static_cast<int>(target->height) != intrinsics.height)
-    return failLevel("the target must be an organized " + std::to_string(intrinsics.width) + " x " +
-                     std::to_string(intrinsics.height) + " cloud (the target intrinsics at this level), got " +
-                     std::to_string(target->width) + " x " + std::to_string(target->height));
-
   for (const PointSource& point : source->points)
     report.valid_source += pcl::isFinite(point) ? 1 : 0;
-  if (report.valid_source == 0)
-    return failLevel("the source has no valid points");
   for (const PointTarget& point : target->points)
     report.valid_target += pcl::isFinite(point) ? 1 : 0;
-  if (report.valid_target == 0)
-    return failLevel("the target has no valid points (is the model in view?)");
+  const std::string level_problem = detail::checkIcpLevel(intrinsics, target->isOrganized(), target->width,
+                                                          target->height, report.valid_source, report.valid_target);
+  if (!level_problem.empty())
+    return failLevel(level_problem);
 
   // The projective association needs this level's camera; PCL's own organized projection has no pose for it.
   if (auto ours = std::dynamic_pointer_cast<CorrespondenceEstimationProjective<PointSource, PointTarget, Scalar>>(
@@ -280,9 +271,7 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
     report.inliers = pairs.size();
     report.inlier_ratio = static_cast<double>(pairs.size()) / static_cast<double>(report.valid_source);
     if (pairs.size() < min_inliers_)
-      return failLevel("only " + std::to_string(pairs.size()) + " inliers of " +
-                       std::to_string(report.correspondences) + " pairs (minimum " + std::to_string(min_inliers_) +
-                       "); no overlap with the model?");
+      return failLevel(detail::tooFewInliersMessage(pairs.size(), report.correspondences, min_inliers_));
 
     double sum_squared_residual = 0.0;
     for (const pcl::Correspondence& pair : pairs) {
@@ -300,28 +289,17 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
       result_.last_system_matrix = cholesky->getLastSystemMatrix();
       result_.last_system_vector = cholesky->getLastSystemVector();
       if (cholesky->lastSystemWasDegenerate())
-        return failLevel("the point-to-plane system is degenerate: the visible geometry does not constrain all six "
-                         "degrees of freedom");
+        return failLevel(detail::degenerateSystemMessage());
     }
     if (!transformation_.allFinite())
-      return failLevel("the transformation estimation returned a non-finite increment");
+      return failLevel(detail::nonFiniteIncrementMessage());
 
     previous_transformation_ = estimate;
-    estimate = transformation_ * estimate;
-    // Keep the rotation exactly orthonormal however many increments are composed.
-    const Eigen::Matrix<Scalar, 3, 3> rotation =
-        Eigen::Quaternion<Scalar>(Eigen::Matrix<Scalar, 3, 3>(estimate.template topLeftCorner<3, 3>()))
-            .normalized()
-            .toRotationMatrix();
-    estimate.template topLeftCorner<3, 3>() = rotation;
+    const bool converged =
+        detail::composeIncrement<Scalar>(transformation_, estimate, epsilon_translation_m_, epsilon_rotation_deg_);
     ++report.iterations;
     ++nr_iterations_;
-
-    const double increment_translation_m = transformation_.template topRightCorner<3, 1>().norm();
-    const double cos_angle = std::min(
-        1.0, std::max(-1.0, (static_cast<double>(transformation_.template topLeftCorner<3, 3>().trace()) - 1.0) / 2.0));
-    const double increment_rotation_deg = std::acos(cos_angle) * 180.0 / M_PI;
-    if (increment_translation_m < epsilon_translation_m_ && increment_rotation_deg < epsilon_rotation_deg_) {
+    if (converged) {
       report.reached_epsilon = true;
       break;
     }

@@ -19,6 +19,57 @@
 namespace pcl {
 namespace cad_tracking {
 
+namespace detail {
+
+/** \brief Solves the point-to-plane normal equations A x = b (x = (rx, ry, rz, tx, ty, tz)) by LDLT when they are
+ * well conditioned; shared by TransformationEstimationPointToPlaneCholesky and FusedProjectiveIcp.
+ *
+ * The conditioning is that of the same system with the rotation taken about the source centroid c (x = P x',
+ * P = [I 0; [c]x I], i.e. rows [(s - c) x n, n]) and the rotation columns scaled by the RMS distance L of the points
+ * from c: then both diagonal blocks of M = D P^T A P D / N have traces <= 1, and lambda_min(M) / lambda_max(M) does
+ * not depend on the frame, the scene's size or its distance. A itself couples a rotation about the far-away camera
+ * with the translation, so its own eigenvalues would call a box at 1 m ill-conditioned.
+ * \param[in] number_of_pairs N; six unknowns need six (the conditioning test would catch fewer too, this states it)
+ * \param[in] sum_source_m, sum_squared_source_norm_m2 sums of the pairs' source points and of their squared norms
+ * \param[out] reciprocal_condition lambda_min / lambda_max of M (0 when it could not be computed)
+ * \return false for a degenerate or non-finite system (parameters then unspecified) */
+inline bool
+solvePointToPlaneSystem(const Eigen::Matrix<double, 6, 6>& system_matrix, const Eigen::Matrix<double, 6, 1>& system_vector,
+                        std::size_t number_of_pairs, const Eigen::Vector3d& sum_source_m,
+                        double sum_squared_source_norm_m2, double min_reciprocal_condition,
+                        Eigen::Matrix<double, 6, 1>& parameters, double& reciprocal_condition)
+{
+  using Matrix6d = Eigen::Matrix<double, 6, 6>;
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  reciprocal_condition = 0.0;
+  if (number_of_pairs < 6 || !system_matrix.allFinite() || !system_vector.allFinite())
+    return false;
+  const double count = static_cast<double>(number_of_pairs);
+  const Eigen::Vector3d centroid_m = sum_source_m / count;
+  const double spread_m2 = sum_squared_source_norm_m2 / count - centroid_m.squaredNorm();
+  if (!(spread_m2 > 0.0))
+    return false;
+  Matrix6d about_centroid = Matrix6d::Identity();
+  about_centroid.bottomLeftCorner<3, 3>() << 0.0, -centroid_m.z(), centroid_m.y(), centroid_m.z(), 0.0,
+      -centroid_m.x(), -centroid_m.y(), centroid_m.x(), 0.0;
+  Vector6d scale;
+  scale << Eigen::Vector3d::Constant(1.0 / std::sqrt(spread_m2)), Eigen::Vector3d::Ones();
+  const Matrix6d normalized_matrix =
+      scale.asDiagonal() * (about_centroid.transpose() * system_matrix * about_centroid) * scale.asDiagonal() / count;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen_solver(normalized_matrix, Eigen::EigenvaluesOnly);
+  if (eigen_solver.info() != Eigen::Success)
+    return false;
+  const Vector6d& eigenvalues = eigen_solver.eigenvalues(); // ascending
+  reciprocal_condition = eigenvalues(5) > 0.0 ? std::max(0.0, eigenvalues(0)) / eigenvalues(5) : 0.0;
+  if (!(reciprocal_condition >= min_reciprocal_condition) || reciprocal_condition == 0.0)
+    return false;
+  const Eigen::LDLT<Matrix6d> ldlt(system_matrix);
+  parameters = ldlt.solve(system_vector);
+  return ldlt.info() == Eigen::Success && parameters.allFinite();
+}
+
+} // namespace detail
+
 template <typename PointSource, typename PointTarget, typename Scalar>
 bool
 TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>::sizesDiffer(
@@ -195,40 +246,11 @@ TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>::
   if (number_of_pairs > 0)
     last_rms_residual_m_ = std::sqrt(sum_squared_residual_m2 / static_cast<double>(number_of_pairs));
 
-  // Six unknowns need six pairs; the conditioning test below would catch fewer too, but this states the reason.
-  if (number_of_pairs < 6 || !system_matrix.allFinite() || !system_vector.allFinite())
+  Vector6d parameters;
+  if (!detail::solvePointToPlaneSystem(system_matrix, system_vector, number_of_pairs, sum_source_m,
+                                       sum_squared_source_norm_m2, min_reciprocal_condition_, parameters,
+                                       last_reciprocal_condition_))
     return;
-
-  // Conditioning of the same system with the rotation taken about the source centroid c (x = P x', P = [I 0; [c]x I],
-  // i.e. rows [(s - c) x n, n]) and the rotation columns scaled by the RMS distance L of the points from c: then both
-  // diagonal blocks of M = D P^T A P D / N have traces <= 1, and lambda_min(M) / lambda_max(M) does not depend on the
-  // frame, the scene's size or its distance. A itself couples a rotation about the far-away camera with the
-  // translation, so its own eigenvalues would call a box at 1 m ill-conditioned.
-  const double count = static_cast<double>(number_of_pairs);
-  const Eigen::Vector3d centroid_m = sum_source_m / count;
-  const double spread_m2 = sum_squared_source_norm_m2 / count - centroid_m.squaredNorm();
-  if (!(spread_m2 > 0.0))
-    return;
-  Matrix6d about_centroid = Matrix6d::Identity();
-  about_centroid.template bottomLeftCorner<3, 3>() << 0.0, -centroid_m.z(), centroid_m.y(), centroid_m.z(), 0.0,
-      -centroid_m.x(), -centroid_m.y(), centroid_m.x(), 0.0;
-  Vector6d scale;
-  scale << Eigen::Vector3d::Constant(1.0 / std::sqrt(spread_m2)), Eigen::Vector3d::Ones();
-  const Matrix6d normalized_matrix =
-      scale.asDiagonal() * (about_centroid.transpose() * system_matrix * about_centroid) * scale.asDiagonal() / count;
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen_solver(normalized_matrix, Eigen::EigenvaluesOnly);
-  if (eigen_solver.info() != Eigen::Success)
-    return;
-  const Vector6d& eigenvalues = eigen_solver.eigenvalues(); // ascending
-  last_reciprocal_condition_ = eigenvalues(5) > 0.0 ? std::max(0.0, eigenvalues(0)) / eigenvalues(5) : 0.0;
-  if (!(last_reciprocal_condition_ >= min_reciprocal_condition_) || last_reciprocal_condition_ == 0.0)
-    return;
-
-  const Eigen::LDLT<Matrix6d> ldlt(system_matrix);
-  const Vector6d parameters = ldlt.solve(system_vector);
-  if (ldlt.info() != Eigen::Success || !parameters.allFinite())
-    return;
-
   last_parameters_ = parameters;
   last_degenerate_ = false;
   transformation_matrix = transformationFromParameters(parameters);

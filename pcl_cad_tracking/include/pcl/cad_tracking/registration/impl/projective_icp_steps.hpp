@@ -1,0 +1,97 @@
+#pragma once
+
+// The steps that ProjectiveIcp's modular path and FusedProjectiveIcp share word for word: the input checks and their
+// messages, and composing an increment onto the estimate. One copy, so that both report the same failures and take the
+// same convergence decisions (test_fused_icp compares them).
+
+#include <pcl/cad_tracking/camera/camera_intrinsics.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <string>
+
+namespace pcl {
+namespace cad_tracking {
+namespace detail {
+
+/** \brief The run-level checks, in order; an empty string when the run can start. */
+inline std::string
+checkIcpInputs(bool has_intrinsics, std::size_t source_levels, std::size_t target_levels,
+               std::size_t iteration_counts)
+{
+  if (!has_intrinsics)
+    return "setTargetIntrinsics() was not called";
+  if (source_levels != target_levels)
+    return "the source pyramid has " + std::to_string(source_levels) + " levels, the target pyramid " +
+           std::to_string(target_levels);
+  if (iteration_counts != source_levels)
+    return "setIterationsPerLevel() lists " + std::to_string(iteration_counts) + " levels, the pyramids have " +
+           std::to_string(source_levels);
+  if (source_levels == 0)
+    return "no source and target pyramids were given";
+  return std::string();
+}
+
+/** \brief The level checks on sizes and valid points, in order; an empty string when the level can run. */
+inline std::string
+checkIcpLevel(const CameraIntrinsics& level_intrinsics, bool target_organized, std::size_t target_width,
+              std::size_t target_height, std::size_t valid_source, std::size_t valid_target)
+{
+  if (!target_organized || target_width != static_cast<std::size_t>(level_intrinsics.width) ||
+      target_height != static_cast<std::size_t>(level_intrinsics.height))
+    return "the target must be an organized " + std::to_string(level_intrinsics.width) + " x " +
+           std::to_string(level_intrinsics.height) + " cloud (the target intrinsics at this level), got " +
+           std::to_string(target_width) + " x " + std::to_string(target_height);
+  if (valid_source == 0)
+    return "the source has no valid points";
+  if (valid_target == 0)
+    return "the target has no valid points (is the model in view?)";
+  return std::string();
+}
+
+inline std::string
+tooFewInliersMessage(std::size_t inliers, std::size_t pairs, std::size_t min_inliers)
+{
+  return "only " + std::to_string(inliers) + " inliers of " + std::to_string(pairs) + " pairs (minimum " +
+         std::to_string(min_inliers) + "); no overlap with the model?";
+}
+
+inline const char*
+degenerateSystemMessage()
+{
+  return "the point-to-plane system is degenerate: the visible geometry does not constrain all six degrees of "
+         "freedom";
+}
+
+inline const char*
+nonFiniteIncrementMessage()
+{
+  return "the transformation estimation returned a non-finite increment";
+}
+
+/** \brief estimate = increment * estimate, with the rotation made exactly orthonormal again (however many increments
+ * are composed); returns whether the increment was below both epsilons (the level has converged). */
+template <typename Scalar>
+bool
+composeIncrement(const Eigen::Matrix<Scalar, 4, 4>& increment, Eigen::Matrix<Scalar, 4, 4>& estimate,
+                 double epsilon_translation_m, double epsilon_rotation_deg)
+{
+  estimate = increment * estimate;
+  const Eigen::Matrix<Scalar, 3, 3> rotation =
+      Eigen::Quaternion<Scalar>(Eigen::Matrix<Scalar, 3, 3>(estimate.template topLeftCorner<3, 3>()))
+          .normalized()
+          .toRotationMatrix();
+  estimate.template topLeftCorner<3, 3>() = rotation;
+  const double increment_translation_m = increment.template topRightCorner<3, 1>().norm();
+  const double cos_angle = std::min(
+      1.0, std::max(-1.0, (static_cast<double>(increment.template topLeftCorner<3, 3>().trace()) - 1.0) / 2.0));
+  const double increment_rotation_deg = std::acos(cos_angle) * 180.0 / 3.14159265358979323846;
+  return increment_translation_m < epsilon_translation_m && increment_rotation_deg < epsilon_rotation_deg;
+}
+
+} // namespace detail
+} // namespace cad_tracking
+} // namespace pcl
