@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include <pcl/registration/correspondence_rejection_distance.h>
+
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -335,6 +337,47 @@ TEST_F(FusedIcpCastle, PyramidsReadInPlaceGiveTheCloudsResult)
     ASSERT_TRUE(in_place.align());
     EXPECT_TRUE(in_place.getFinalTransformation() == first);
   }
+}
+
+TEST_F(FusedIcpCastle, ProjectiveIcpAlignsPyramidsInPlaceOnlyWhenTheFusedPathApplies)
+{
+  const CameraIntrinsics k = dataset_->depthIntrinsics();
+  DepthPyramid raw, rendered;
+  raw.build(dataset_->loadDepth(10), k, DepthPyramidOptions::forRawDepth());
+  rendered.build(renderer_->render(dataset_->depthCameraFromModel(9)), k, DepthPyramidOptions::forRenderedDepth());
+  const Pair pair = realPair(10);
+
+  Icp in_place;
+  in_place.setTargetIntrinsics(k);
+  ASSERT_TRUE(in_place.fusedPathApplies());
+  ASSERT_TRUE(in_place.alignPyramidsInPlace(raw, rendered));
+  EXPECT_TRUE(in_place.lastRunWasFused());
+  Icp through_align;
+  through_align.setTargetIntrinsics(k);
+  through_align.setInputSourcePyramid(pair.source);
+  through_align.setInputTargetPyramid(pair.target);
+  Cloud aligned;
+  through_align.align(aligned);
+  ASSERT_TRUE(through_align.hasConverged());
+  EXPECT_TRUE(in_place.hasConverged());
+  EXPECT_TRUE(in_place.getFinalTransformation() == through_align.getFinalTransformation());
+  EXPECT_EQ(in_place.getResult().levels.back().inliers, through_align.getResult().levels.back().inliers);
+
+  // Any other component, or the fused path switched off: nothing done, the caller must use align().
+  Icp modular;
+  modular.setTargetIntrinsics(k);
+  modular.setUseFusedPath(false);
+  EXPECT_FALSE(modular.fusedPathApplies());
+  EXPECT_FALSE(modular.alignPyramidsInPlace(raw, rendered));
+  EXPECT_FALSE(modular.lastRunWasFused());
+  EXPECT_FALSE(modular.getResult().valid);
+  Icp extra_rejector;
+  extra_rejector.setTargetIntrinsics(k);
+  extra_rejector.addCorrespondenceRejector(std::make_shared<pcl::registration::CorrespondenceRejectorDistance>());
+  EXPECT_FALSE(extra_rejector.fusedPathApplies());
+  EXPECT_FALSE(extra_rejector.alignPyramidsInPlace(raw, rendered));
+  Icp no_intrinsics;
+  EXPECT_FALSE(no_intrinsics.fusedPathApplies());
 }
 
 TEST_F(FusedIcpCastle, PrintsTimePerAlign)

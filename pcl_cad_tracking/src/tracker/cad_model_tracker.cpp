@@ -1,5 +1,4 @@
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
-#include <pcl/cad_tracking/registration/fused_projective_icp.h>
 #include <pcl/cad_tracking/registration/projective_icp.h>
 #include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
@@ -57,10 +56,10 @@ struct CadModelTracker::Impl
   DepthPyramidOptions rendered_pyramid_options = DepthPyramidOptions::forRenderedDepth();
   ProjectiveIcp<pcl::PointNormal, pcl::PointNormal> icp;
   Cloud aligned;
-  /** The same computation as icp's fused path, called directly: pcl::Registration::align() would first copy the
-   * full-resolution source into its output and then transform it again, about 5 ms per frame that the tracker does
-   * not need (docs/PERFORMANCE.md). Used whenever icp's configuration would take the fused path anyway. */
-  std::optional<FusedProjectiveIcp> fused;
+  /** icp.fusedPathApplies() for the options: the pyramids are then aligned in place (ProjectiveIcp::
+   * alignPyramidsInPlace), skipping pcl::Registration::align()'s copies of the full-resolution source (about 5 ms per
+   * frame, docs/PERFORMANCE.md), and the pyramids need no PCL clouds. */
+  bool in_place = false;
   Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity();
 };
 
@@ -93,17 +92,9 @@ CadModelTracker::CadModelTracker(const TriangleMesh& model, const CameraIntrinsi
     median->setMedianFactor(options.median_rejection_factor);
     impl_->icp.addCorrespondenceRejector(median);
   }
-  if (options.use_fused_path && options.median_rejection_factor <= 0.0) {
-    // The fused path needs no PCL clouds: the pyramids skip writing them.
-    impl_->raw_pyramid_options.build_point_clouds = false;
-    impl_->rendered_pyramid_options.build_point_clouds = false;
-    impl_->fused.emplace();
-    impl_->fused->setIterationsPerLevel(options.iterations_per_level);
-    impl_->fused->setMaxCorrespondenceDistanceM(options.max_distance_m);
-    impl_->fused->setMaxNormalAngleDeg(options.max_angle_deg);
-    impl_->fused->setTargetIntrinsics(intrinsics);
-    impl_->fused->setTukeyWeighting(options.tukey_weighting, options.tukey_min_scale_m);
-  }
+  impl_->in_place = impl_->icp.fusedPathApplies();
+  impl_->raw_pyramid_options.build_point_clouds = !impl_->in_place;
+  impl_->rendered_pyramid_options.build_point_clouds = !impl_->in_place;
   if (options.raw_filter.undistort && !intrinsics.distortion.isZero())
     impl_->undistorter.emplace(intrinsics);
 }
@@ -221,21 +212,13 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   report.times.rendered_preprocessing_ms = millisecondsSince(stage);
 
   stage = Clock::now();
-  Eigen::Matrix4f previous_from_current_f;
-  if (impl_->fused) {
-    // In place: the fused path reads the pyramids' vertex and normal maps, nothing is copied.
-    impl_->fused->setInputSourcePyramid(impl_->raw_pyramid);
-    impl_->fused->setInputTargetPyramid(impl_->rendered_pyramid);
-    impl_->fused->align();
-    report.icp = impl_->fused->getResult();
-    previous_from_current_f = impl_->fused->getFinalTransformation();
-  } else {
+  if (!impl_->in_place || !impl_->icp.alignPyramidsInPlace(impl_->raw_pyramid, impl_->rendered_pyramid)) {
     impl_->icp.setInputSourcePyramid(levelClouds(impl_->raw_pyramid));
     impl_->icp.setInputTargetPyramid(levelClouds(impl_->rendered_pyramid));
     impl_->icp.align(impl_->aligned);
-    report.icp = impl_->icp.getResult();
-    previous_from_current_f = impl_->icp.getFinalTransformation();
   }
+  report.icp = impl_->icp.getResult();
+  const Eigen::Matrix4f previous_from_current_f = impl_->icp.getFinalTransformation();
   report.times.pose_update_ms = millisecondsSince(stage);
   if (!report.icp.valid)
     return fail(report.icp.failure_reason);

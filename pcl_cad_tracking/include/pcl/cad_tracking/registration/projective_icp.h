@@ -15,6 +15,7 @@
 namespace pcl {
 namespace cad_tracking {
 
+class DepthPyramid;
 class FusedProjectiveIcp;
 
 /** \brief Coarse-to-fine projective-association point-to-plane ICP (Korkalo & Kahn 2016, Section 3.4, after
@@ -105,6 +106,18 @@ public:
     use_fused_path_ = use_fused_path;
   }
 
+  /** \brief Whether align() would run the fused path with the current components and settings. */
+  bool fusedPathApplies() const;
+
+  /** \brief The real-time entry point: when fusedPathApplies(), aligns the two pyramids' vertex and normal maps read in
+   * place (DepthPyramidLevel::maps; the pyramids need no clouds) without pcl::Registration::align()'s copies of the
+   * full-resolution source into an output cloud, and returns true with getResult() and getFinalTransformation() set
+   * as align() would set them. Returns false, and does nothing, otherwise: then give the clouds and call align().
+   * \param[in] source the raw frame's pyramid; \param[in] target the rendered frame's pyramid, seen by the camera of
+   *  setTargetIntrinsics(); both must stay alive and unchanged during the call */
+  bool alignPyramidsInPlace(const DepthPyramid& source, const DepthPyramid& target,
+                            const Matrix4& guess = Matrix4::Identity());
+
   /** \brief True if the last align() ran the fused path. */
   bool lastRunWasFused() const
   {
@@ -138,6 +151,12 @@ private:
 
   /** Runs the fused path if the configuration allows it (see setUseFusedPath); returns false otherwise. */
   bool computeFused(PointCloudSource& output, const Matrix4& guess);
+
+  /** Creates fused_ if needed and gives it this object's settings; only when fusedPathApplies(). */
+  void configureFused();
+
+  /** Takes the fused run's result, final transformation and iteration count. */
+  void takeFusedResult();
 
   /** Applies every rejector in order to `pairs`, feeding those that need clouds. */
   void applyRejectors(const PointCloudSourceConstPtr& source_transformed, const PointCloudTargetConstPtr& target,

@@ -163,33 +163,37 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeTransformation(PointClou
 
 template <typename PointSource, typename PointTarget, typename Scalar>
 bool
-ProjectiveIcp<PointSource, PointTarget, Scalar>::computeFused(PointCloudSource& output, const Matrix4& guess)
+ProjectiveIcp<PointSource, PointTarget, Scalar>::fusedPathApplies() const
 {
   if constexpr (std::is_same<PointSource, pcl::PointNormal>::value &&
                 std::is_same<PointTarget, pcl::PointNormal>::value && std::is_same<Scalar, float>::value) {
     using Estimation = CorrespondenceEstimationProjective<PointSource, PointTarget, Scalar>;
     using Cholesky = TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>;
     // Exact types, not dynamic_cast: a user's subclass of a default component may change what it computes.
-    if (!use_fused_path_ || !has_intrinsics_ || !camera_from_target_.isIdentity() || !correspondence_estimation_ ||
-        typeid(*correspondence_estimation_) != typeid(Estimation) || !transformation_estimation_ ||
-        typeid(*transformation_estimation_) != typeid(Cholesky) || correspondence_rejectors_.size() != 2 ||
-        typeid(*correspondence_rejectors_[0]) != typeid(pcl::registration::CorrespondenceRejectorDistance) ||
-        typeid(*correspondence_rejectors_[1]) != typeid(CorrespondenceRejectorNormalAngle) ||
-        this->corr_dist_threshold_ < std::sqrt(std::numeric_limits<double>::max()))
-      return false;
+    return use_fused_path_ && has_intrinsics_ && camera_from_target_.isIdentity() && correspondence_estimation_ &&
+           typeid(*correspondence_estimation_) == typeid(Estimation) && transformation_estimation_ &&
+           typeid(*transformation_estimation_) == typeid(Cholesky) && correspondence_rejectors_.size() == 2 &&
+           typeid(*correspondence_rejectors_[0]) == typeid(pcl::registration::CorrespondenceRejectorDistance) &&
+           typeid(*correspondence_rejectors_[1]) == typeid(CorrespondenceRejectorNormalAngle) &&
+           this->corr_dist_threshold_ >= std::sqrt(std::numeric_limits<double>::max());
+  } else {
+    return false;
+  }
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::configureFused()
+{
+  if constexpr (std::is_same<PointSource, pcl::PointNormal>::value &&
+                std::is_same<PointTarget, pcl::PointNormal>::value && std::is_same<Scalar, float>::value) {
+    using Cholesky = TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>;
     const auto& distance =
         static_cast<const pcl::registration::CorrespondenceRejectorDistance&>(*correspondence_rejectors_[0]);
     const auto& angle = static_cast<const CorrespondenceRejectorNormalAngle&>(*correspondence_rejectors_[1]);
     const auto& cholesky = static_cast<const Cholesky&>(*transformation_estimation_);
     if (!fused_)
       fused_ = std::make_shared<FusedProjectiveIcp>();
-    // The same single-cloud rule as the modular path.
-    if (source_levels_.empty() || source_levels_.front() != input_)
-      source_levels_ = {input_};
-    if (target_levels_.empty() || target_levels_.front() != target_)
-      target_levels_ = {target_};
-    fused_->setInputSourcePyramid(source_levels_);
-    fused_->setInputTargetPyramid(target_levels_);
     fused_->setTargetIntrinsics(target_intrinsics_);
     fused_->setIterationsPerLevel(iterations_per_level_);
     fused_->setMaximumIterations(this->max_iterations_);
@@ -199,18 +203,69 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeFused(PointCloudSource& 
     fused_->setMinInliers(min_inliers_);
     fused_->setMinimumReciprocalConditionNumber(cholesky.getMinimumReciprocalConditionNumber());
     fused_->setTukeyWeighting(cholesky.getTukeyWeighting(), cholesky.getTukeyMinScaleM());
-    fused_->align(guess);
+  }
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::takeFusedResult()
+{
+  if constexpr (std::is_same<Scalar, float>::value) {
     result_ = fused_->getResult();
     converged_ = fused_->hasConverged();
     final_transformation_ = fused_->getFinalTransformation();
     nr_iterations_ = 0;
     for (const ProjectiveIcpLevelReport& level : result_.levels)
       nr_iterations_ += level.iterations;
-    pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
     last_run_was_fused_ = true;
+  }
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+bool
+ProjectiveIcp<PointSource, PointTarget, Scalar>::computeFused(PointCloudSource& output, const Matrix4& guess)
+{
+  if constexpr (std::is_same<PointSource, pcl::PointNormal>::value &&
+                std::is_same<PointTarget, pcl::PointNormal>::value && std::is_same<Scalar, float>::value) {
+    if (!fusedPathApplies())
+      return false;
+    configureFused();
+    // The same single-cloud rule as the modular path.
+    if (source_levels_.empty() || source_levels_.front() != input_)
+      source_levels_ = {input_};
+    if (target_levels_.empty() || target_levels_.front() != target_)
+      target_levels_ = {target_};
+    fused_->setInputSourcePyramid(source_levels_);
+    fused_->setInputTargetPyramid(target_levels_);
+    fused_->align(guess);
+    takeFusedResult();
+    pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
     return true;
   } else {
     (void)output;
+    (void)guess;
+    return false;
+  }
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+bool
+ProjectiveIcp<PointSource, PointTarget, Scalar>::alignPyramidsInPlace(const DepthPyramid& source,
+                                                                      const DepthPyramid& target, const Matrix4& guess)
+{
+  if constexpr (std::is_same<Scalar, float>::value) {
+    last_run_was_fused_ = false;
+    if (!fusedPathApplies())
+      return false;
+    configureFused();
+    fused_->setInputSourcePyramid(source);
+    fused_->setInputTargetPyramid(target);
+    fused_->align(guess);
+    takeFusedResult();
+    return true;
+  } else {
+    (void)source;
+    (void)target;
     (void)guess;
     return false;
   }
