@@ -33,6 +33,19 @@ BrownConradyDistortion::undistort(const Eigen::Vector2d& distorted_xy) const
 void
 CameraIntrinsics::validate(const std::string& what) const
 {
+  validate(what.c_str());
+}
+
+void
+CameraIntrinsics::validate(const char* what) const
+{
+  // Checked before any string is built: the per-frame callers must not allocate when all is well.
+  const bool valid = std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy) && fx > 0.0 &&
+                     fy > 0.0 && width > 0 && height > 0 && width <= 16384 && height <= 16384 && cx >= -width &&
+                     cx <= 2.0 * width && cy >= -height && cy <= 2.0 * height && depth_scale_m_per_unit > 0.0 &&
+                     std::isfinite(depth_scale_m_per_unit);
+  if (valid)
+    return;
   std::ostringstream problem;
   const bool finite = std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy);
   if (!finite)
@@ -48,7 +61,7 @@ CameraIntrinsics::validate(const std::string& what) const
     problem << "depth scale must be positive (got " << depth_scale_m_per_unit << " m per unit)";
   const std::string text = problem.str();
   if (!text.empty())
-    throw std::invalid_argument(what + ": " + text);
+    throw std::invalid_argument(std::string(what) + ": " + text);
 }
 
 CameraIntrinsics

@@ -393,8 +393,26 @@ FusedProjectiveIcp::copyLevel(const Cloud::ConstPtr& cloud, VertexNormalMap& sto
 }
 
 void
+FusedProjectiveIcp::reserveForPoints(std::size_t points)
+{
+  // Capacity for every point of the level, valid or not: the number of valid points and of inliers changes from
+  // frame to frame, and growing with it would allocate whenever a frame sees more than any before.
+  const std::size_t chunks = (points + kPointsPerChunk - 1) / kPointsPerChunk;
+  for (std::vector<float>* plane : {&pairs_.sx, &pairs_.sy, &pairs_.sz, &pairs_.nx, &pairs_.ny, &pairs_.nz})
+    plane->reserve(points);
+  pairs_.residual_m.reserve(points);
+  pairs_.count.reserve(chunks);
+  target_index_.reserve(points);
+  row_sums_.reserve(chunks);
+  median_candidates_m_.reserve(points);
+}
+
+void
 FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& compact)
 {
+  for (std::vector<float>* plane :
+       {&compact.x_m, &compact.y_m, &compact.z_m, &compact.normal_x, &compact.normal_y, &compact.normal_z})
+    plane->reserve(level.size); // see reserveForPoints()
   compact.resize(static_cast<int>(level.valid), 1);
   std::size_t k = 0;
   for (std::size_t i = 0; i < level.size && k < level.valid; ++i) {
@@ -659,10 +677,9 @@ FusedProjectiveIcp::medianAbsResidualM()
   std::uint32_t bin = min_key;
   while (below + median_histogram_[bin] <= rank)
     below += median_histogram_[bin++];
-  const std::uint32_t bin_count = median_histogram_[bin];
   std::fill(median_histogram_.begin() + min_key, median_histogram_.begin() + max_key + 1, 0u);
   median_candidates_m_.clear();
-  median_candidates_m_.reserve(bin_count); // allocates only for a bin larger than any before
+  // (The candidates' capacity is reserved for every point of the level: reserveForPoints.)
   for (std::size_t c = 0; c < pairs_.count.size(); ++c) {
     const double* residual_m = pairs_.residual_m.data() + c * chunk;
     for (std::size_t k = 0; k < pairs_.count[c]; ++k) {
@@ -704,6 +721,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   // Only the valid source points, in their order, once per level rather than once per iteration: most pixels of a
   // frame are usually background without depth (80 % on Castle-simu), and they would cost every iteration a visit.
   compactValidPoints(source, compact_source_storage_);
+  reserveForPoints(source.size);
   Level compact_source;
   viewOf(compact_source_storage_, false, compact_source);
 

@@ -56,7 +56,8 @@ struct CameraIntrinsics
   /** \brief Throws std::invalid_argument naming the problem when the intrinsics cannot describe a camera
    * (non-positive or non-finite focal lengths, empty or huge images, principal point far outside the image).
    * \param[in] what context for the message, e.g. the file the intrinsics came from */
-  void validate(const std::string& what = "camera intrinsics") const;
+  void validate(const char* what = "camera intrinsics") const;
+  void validate(const std::string& what) const;
 
   /** \brief The intrinsics of pyramid level `level` (0 = full resolution), whose pixels each cover 2^level x 2^level
    * full-resolution pixels. With pixel centres at integers, a level-l pixel u_l covers full-resolution columns

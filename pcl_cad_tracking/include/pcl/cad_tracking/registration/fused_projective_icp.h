@@ -206,6 +206,8 @@ private:
 
   static void viewOf(const VertexNormalMap& map, bool organized, Level& level);
   static void copyLevel(const Cloud::ConstPtr& cloud, VertexNormalMap& storage, Level& level);
+  /** Reserves the per-pair buffers for a level of `points` source points. */
+  void reserveForPoints(std::size_t points);
   /** The finite points of `level` and their normals, in order, as one row. */
   static void compactValidPoints(const Level& level, VertexNormalMap& compact);
   bool alignLevel(int level, int iterations, Eigen::Matrix4f& estimate);
