@@ -201,9 +201,14 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
     if (l == 0) {
       resizeFrame(current.depth, depth.width, depth.height);
       // Zero is the sensors' "no reading"; NaN is this project's, and every later stage tests only for NaN.
-      std::transform(depth.depth_m.begin(), depth.depth_m.end(), current.depth.depth_m.begin(), [](float depth_m) {
-        return isValidDepth(depth_m) ? depth_m : std::numeric_limits<float>::quiet_NaN();
-      });
+      const float* const in = depth.depth_m.data();
+      float* const out = current.depth.depth_m.data();
+      const std::ptrdiff_t size = static_cast<std::ptrdiff_t>(depth.depth_m.size());
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (size > kParallelMinPixels)
+#endif
+      for (std::ptrdiff_t i = 0; i < size; ++i)
+        out[i] = isValidDepth(in[i]) ? in[i] : std::numeric_limits<float>::quiet_NaN();
     } else {
       downsampleDepth(levels_[static_cast<std::size_t>(l - 1)].depth, current.depth, options.downsample_depth_band_m);
     }

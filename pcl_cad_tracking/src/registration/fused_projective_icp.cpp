@@ -414,19 +414,54 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
        {&compact.x_m, &compact.y_m, &compact.z_m, &compact.normal_x, &compact.normal_y, &compact.normal_z})
     plane->reserve(level.size); // see reserveForPoints()
   compact.resize(static_cast<int>(level.valid), 1);
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < level.size && k < level.valid; ++i) {
-    if (!(std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i])))
-      continue;
-    compact.x_m[k] = level.x[i];
-    compact.y_m[k] = level.y[i];
-    compact.z_m[k] = level.z[i];
-    compact.normal_x[k] = level.nx[i];
-    compact.normal_y[k] = level.ny[i];
-    compact.normal_z[k] = level.nz[i];
-    ++k;
+  // Two parallel sweeps over blocks of the level (it is read from memory once per frame, and two cores read it
+  // faster than one): count each block's valid points, then copy each block to its offset. Order is kept.
+  constexpr std::size_t kBlock = 8192;
+  const std::size_t num_blocks = (level.size + kBlock - 1) / kBlock;
+  block_offsets_.resize(num_blocks + 1); // capacity kept
+  const auto isValid = [&level](std::size_t i) {
+    return std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i]);
+  };
+  std::size_t* offsets = block_offsets_.data();
+  const std::ptrdiff_t num_blocks_signed = static_cast<std::ptrdiff_t>(num_blocks);
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+  for (std::ptrdiff_t b = 0; b < num_blocks_signed; ++b) {
+    const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
+    const std::size_t end = std::min(level.size, begin + kBlock);
+    std::size_t count = 0;
+    for (std::size_t i = begin; i < end; ++i)
+      count += isValid(i) ? 1 : 0;
+    offsets[b + 1] = count;
   }
-  compact.num_valid_points = k;
+  offsets[0] = 0;
+  for (std::size_t b = 0; b < num_blocks; ++b)
+    offsets[b + 1] += offsets[b];
+  const std::size_t total = std::min(offsets[num_blocks], level.valid); // equal unless level.valid is stale
+  float *x = compact.x_m.data(), *y = compact.y_m.data(), *z = compact.z_m.data();
+  float *nx = compact.normal_x.data(), *ny = compact.normal_y.data(), *nz = compact.normal_z.data();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+  for (std::ptrdiff_t b = 0; b < num_blocks_signed; ++b) {
+    const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
+    const std::size_t end = std::min(level.size, begin + kBlock);
+    std::size_t k = offsets[b];
+    for (std::size_t i = begin; i < end && k < total; ++i) {
+      if (!isValid(i))
+        continue;
+      x[k] = level.x[i];
+      y[k] = level.y[i];
+      z[k] = level.z[i];
+      nx[k] = level.nx[i];
+      ny[k] = level.ny[i];
+      nz[k] = level.nz[i];
+      ++k;
+    }
+  }
+  compact.resize(static_cast<int>(total), 1);
+  compact.num_valid_points = total;
 }
 
 void

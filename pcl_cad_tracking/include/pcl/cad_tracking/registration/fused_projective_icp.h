@@ -209,7 +209,7 @@ private:
   /** Reserves the per-pair buffers for a level of `points` source points. */
   void reserveForPoints(std::size_t points);
   /** The finite points of `level` and their normals, in order, as one row. */
-  static void compactValidPoints(const Level& level, VertexNormalMap& compact);
+  void compactValidPoints(const Level& level, VertexNormalMap& compact);
   bool alignLevel(int level, int iterations, Eigen::Matrix4f& estimate);
   /** Association and gates for every row; the compact pairs and the statistics, and the system too when
    * `accumulate_least_squares` (then weight 1, in the same sweep over the rows). */
@@ -240,6 +240,7 @@ private:
   std::vector<VertexNormalMap> source_storage_; ///< the cloud setters' copies
   std::vector<VertexNormalMap> target_storage_;
   VertexNormalMap compact_source_storage_; ///< the valid source points of the level being aligned
+  std::vector<std::size_t> block_offsets_;  ///< compactValidPoints(): where each block's points go
   std::vector<Sums> row_sums_; ///< one per chunk of source points (a row when organized)
   Pairs pairs_;
   std::vector<std::int32_t> target_index_; ///< per source point, the target pixel it projects to or -1
