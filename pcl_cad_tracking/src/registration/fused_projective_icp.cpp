@@ -465,43 +465,48 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
 }
 
 void
+FusedProjectiveIcp::copyLevels(const std::vector<Cloud::ConstPtr>& clouds, std::vector<VertexNormalMap>& storage,
+                               std::vector<Level>& levels)
+{
+  levels.resize(clouds.size());
+  if (storage.size() < clouds.size())
+    storage.resize(clouds.size()); // never shrunk: a deeper pyramid later would need the buffers again
+  for (std::size_t l = 0; l < clouds.size(); ++l)
+    copyLevel(clouds[l], storage[l], levels[l]);
+}
+
+void
+FusedProjectiveIcp::viewLevels(const DepthPyramid& pyramid, std::vector<Level>& levels)
+{
+  levels.resize(static_cast<std::size_t>(pyramid.numLevels()));
+  for (int l = 0; l < pyramid.numLevels(); ++l) {
+    const VertexNormalMap& map = pyramid.level(l).maps;
+    viewOf(map, map.height > 1, levels[static_cast<std::size_t>(l)]);
+  }
+}
+
+void
 FusedProjectiveIcp::setInputSourcePyramid(const std::vector<Cloud::ConstPtr>& levels)
 {
-  source_levels_.resize(levels.size());
-  if (source_storage_.size() < levels.size())
-    source_storage_.resize(levels.size());
-  for (std::size_t l = 0; l < levels.size(); ++l)
-    copyLevel(levels[l], source_storage_[l], source_levels_[l]);
+  copyLevels(levels, source_storage_, source_levels_);
 }
 
 void
 FusedProjectiveIcp::setInputTargetPyramid(const std::vector<Cloud::ConstPtr>& levels)
 {
-  target_levels_.resize(levels.size());
-  if (target_storage_.size() < levels.size())
-    target_storage_.resize(levels.size());
-  for (std::size_t l = 0; l < levels.size(); ++l)
-    copyLevel(levels[l], target_storage_[l], target_levels_[l]);
+  copyLevels(levels, target_storage_, target_levels_);
 }
 
 void
 FusedProjectiveIcp::setInputSourcePyramid(const DepthPyramid& pyramid)
 {
-  source_levels_.resize(static_cast<std::size_t>(pyramid.numLevels()));
-  for (int l = 0; l < pyramid.numLevels(); ++l) {
-    const VertexNormalMap& map = pyramid.level(l).maps;
-    viewOf(map, map.height > 1, source_levels_[static_cast<std::size_t>(l)]);
-  }
+  viewLevels(pyramid, source_levels_);
 }
 
 void
 FusedProjectiveIcp::setInputTargetPyramid(const DepthPyramid& pyramid)
 {
-  target_levels_.resize(static_cast<std::size_t>(pyramid.numLevels()));
-  for (int l = 0; l < pyramid.numLevels(); ++l) {
-    const VertexNormalMap& map = pyramid.level(l).maps;
-    viewOf(map, map.height > 1, target_levels_[static_cast<std::size_t>(l)]);
-  }
+  viewLevels(pyramid, target_levels_);
 }
 
 void

@@ -206,6 +206,9 @@ private:
 
   static void viewOf(const VertexNormalMap& map, bool organized, Level& level);
   static void copyLevel(const Cloud::ConstPtr& cloud, VertexNormalMap& storage, Level& level);
+  static void copyLevels(const std::vector<Cloud::ConstPtr>& clouds, std::vector<VertexNormalMap>& storage,
+                         std::vector<Level>& levels);
+  static void viewLevels(const DepthPyramid& pyramid, std::vector<Level>& levels);
   /** Reserves the per-pair buffers for a level of `points` source points. */
   void reserveForPoints(std::size_t points);
   /** The finite points of `level` and their normals, in order, as one row. */
