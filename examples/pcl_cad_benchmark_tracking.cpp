@@ -309,6 +309,12 @@ main(int argc, char** argv)
     printRow("(b) modular, Tukey, {10,5,4}", b_tukey);
     const RunResult b_tukey_quick = runTracker(sequence, tukey_modular_quick);
     printRow("(b) modular, Tukey, {1,1,1}", b_tukey_quick);
+    TrackerOptions software = tukey, software_quick = tukey_quick;
+    software.renderer_backend = software_quick.renderer_backend = DepthRendererBackend::SOFTWARE;
+    const RunResult a_software = runTracker(sequence, software);
+    printRow("(a) fused, Tukey, {10,5,4}, software renderer", a_software);
+    const RunResult a_software_quick = runTracker(sequence, software_quick);
+    printRow("(a) fused, Tukey, {1,1,1}, software renderer", a_software_quick);
     BenchmarkSequence first = sequence;
     first.frames.resize(std::min<std::size_t>(first.frames.size(), static_cast<std::size_t>(stock_frames)));
     first.ground_truth.resize(first.frames.size());
@@ -334,28 +340,33 @@ main(int argc, char** argv)
   }
 
   // Scaling: total time per frame of the default tracker against resolution and model size, and the stage that
-  // dominates each row.
-  std::printf(
-      "\nScaling, default tracker ({10,5,4}, Tukey), %d frames each: total ms median, and the dominant stage\n\n",
-      std::min(max_frames, 20));
-  std::printf("| model triangles | 160x120 | 320x240 | 640x480 |\n|---:|---|---|---|\n");
-  for (const int rings : {16, 50, 160, 500}) {
-    std::string row;
-    std::size_t triangles = 0;
-    for (const int width : {160, 320, 640}) {
-      const BenchmarkSequence sequence = syntheticSequence(std::min(max_frames, 20), sequence_renderer, rings, width);
-      triangles = sequence.model.numTriangles();
-      const RunResult run = runTracker(sequence, TrackerOptions());
-      const double stages[4] = {percentile(run.render_ms, 0.5), percentile(run.raw_ms, 0.5),
-                                percentile(run.rendered_ms, 0.5), percentile(run.update_ms, 0.5)};
-      const char* names[4] = {"render", "raw preprocessing", "rendered preprocessing", "pose update"};
-      const int dominant = static_cast<int>(std::max_element(stages, stages + 4) - stages);
-      char cell[96];
-      std::snprintf(cell, sizeof(cell), " %.1f (%s) |", percentile(run.total_ms, 0.5), names[dominant]);
-      row += cell;
+  // dominates each row, with either renderer backend.
+  for (const DepthRendererBackend backend : {DepthRendererBackend::VTK_OPENGL, DepthRendererBackend::SOFTWARE}) {
+    std::printf("\nScaling, default tracker ({10,5,4}, Tukey), %s renderer, %d frames each: total ms median, and the "
+                "dominant stage\n\n",
+                toString(backend).c_str(), std::min(max_frames, 20));
+    std::printf("| model triangles | 160x120 | 320x240 | 640x480 |\n|---:|---|---|---|\n");
+    for (const int rings : {16, 50, 160, 500}) {
+      std::string row;
+      std::size_t triangles = 0;
+      for (const int width : {160, 320, 640}) {
+        const BenchmarkSequence sequence =
+            syntheticSequence(std::min(max_frames, 20), sequence_renderer, rings, width);
+        triangles = sequence.model.numTriangles();
+        TrackerOptions options;
+        options.renderer_backend = backend;
+        const RunResult run = runTracker(sequence, options);
+        const double stages[4] = {percentile(run.render_ms, 0.5), percentile(run.raw_ms, 0.5),
+                                  percentile(run.rendered_ms, 0.5), percentile(run.update_ms, 0.5)};
+        const char* names[4] = {"render", "raw preprocessing", "rendered preprocessing", "pose update"};
+        const int dominant = static_cast<int>(std::max_element(stages, stages + 4) - stages);
+        char cell[96];
+        std::snprintf(cell, sizeof(cell), " %.1f (%s) |", percentile(run.total_ms, 0.5), names[dominant]);
+        row += cell;
+      }
+      std::printf("| %zu |%s\n", triangles, row.c_str());
+      std::fflush(stdout);
     }
-    std::printf("| %zu |%s\n", triangles, row.c_str());
-    std::fflush(stdout);
   }
   return 0;
 }

@@ -27,7 +27,7 @@ printHelp(const char* program)
   print_info(
       "Renders the depth image of a CAD model seen by a pinhole camera.\n"
       "Usage: %s -model PART [-model PART ...] (-intrinsics FILE | -fx F -fy F -cx C -cy C) -width W -height H\n"
-      "          (-pose NUMBERS | -pose_file FILE) [-out PREFIX] [-units_per_metre U]\n"
+      "          (-pose NUMBERS | -pose_file FILE) [-out PREFIX] [-units_per_metre U] [-renderer vtk|software]\n"
       "  -model PART         a CAD file (.ply .stl .obj .vtk .vtp .wrl .cao), optionally with a placement and a unit\n"
       "                      scale: PATH@r00,r01,...,r33 (4x4 model_from_part, metres) and/or PATH@scale=0.001;\n"
       "                      repeat -model to combine parts\n"
@@ -37,7 +37,9 @@ printHelp(const char* program)
       "rad)\n"
       "  -pose_file FILE     camera_from_model as a 4x4 matrix text file (ViSP CameraPose format)\n"
       "  -out PREFIX         output prefix (default: render): PREFIX_depth.png, PREFIX.pcd, PREFIX_false_colour.png\n"
-      "  -units_per_metre U  depth PNG units (default 1000 = millimetres; TUM RGB-D uses 5000)\n",
+      "  -units_per_metre U  depth PNG units (default 1000 = millimetres; TUM RGB-D uses 5000)\n"
+      "  -renderer NAME      vtk (default: VTK's OpenGL pipeline, needs an X display or Xvfb) or software (the CPU\n"
+      "                      rasterizer, no display needed); both give the same image\n",
       program);
 }
 
@@ -88,9 +90,12 @@ main(int argc, char** argv)
     double units_per_metre = 1000.0;
     pcl::console::parse_argument(argc, argv, "-out", prefix);
     pcl::console::parse_argument(argc, argv, "-units_per_metre", units_per_metre);
+    std::string renderer_name = "vtk";
+    pcl::console::parse_argument(argc, argv, "-renderer", renderer_name);
+    const DepthRendererBackend backend = parseDepthRendererBackend(renderer_name);
 
     const TriangleMesh model = loadCadModel(parts);
-    DepthRenderer renderer;
+    DepthRenderer renderer(backend);
     renderer.setIntrinsics(intrinsics);
     renderer.setModel(model);
     const DepthFrame depth = renderer.render(camera_from_model);
@@ -101,8 +106,9 @@ main(int argc, char** argv)
     saveDepthPng(prefix + "_depth.png", depth, units_per_metre);
     saveOrganizedPcd(prefix + ".pcd", depth, intrinsics);
     saveRgbPng(prefix + "_false_colour.png", falseColourDepth(depth));
-    std::printf("rendered %zu triangles at %d x %d: %zu pixels with depth (%.1f %%), draw %.2f ms, read-back %.2f ms\n",
-                model.numTriangles(), intrinsics.width, intrinsics.height, valid,
+    std::printf("rendered %zu triangles at %d x %d (%s renderer): %zu pixels with depth (%.1f %%), draw %.2f ms, "
+                "read-back %.2f ms\n",
+                model.numTriangles(), intrinsics.width, intrinsics.height, toString(backend).c_str(), valid,
                 100.0 * static_cast<double>(valid) / static_cast<double>(depth.depth_m.size()),
                 renderer.lastTiming().draw_ms, renderer.lastTiming().readback_ms);
     std::printf("wrote %s_depth.png (16-bit, %.0f units per metre), %s.pcd (organized, camera frame, metres), "

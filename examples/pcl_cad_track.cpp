@@ -1,5 +1,6 @@
 // pcl_cad_track: tracks a depth sequence against a CAD model (Korkalo & Kahn 2016) and reports how well it went in
 // the papers' terms: pose errors against ground truth with resets, 3D reprojection metrics A and B, stage times.
+#include <pcl/cad_tracking/common/parallel.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/evaluation/reprojection_metrics.h>
@@ -50,6 +51,9 @@ printHelp(const char* program)
       "                       robust to surfaces the model lacks)\n"
       "  -bilateral           bilateral filter on the raw depth (off by default, as in the paper)\n"
       "  -undistort           remove lens distortion from the raw depth (off by default)\n"
+      "  -renderer NAME       vtk (VTK's offscreen OpenGL, the default) or software (the library's CPU\n"
+      "                       rasterizer: no X display, no allocation per frame)\n"
+      "  -threads N           OpenMP threads of the per-pixel stages (default: OpenMP's, one per core)\n"
       "  -no_reset            never reset to ground truth (default: reset beyond 20 cm or 10 deg, paper Sec. 4)\n"
       "  -corrected_gt        also report errors against the ground truth corrected by the best isometry between\n"
       "                       the trajectories (Umeyama; the first paper's Section 4.1)\n"
@@ -116,6 +120,10 @@ main(int argc, char** argv)
     options.raw_filter.bilateral = pcl::console::find_switch(argc, argv, "-bilateral");
     options.tukey_weighting = !pcl::console::find_switch(argc, argv, "-least_squares");
     options.raw_filter.undistort = pcl::console::find_switch(argc, argv, "-undistort");
+    std::string renderer_name = toString(options.renderer_backend);
+    pcl::console::parse_argument(argc, argv, "-renderer", renderer_name);
+    options.renderer_backend = parseDepthRendererBackend(renderer_name);
+    pcl::console::parse_argument(argc, argv, "-threads", options.num_threads);
     const bool resets_enabled = !pcl::console::find_switch(argc, argv, "-no_reset");
     const bool corrected_ground_truth = pcl::console::find_switch(argc, argv, "-corrected_gt");
     int num_frames = sequence->size();
@@ -259,9 +267,11 @@ main(int argc, char** argv)
                 model.numTriangles());
     for (const int n : options.iterations_per_level)
       std::printf(" %d", n);
-    std::printf(", rejection %.0f mm / %.0f deg, %s%s%s\n", options.max_distance_m * 1e3, options.max_angle_deg,
-                options.tukey_weighting ? "Tukey-weighted" : "least squares",
-                options.raw_filter.bilateral ? ", bilateral" : "", options.raw_filter.undistort ? ", undistort" : "");
+    std::printf(", rejection %.0f mm / %.0f deg, %s%s%s, %s renderer, %d thread(s)\n", options.max_distance_m * 1e3,
+                options.max_angle_deg, options.tukey_weighting ? "Tukey-weighted" : "least squares",
+                options.raw_filter.bilateral ? ", bilateral" : "", options.raw_filter.undistort ? ", undistort" : "",
+                toString(options.renderer_backend).c_str(),
+                options.num_threads > 0 ? options.num_threads : parallelThreads());
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
                 num_frames - static_cast<int>(failed_frames.size()), num_frames, failed_frames.size(),
                 reset_frames.size());

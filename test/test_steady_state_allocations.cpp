@@ -1,6 +1,6 @@
-// Steady-state tracking allocates nothing of its own: after a warm-up frame, the per-frame stages (both pyramids with
-// normals, the fused ICP least squares and Tukey, ProjectiveIcp's in-place entry point, and the tracker's whole frame
-// except rendering) make no heap allocation. Counted with a replacement of the global operator new in this test
+// Steady-state tracking allocates nothing: after a warm-up frame, the per-frame stages (both pyramids with normals, the
+// fused ICP least squares and Tukey, ProjectiveIcp's in-place entry point, and the tracker's whole frame with the
+// software renderer) make no heap allocation; with the VTK renderer, VTK and Mesa do (counted, printed). Counted with a replacement of the global operator new in this test
 // executable, on Castle-simu frames (real data) against the model rendered at the previous ground-truth pose.
 // To find an allocation that breaks a test: TRAP=1 gdb -ex run --args test_steady_state_allocations, then `bt` where
 // it stops (an allocation in the counted frames executes a trap instruction).
@@ -10,6 +10,7 @@
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
 #include <pcl/cad_tracking/registration/projective_icp.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
 #include <gtest/gtest.h>
 
@@ -189,4 +190,33 @@ TEST_F(SteadyState, ProjectiveIcpInPlaceAllocatesNothing)
   });
   EXPECT_EQ(in_place, raw_->size());
   EXPECT_EQ(allocations, 0u);
+}
+
+TEST_F(SteadyState, TrackerFrameAllocatesNothingWithTheSoftwareRenderer)
+{
+  const CastleSimuDataset dataset(std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu");
+  const TriangleMesh model = loadCadModel(dataset.modelParts());
+  for (const DepthRendererBackend backend : {DepthRendererBackend::SOFTWARE, DepthRendererBackend::VTK_OPENGL}) {
+    TrackerOptions options;
+    options.renderer_backend = backend;
+    CadModelTracker tracker(model, *intrinsics_, options);
+    tracker.reset(dataset.depthCameraFromModel(9));
+    TrackingReport report; // reused, as the documentation of track() asks
+    std::size_t tracked = 0;
+    const std::size_t allocations = allocationsAfterWarmUp([&](std::size_t i) {
+      tracker.track((*raw_)[i], report);
+      tracked += report.tracked ? 1 : 0;
+    });
+    EXPECT_EQ(tracked, raw_->size()) << toString(backend);
+    // The frames are consecutive, so tracking them in order keeps the pose on the ground truth.
+    const Eigen::Isometry3d truth = dataset.depthCameraFromModel(14);
+    EXPECT_LT((tracker.pose().translation() - truth.translation()).norm(), 2e-4) << toString(backend);
+    if (backend == DepthRendererBackend::SOFTWARE) {
+      EXPECT_EQ(allocations, 0u) << "the whole frame: render, pyramids, ICP, report";
+    } else {
+      // VTK and Mesa allocate inside every render (not ours to remove); printed for docs/PERFORMANCE.md.
+      std::printf("VTK renderer backend: %.1f allocations per frame, all inside DepthRenderer::render()\n",
+                  static_cast<double>(allocations) / static_cast<double>(raw_->size() - 1));
+    }
+  }
 }

@@ -2,6 +2,7 @@
 #include <pcl/cad_tracking/renderer/offscreen_display.h>
 
 #include "../common/text_parsing.h"
+#include "software_depth_rasterizer.h"
 
 #include <vtkActor.h>
 #include <vtkCamera.h>
@@ -23,6 +24,10 @@
 #include <stdexcept>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace pcl {
 namespace cad_tracking {
 
@@ -36,8 +41,28 @@ millisecondsSince(std::chrono::steady_clock::time_point start)
 
 } // namespace
 
+std::string
+toString(DepthRendererBackend backend)
+{
+  return backend == DepthRendererBackend::SOFTWARE ? "software" : "vtk";
+}
+
+DepthRendererBackend
+parseDepthRendererBackend(const std::string& name)
+{
+  if (name == "vtk")
+    return DepthRendererBackend::VTK_OPENGL;
+  if (name == "software")
+    return DepthRendererBackend::SOFTWARE;
+  throw std::invalid_argument("unknown renderer backend '" + name + "' (expected vtk or software)");
+}
+
 struct DepthRenderer::Impl
 {
+  DepthRendererBackend backend = DepthRendererBackend::VTK_OPENGL;
+  /** SOFTWARE only; the VTK members below stay null then, so that no window or display is ever created. */
+  std::unique_ptr<detail::SoftwareDepthRasterizer> software;
+
   OffscreenDisplay::Ptr display;
   vtkSmartPointer<vtkRenderWindow> window;
   vtkSmartPointer<vtkRenderer> renderer;
@@ -75,11 +100,24 @@ struct DepthRenderer::Impl
 };
 
 DepthRenderer::DepthRenderer(double min_near_m)
+    : DepthRenderer(DepthRendererBackend::VTK_OPENGL, min_near_m)
+{}
+
+DepthRenderer::DepthRenderer(DepthRendererBackend backend, double min_near_m)
     : impl_(new Impl)
 {
   if (!(min_near_m > 0.0))
     throw std::invalid_argument("DepthRenderer: min_near_m must be positive");
   impl_->min_near_m = min_near_m;
+  impl_->backend = backend;
+  if (backend == DepthRendererBackend::SOFTWARE) {
+#ifdef _OPENMP
+    impl_->software.reset(new detail::SoftwareDepthRasterizer(omp_get_max_threads()));
+#else
+    impl_->software.reset(new detail::SoftwareDepthRasterizer(1));
+#endif
+    return;
+  }
   impl_->display = OffscreenDisplay::acquire();
 
   impl_->window = vtkSmartPointer<vtkRenderWindow>::New();
@@ -135,23 +173,33 @@ DepthRenderer::~DepthRenderer()
 void
 DepthRenderer::setModel(const TriangleMesh& mesh)
 {
+  // Validated in full before either backend sees it, so that a rejected mesh leaves the previous model in place.
   if (mesh.empty())
     throw std::invalid_argument("DepthRenderer::setModel: the model has no triangles");
   const int num_vertices = static_cast<int>(mesh.vertices_model_m.size());
+  for (int i = 0; i < num_vertices; ++i)
+    if (!mesh.vertices_model_m[static_cast<std::size_t>(i)].allFinite())
+      throw std::invalid_argument("DepthRenderer::setModel: vertex " + std::to_string(i) + " is not finite");
+  for (const Eigen::Vector3i& triangle : mesh.triangles)
+    if ((triangle.array() < 0).any() || (triangle.array() >= num_vertices).any())
+      throw std::invalid_argument("DepthRenderer::setModel: triangle index out of range");
+
+  if (impl_->software) {
+    impl_->software->setModel(mesh);
+    impl_->has_model = true;
+    return;
+  }
+
   vtkNew<vtkPoints> points;
   points->SetDataTypeToFloat();
   points->SetNumberOfPoints(num_vertices);
   for (int i = 0; i < num_vertices; ++i) {
     const Eigen::Vector3f& vertex = mesh.vertices_model_m[static_cast<std::size_t>(i)];
-    if (!vertex.allFinite())
-      throw std::invalid_argument("DepthRenderer::setModel: vertex " + std::to_string(i) + " is not finite");
     points->SetPoint(i, vertex.x(), vertex.y(), vertex.z());
   }
   vtkNew<vtkCellArray> polys;
   polys->AllocateExact(static_cast<vtkIdType>(mesh.triangles.size()), 3 * mesh.triangles.size());
   for (const Eigen::Vector3i& triangle : mesh.triangles) {
-    if ((triangle.array() < 0).any() || (triangle.array() >= num_vertices).any())
-      throw std::invalid_argument("DepthRenderer::setModel: triangle index out of range");
     const vtkIdType ids[3] = {triangle[0], triangle[1], triangle[2]};
     polys->InsertNextCell(3, ids);
   }
@@ -178,6 +226,10 @@ DepthRenderer::setIntrinsics(const CameraIntrinsics& intrinsics)
                        intrinsics.height != impl_->intrinsics.height;
   impl_->intrinsics = intrinsics;
   impl_->has_intrinsics = true;
+  if (impl_->software) {
+    impl_->software->setIntrinsics(intrinsics);
+    return;
+  }
   if (resized) {
     impl_->window->SetSize(intrinsics.width, intrinsics.height);
     impl_->zbuffer.assign(static_cast<std::size_t>(intrinsics.width) * static_cast<std::size_t>(intrinsics.height),
@@ -191,9 +243,19 @@ DepthRenderer::getIntrinsics() const
   return impl_->intrinsics;
 }
 
+DepthRendererBackend
+DepthRenderer::backend() const
+{
+  return impl_->backend;
+}
+
 std::string
 DepthRenderer::graphicsInfo() const
 {
+  if (impl_->software) {
+    const int threads = impl_->software->numThreads();
+    return "software rasterizer, " + std::to_string(threads) + (threads == 1 ? " thread" : " threads");
+  }
   // The context exists only after a first render; a 1x1 window keeps that cheap if none happened yet.
   if (!impl_->has_intrinsics)
     impl_->window->SetSize(1, 1);
@@ -248,6 +310,14 @@ DepthRenderer::render(const Eigen::Isometry3d& camera_from_model, DepthFrame& de
     depth.depth_m.resize(num_pixels);
   }
   impl_->timing = Timing();
+
+  if (impl_->software) {
+    // The VTK backend's near plane is max(min_near_m, 0.999 z_min of the model's box): it only ever clips what lies
+    // nearer than min_near_m, which is what the software backend clips directly (it needs no far plane).
+    impl_->software->render(camera_from_model, impl_->min_near_m, depth.depth_m.data(), impl_->timing.draw_ms,
+                            impl_->timing.convert_ms);
+    return;
+  }
 
   // Near and far planes tight around the model's bounding box at this pose: the depth buffer's resolution at distance
   // z is about z^2 / near * 2^-24 (far >> near), so a tight near plane is what keeps depth exact.

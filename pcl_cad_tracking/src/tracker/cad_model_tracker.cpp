@@ -42,6 +42,10 @@ levelClouds(const DepthPyramid& pyramid)
 
 struct CadModelTracker::Impl
 {
+  explicit Impl(DepthRendererBackend backend)
+      : renderer(backend)
+  {}
+
   CameraIntrinsics intrinsics;
   TrackerOptions options;
   DepthRenderer renderer;
@@ -65,7 +69,7 @@ struct CadModelTracker::Impl
 
 CadModelTracker::CadModelTracker(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
                                  const TrackerOptions& options)
-    : impl_(new Impl)
+    : impl_(new Impl(options.renderer_backend))
 {
   intrinsics.validate("CadModelTracker");
   impl_->intrinsics = intrinsics;

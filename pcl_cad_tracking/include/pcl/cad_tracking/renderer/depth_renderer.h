@@ -12,7 +12,22 @@
 namespace pcl {
 namespace cad_tracking {
 
-/** \brief Renders the depth a pinhole camera would see of a CAD model, with VTK's offscreen OpenGL pipeline.
+/** \brief How DepthRenderer rasterizes. Both give the same image (same camera model, coverage rule and near plane) up
+ * to the VTK backend's depth-buffer precision; they differ in speed and in what they need from the machine. */
+enum class DepthRendererBackend {
+  VTK_OPENGL, ///< VTK's offscreen OpenGL pipeline; needs an X display (Xvfb is started when there is none)
+  SOFTWARE ///< the library's own multi-threaded CPU depth rasterizer; needs no display and allocates nothing per render
+};
+
+/** \brief "vtk" or "software": the names parseDepthRendererBackend() accepts, for command lines and tables. */
+std::string toString(DepthRendererBackend backend);
+
+/** \brief The backend named "vtk" or "software".
+ * \throws std::invalid_argument naming the accepted values for any other text */
+DepthRendererBackend parseDepthRendererBackend(const std::string& name);
+
+/** \brief Renders the depth a pinhole camera would see of a CAD model, with VTK's offscreen OpenGL pipeline or with a
+ * CPU rasterizer (DepthRendererBackend).
  *
  * The paper's "artificial depth map" (Section 3.3): the model is drawn at `camera_from_model` with a projection built
  * exactly from the intrinsics (fx != fy and an off-centre principal point included; pixel centres at integer image
@@ -25,8 +40,15 @@ namespace cad_tracking {
  * distances). Lighting, colour and multisampling are off: only depth is needed, and multisampling would blend depths
  * across silhouettes. Both faces of every triangle are drawn, because CAD exports rarely orient faces consistently.
  *
- * Not thread-safe; use one renderer per thread. Needs an X display: one is started (Xvfb) when DISPLAY is unset, see
- * OffscreenDisplay. */
+ * The SOFTWARE backend draws the same image on the CPU: coverage is sampled at pixel centres with OpenGL's top-left
+ * rule (in its y-up window coordinates) on vertices snapped to 1/256 pixel, as Mesa's llvmpipe does, so silhouettes
+ * match the VTK backend pixel for pixel; depth is evaluated per pixel from each triangle's plane in double (1/z is
+ * affine in image coordinates), so it is exact up to the float of the output. It clips at `min_near_m`, which is all
+ * the VTK backend's fitted near plane ever clips of the model, and needs no far plane. It runs on OpenMP threads, one
+ * horizontal image band each, and allocates nothing per render once the model and the intrinsics are set.
+ *
+ * Not thread-safe; use one renderer per thread. The VTK_OPENGL backend needs an X display: one is started (Xvfb) when
+ * DISPLAY is unset, see OffscreenDisplay. The SOFTWARE backend creates no window and needs no display. */
 class DepthRenderer
 {
 public:
@@ -35,24 +57,29 @@ public:
   /** \brief Per-render timing, in milliseconds of wall time. */
   struct Timing
   {
-    double draw_ms = 0.0;     ///< VTK Render(): pose update and rasterization
-    double readback_ms = 0.0; ///< reading the z-buffer back from OpenGL
-    double convert_ms = 0.0;  ///< z-buffer to metric depth, including the vertical flip
+    double draw_ms = 0.0;     ///< VTK Render(): pose update and rasterization; SOFTWARE: transform, cull, rasterize
+    double readback_ms = 0.0; ///< reading the z-buffer back from OpenGL; 0 for SOFTWARE
+    double convert_ms = 0.0;  ///< z-buffer to metric depth, including the vertical flip; SOFTWARE: 1/z to z
   };
 
   /** \param[in] min_near_m closest distance along the optical axis that is drawn (metres); surfaces nearer than this
    *  are clipped. The near plane is otherwise fitted to the model; this floor bounds the depth-buffer resolution
    *  lost when the camera is inside the model's bounding box. */
   explicit DepthRenderer(double min_near_m = 0.01);
+
+  /** \brief A renderer with the given backend; DepthRenderer(min_near_m) is DepthRenderer(VTK_OPENGL, min_near_m).
+   * \param[in] min_near_m as for DepthRenderer(double) (metres) */
+  explicit DepthRenderer(DepthRendererBackend backend, double min_near_m = 0.01);
   ~DepthRenderer();
   DepthRenderer(const DepthRenderer&) = delete;
   DepthRenderer& operator=(const DepthRenderer&) = delete;
 
-  /** \brief Replaces the model (vertices in the model frame, metres). Uploads the geometry once.
+  /** \brief Replaces the model (vertices in the model frame, metres). Uploads the geometry once (SOFTWARE: copies it).
    * \throws std::invalid_argument if the mesh has no triangles or an index out of range. */
   void setModel(const TriangleMesh& mesh);
 
-  /** \brief Sets the camera; resizes the offscreen framebuffer when the image size changes.
+  /** \brief Sets the camera; resizes the offscreen framebuffer (SOFTWARE: its depth buffer) when the image size
+   * changes.
    * \throws std::invalid_argument if the intrinsics fail CameraIntrinsics::validate(). */
   void setIntrinsics(const CameraIntrinsics& intrinsics);
 
@@ -68,8 +95,11 @@ public:
   DepthFrame render(const Eigen::Isometry3d& camera_from_model);
 
   /** \brief The OpenGL vendor, renderer and version strings of the context (e.g. Mesa llvmpipe), for benchmark
-   * reports: rendering speed depends on it more than on anything else. */
+   * reports: rendering speed depends on it more than on anything else. SOFTWARE: "software rasterizer, N threads". */
   std::string graphicsInfo() const;
+
+  /** \brief The backend chosen at construction. */
+  DepthRendererBackend backend() const;
 
   /** \brief Timing of the last render() call. */
   const Timing& lastTiming() const;

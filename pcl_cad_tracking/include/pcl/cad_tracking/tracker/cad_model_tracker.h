@@ -5,6 +5,7 @@
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
 
 #include <Eigen/Geometry>
 
@@ -14,8 +15,6 @@
 
 namespace pcl {
 namespace cad_tracking {
-
-class DepthRenderer;
 
 /** \brief Options of CadModelTracker, with the paper's defaults. */
 struct TrackerOptions
@@ -47,6 +46,10 @@ struct TrackerOptions
    * (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each frame. On a
    * machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices. */
   int num_threads = 0;
+  /** How the model is rendered at P(k-1): VTK's offscreen OpenGL pipeline (the default) or the library's CPU
+   * rasterizer, which gives the same depth without a display, faster on a CPU-only machine, and without allocating
+   * per frame (docs/PERFORMANCE.md). */
+  DepthRendererBackend renderer_backend = DepthRendererBackend::VTK_OPENGL;
 };
 
 /** \brief Wall time of one frame's stages, in milliseconds, as in the paper's Table 1. */
@@ -80,7 +83,8 @@ struct TrackingReport
  *
  * A frame that cannot be used (wrong size, no valid depth, the model out of view, too few inliers, a degenerate
  * system, a low inlier ratio) leaves the pose unchanged and says why in its report; tracking continues with the next
- * frame. Not thread-safe; one tracker per thread. Starts Xvfb through its renderer when no DISPLAY is set. */
+ * frame. Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb through its renderer when
+ * no DISPLAY is set. */
 class CadModelTracker
 {
 public:
@@ -98,8 +102,8 @@ public:
   TrackingReport track(const DepthFrame& raw_depth);
 
   /** \brief The same, writing into `report`: a report reused from frame to frame keeps the capacity of its strings
-   * and per-level vector, so that steady-state tracking allocates nothing of its own (the VTK renderer does; see
-   * docs/PERFORMANCE.md). */
+   * and per-level vector, so that steady-state tracking allocates nothing (with the SOFTWARE renderer backend; VTK
+   * and Mesa allocate inside every VTK render, see docs/PERFORMANCE.md). */
   void track(const DepthFrame& raw_depth, TrackingReport& report);
 
   const Eigen::Isometry3d& pose() const;
