@@ -1,6 +1,7 @@
 // Renderer benchmark (a program, not a test): time per 640x480 depth render for models of about 1k to 1M triangles,
 // both backends side by side on the same poses: VTK's OpenGL pipeline (draw call and z-buffer read-back timed apart)
 // and the software rasterizer. Prints Markdown tables for docs/PERFORMANCE.md.
+#include "allocation_counter.h"
 #include "benchmark_support.h"
 
 #include <pcl/cad_tracking/model/mesh_primitives.h>
@@ -19,34 +20,8 @@
 #include <thread>
 #include <vector>
 
-// Counting allocator: every operator new in the process bumps this, so a render's allocations are a difference. C
-// allocations (Mesa's malloc) are not seen, so the VTK column is a lower bound.
-namespace {
-std::atomic<std::size_t> allocation_count{0};
-}
-
-void*
-operator new(std::size_t size)
-{
-  ++allocation_count;
-  if (void* memory = std::malloc(size == 0 ? 1 : size))
-    return memory;
-  throw std::bad_alloc();
-}
-
-void
-operator delete(void* memory) noexcept
-{
-  std::free(memory);
-}
-
-void
-operator delete(void* memory, std::size_t) noexcept
-{
-  std::free(memory);
-}
-
 using namespace pcl::cad_tracking;
+using pcl::cad_tracking::benchmark::allocation_count;
 using pcl::cad_tracking::benchmark::cpuModel;
 using pcl::cad_tracking::benchmark::percentile;
 using pcl::cad_tracking::benchmark::vgaIntrinsics;

@@ -6,6 +6,7 @@
 // positive of GCC 12 with Eigen 3.4); it concerns no code of ours.
 #pragma GCC diagnostic ignored "-Warray-bounds"
 
+#include "allocation_counter.h"
 #include "benchmark_support.h"
 
 #include <pcl/cad_tracking/common/parallel.h>
@@ -31,33 +32,8 @@
 #include <thread>
 #include <vector>
 
-// Counting allocator: every operator new in the process bumps this, so a frame's allocations are a difference.
-namespace {
-std::atomic<std::size_t> allocation_count{0};
-}
-
-void*
-operator new(std::size_t size)
-{
-  ++allocation_count;
-  if (void* memory = std::malloc(size == 0 ? 1 : size))
-    return memory;
-  throw std::bad_alloc();
-}
-
-void
-operator delete(void* memory) noexcept
-{
-  std::free(memory);
-}
-
-void
-operator delete(void* memory, std::size_t) noexcept
-{
-  std::free(memory);
-}
-
 using namespace pcl::cad_tracking;
+using pcl::cad_tracking::benchmark::allocation_count;
 using pcl::cad_tracking::benchmark::cpuModel;
 using pcl::cad_tracking::benchmark::percentile;
 
