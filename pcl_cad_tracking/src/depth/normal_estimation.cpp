@@ -129,6 +129,18 @@ private:
   float *nx_, *ny_, *nz_;
 };
 
+/** Whether the angle between a and b exceeds acos(min_cosine): a . b < min_cosine |a| |b|, compared through squares
+ * (with the sign of a . b) to spare the two square roots per test on every pixel. */
+inline bool
+turnsMoreThan(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float min_cosine, float squared_min_cosine)
+{
+  const float dot = a.dot(b);
+  const float squared_lengths = a.squaredNorm() * b.squaredNorm();
+  if (min_cosine >= 0.0f)
+    return dot < 0.0f || dot * dot < squared_min_cosine * squared_lengths;
+  return dot < 0.0f && dot * dot > squared_min_cosine * squared_lengths;
+}
+
 /** The CROSS_PRODUCT method, one implementation for both storage layouts (the same float operations, hence the same
  * normals). Rows are independent, so they run in parallel when OpenMP is there. */
 template <typename Access>
@@ -139,6 +151,7 @@ crossProductNormals(const Access& access, int width, int height, float max_depth
   const float min_crease_cosine = std::cos(max_crease_angle_deg * static_cast<float>(M_PI) / 180.0f);
   // 180 degrees turns the test off (its four square roots are most of the method's cost).
   const bool test_creases = max_crease_angle_deg < 180.0f;
+  const float squared_min_crease_cosine = min_crease_cosine * min_crease_cosine;
   const std::size_t stride = static_cast<std::size_t>(width);
 #ifdef _OPENMP
 #pragma omp parallel for schedule(static) if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > 20000)
@@ -169,8 +182,8 @@ crossProductNormals(const Access& access, int width, int height, float max_depth
       const Eigen::Vector3f ahead_u = access.point(i + 1) - centre;
       const Eigen::Vector3f back_v = centre - access.point(i - stride);
       const Eigen::Vector3f ahead_v = access.point(i + stride) - centre;
-      if (test_creases && (back_u.dot(ahead_u) < min_crease_cosine * back_u.norm() * ahead_u.norm() ||
-                           back_v.dot(ahead_v) < min_crease_cosine * back_v.norm() * ahead_v.norm())) {
+      if (test_creases && (turnsMoreThan(back_u, ahead_u, min_crease_cosine, squared_min_crease_cosine) ||
+                           turnsMoreThan(back_v, ahead_v, min_crease_cosine, squared_min_crease_cosine))) {
         access.setNoNormal(i);
         continue;
       }
