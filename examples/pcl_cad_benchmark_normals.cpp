@@ -9,29 +9,11 @@
 // Options: -frames N (60), -rings R (sphere mesh R x 2R; 720 keeps facets within 0.18 deg of the sphere), -noise M
 // (depth noise sigma of the noisy scenes, metres; 0.001), -smoothing S (integral-image window, px; 10).
 //
-// Measured on the 2-core development machine (AMD EPYC, Debian 12, Release, one thread, other builds running, so
-// the times are upper bounds), 60 frames, default options:
-//
-// | scene                 | method                | median ms | p90 ms | max error deg | p99 error deg |
-// |-----------------------|-----------------------|----------:|-------:|--------------:|--------------:|
-// | plane 30 deg, 0.8 m   | cross product         |       1.1 |    1.2 |         0.002 |         0.001 |
-// | plane 30 deg, 0.8 m   | integral, covariance  |        34 |     46 |          1.95 |          0.34 |
-// | plane 30 deg, 0.8 m   | integral, avg 3D grad |        22 |     27 |         0.001 |         0.000 |
-// | sphere 0.15 m, 0.5 m  | cross product         |       1.1 |    5.0 |         0.147 |         0.081 |
-// | sphere 0.15 m, 0.5 m  | integral, covariance  |        20 |     29 |          1.45 |          1.04 |
-// | sphere 0.15 m, 0.5 m  | integral, avg 3D grad |        13 |     13 |          1.56 |          1.17 |
-// | sphere + 1 mm noise   | cross product         |       1.0 |    1.1 |           121 |            92 |
-// | sphere + 1 mm noise   | integral, covariance  |        19 |     20 |            18 |            11 |
-// | sphere + 1 mm noise   | integral, avg 3D grad |        13 |     17 |            11 |           6.4 |
-// | same, bilateral first | cross product         |       1.0 |    1.1 |           8.8 |           5.0 |
-// | same, bilateral first | integral, covariance  |        21 |     28 |           7.7 |           4.5 |
-// | same, bilateral first | integral, avg 3D grad |        12 |     16 |           7.5 |           4.5 |
-//
-// Every method gives a normal to every evaluated pixel (114376 on the plane, 81720 on the sphere). Normals in the
-// whole frame, silhouette bands included: cross product 117592 / 84712, integral image 114850 / 82860.
-// bilateralFilterDepth (4.5 px, 30 mm, radius 6) on the sphere frame (82k valid pixels): 52 ms.
-// DepthPyramid::build, 3 levels, default options: 2.4 ms median.
+// The measured table, with the command, is in docs/PERFORMANCE.md; numbers are not repeated here, where they would go
+// stale.
 #include "benchmark_support.h"
+
+#include <pcl/cad_tracking/common/parallel.h>
 
 #include <pcl/cad_tracking/depth/depth_filters.h>
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
@@ -175,8 +157,9 @@ main(int argc, char** argv)
   std::printf("Normal estimation benchmark: 640x480, fx = fy = 525, %d frames per method and scene, sphere mesh %d "
               "rings x %d segments\n",
               num_frames, sphere_rings, 2 * sphere_rings);
-  std::printf("machine: %s, %u hardware threads (the estimators use one)\n\n", cpuModel().c_str(),
-              std::thread::hardware_concurrency());
+  std::printf("machine: %s, %u hardware threads; the cross product and the pyramid use %d OpenMP thread(s), PCL's "
+              "integral-image estimators and the bilateral filter one\n\n",
+              cpuModel().c_str(), std::thread::hardware_concurrency(), parallelThreads());
   std::printf("| scene | method | median ms | p90 ms | max error deg | p99 error deg | evaluated px | with normal | "
               "normals in frame |\n");
   std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
@@ -211,19 +194,28 @@ main(int argc, char** argv)
     }
   }
 
-  // The whole preprocessing stage as the tracker runs it, for context.
+  // The whole preprocessing stage as the tracker runs it, for context: maps only (the fused path) and with the PCL
+  // clouds as well (the modular path's input).
   DepthPyramid pyramid;
-  std::vector<double> pyramid_ms;
-  for (int frame = 0; frame < num_frames; ++frame) {
-    const auto start = std::chrono::steady_clock::now();
-    pyramid.build(scenes[1].depth, intrinsics);
-    pyramid_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  std::vector<double> pyramid_ms, pyramid_with_clouds_ms;
+  DepthPyramidOptions maps_only;
+  maps_only.build_point_clouds = false;
+  for (const bool clouds : {false, true}) {
+    for (int frame = 0; frame <= num_frames; ++frame) {
+      const auto start = std::chrono::steady_clock::now();
+      pyramid.build(scenes[1].depth, intrinsics, clouds ? DepthPyramidOptions() : maps_only);
+      if (frame > 0) // the first build of each kind sizes the buffers
+        (clouds ? pyramid_with_clouds_ms : pyramid_ms)
+            .push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    }
   }
   std::printf(
       "\nbilateralFilterDepth (sigma %.1f px, %.0f mm, radius %d px) on the noisy sphere frame: median %.1f ms\n",
       kinfu_filter.bilateral_sigma_space_px, kinfu_filter.bilateral_sigma_depth_m * 1000.0,
       kinfu_filter.bilateral_radius_px, percentile(bilateral_ms, 0.5));
-  std::printf("DepthPyramid::build, 3 levels, default options: median %.2f ms, p90 %.2f ms per frame\n",
-              percentile(pyramid_ms, 0.5), percentile(pyramid_ms, 0.9));
+  std::printf("DepthPyramid::build, 3 levels, vertex/normal maps only: median %.2f ms, p90 %.2f ms per frame; with the "
+              "PCL clouds too: median %.2f ms, p90 %.2f ms\n",
+              percentile(pyramid_ms, 0.5), percentile(pyramid_ms, 0.9), percentile(pyramid_with_clouds_ms, 0.5),
+              percentile(pyramid_with_clouds_ms, 0.9));
   return 0;
 }
