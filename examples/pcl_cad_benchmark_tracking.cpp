@@ -297,21 +297,21 @@ main(int argc, char** argv)
     const RunResult stock = runStockPcl(first, 19);
     printRow("(c) stock PCL ICPWithNormals, 19 iterations (first " + std::to_string(first.frames.size()) + " frames)",
              stock);
-    auto ratio = [](const std::vector<double>& numerator, const std::vector<double>& denominator) {
-      return percentile(numerator, 0.5) / percentile(denominator, 0.5);
-    };
     std::printf("\nratios of medians, same run | pose update | total per frame |\n|---|---:|---:|\n");
-    std::printf("| (b)/(a), least squares, {10,5,4} | %.1f | %.1f |\n", ratio(b.update_ms, a.update_ms),
-                ratio(b.total_ms, a.total_ms));
-    std::printf("| (b)/(a), least squares, {1,1,1} | %.1f | %.1f |\n", ratio(b_quick.update_ms, a_quick.update_ms),
-                ratio(b_quick.total_ms, a_quick.total_ms));
-    std::printf("| (b)/(a), Tukey, {10,5,4} | %.1f | %.1f |\n", ratio(b_tukey.update_ms, a_tukey.update_ms),
-                ratio(b_tukey.total_ms, a_tukey.total_ms));
-    std::printf("| (b)/(a), Tukey, {1,1,1} | %.1f | %.1f |\n",
-                ratio(b_tukey_quick.update_ms, a_tukey_quick.update_ms),
-                ratio(b_tukey_quick.total_ms, a_tukey_quick.total_ms));
-    std::printf("| (c)/(a), least squares, 19 iterations vs {10,5,4} | %.1f | %.1f |\n",
-                ratio(stock.update_ms, a.update_ms), ratio(stock.total_ms, a.total_ms));
+    const struct
+    {
+      const char* label;
+      const RunResult& numerator;
+      const RunResult& denominator;
+    } ratios[] = {{"(b)/(a), least squares, {10,5,4}", b, a},
+                  {"(b)/(a), least squares, {1,1,1}", b_quick, a_quick},
+                  {"(b)/(a), Tukey, {10,5,4}", b_tukey, a_tukey},
+                  {"(b)/(a), Tukey, {1,1,1}", b_tukey_quick, a_tukey_quick},
+                  {"(c)/(a), least squares, 19 iterations vs {10,5,4}", stock, a}};
+    for (const auto& row : ratios)
+      std::printf("| %s | %.1f | %.1f |\n", row.label,
+                  percentile(row.numerator.update_ms, 0.5) / percentile(row.denominator.update_ms, 0.5),
+                  percentile(row.numerator.total_ms, 0.5) / percentile(row.denominator.total_ms, 0.5));
     std::fflush(stdout);
   }
 

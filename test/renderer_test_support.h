@@ -5,6 +5,10 @@
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+
+#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 
@@ -108,6 +112,43 @@ compareWithRayCastBox(const CameraIntrinsics& k, const Eigen::Isometry3d& camera
       result.max_error_m = std::max(result.max_error_m, std::abs(depth.at(u, v) - *expected));
     }
   return result;
+}
+
+/** Shifting the principal point by whole pixels shifts the rendered image by the same pixels, exactly in coverage and
+ * to `max_difference_m` in depth (a tilted box at 0.5 m, compared away from the image border). */
+inline void
+expectPrincipalPointShiftIsAnImageShift(DepthRenderer& renderer, double max_difference_m)
+{
+  CameraIntrinsics k = testIntrinsics();
+  renderer.setModel(makeBoxMesh(Eigen::Vector3d(-0.05, -0.04, -0.03), Eigen::Vector3d(0.05, 0.04, 0.03)));
+  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity();
+  camera_from_model.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  camera_from_model.translation() = Eigen::Vector3d(0.0, 0.0, 0.5);
+  renderer.setIntrinsics(k);
+  const DepthFrame reference = renderer.render(camera_from_model);
+  const int shift_u = 17, shift_v = -9;
+  k.cx += shift_u;
+  k.cy += shift_v;
+  renderer.setIntrinsics(k);
+  const DepthFrame shifted = renderer.render(camera_from_model);
+  int compared = 0, coverage_differences = 0;
+  double largest_difference_m = 0.0;
+  for (int v = 20; v < k.height - 20; ++v)
+    for (int u = 20; u < k.width - 20; ++u) {
+      const float a = reference.at(u, v);
+      const float b = shifted.at(u + shift_u, v + shift_v);
+      if (std::isfinite(a) != std::isfinite(b)) {
+        ++coverage_differences;
+        continue;
+      }
+      if (std::isfinite(a)) {
+        largest_difference_m = std::max(largest_difference_m, static_cast<double>(std::abs(a - b)));
+        ++compared;
+      }
+    }
+  EXPECT_GT(compared, 5000);
+  EXPECT_LT(largest_difference_m, max_difference_m);
+  EXPECT_EQ(coverage_differences, 0); // an integer shift of the principal point is an exact image shift
 }
 
 } // namespace test

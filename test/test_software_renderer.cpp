@@ -281,35 +281,7 @@ TEST_F(SoftwareRendererTest, SphereDepthMatchesRayCastingTheMesh)
 
 TEST_F(SoftwareRendererTest, PrincipalPointShiftMovesTheImageByTheSamePixels)
 {
-  CameraIntrinsics k = testIntrinsics();
-  renderer.setModel(makeBoxMesh(Eigen::Vector3d(-0.05, -0.04, -0.03), Eigen::Vector3d(0.05, 0.04, 0.03)));
-  const Eigen::Isometry3d camera_from_model =
-      pose(Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()), Eigen::Vector3d(0.0, 0.0, 0.5));
-  renderer.setIntrinsics(k);
-  const DepthFrame reference = renderer.render(camera_from_model);
-  const int shift_u = 17, shift_v = -9;
-  k.cx += shift_u;
-  k.cy += shift_v;
-  renderer.setIntrinsics(k);
-  const DepthFrame shifted = renderer.render(camera_from_model);
-  int compared = 0, coverage_differences = 0;
-  double max_difference_m = 0.0;
-  for (int v = 20; v < k.height - 20; ++v)
-    for (int u = 20; u < k.width - 20; ++u) {
-      const float a = reference.at(u, v);
-      const float b = shifted.at(u + shift_u, v + shift_v);
-      if (std::isfinite(a) != std::isfinite(b)) {
-        ++coverage_differences;
-        continue;
-      }
-      if (std::isfinite(a)) {
-        max_difference_m = std::max(max_difference_m, static_cast<double>(std::abs(a - b)));
-        ++compared;
-      }
-    }
-  EXPECT_GT(compared, 5000);
-  EXPECT_LT(max_difference_m, 1e-7);
-  EXPECT_EQ(coverage_differences, 0);
+  expectPrincipalPointShiftIsAnImageShift(renderer, 1e-7);
 }
 
 TEST_F(SoftwareRendererTest, EdgesThroughPixelCentresFollowTheTopLeftRuleAsOpenGLDoes)
