@@ -161,6 +161,8 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   report.icp.valid = false;
   report.icp.failure_reason.clear();
   report.icp.levels.clear();
+  report.icp.last_system_matrix.setZero();
+  report.icp.last_system_vector.setZero();
   report.times = StageTimes();
   auto fail = [&](const std::string& reason) {
     report.tracked = false;
