@@ -175,7 +175,7 @@ struct AssociationJob
   float max_squared_distance_m2;
   double min_cosine;
   bool keep_all_normals;
-  float *pair_sx, *pair_sy, *pair_sz, *pair_nx, *pair_ny, *pair_nz; ///< compact inliers, per row
+  float *pair_sx, *pair_sy, *pair_sz, *pair_nx, *pair_ny, *pair_nz; ///< compact inliers, per chunk
   double* pair_residual_m;
   std::int32_t* target_index; ///< scratch, per source point
 };

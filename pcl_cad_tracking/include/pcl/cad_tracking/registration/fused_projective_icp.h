@@ -30,16 +30,18 @@ class DepthPyramid;
  * (TransformationEstimationPointToPlaneCholesky: rows [s x n, n], residual n . (d - s), accumulated in double). The
  * system is then checked for conditioning and solved by LDLT, and the increment composed onto the estimate, exactly
  * as ProjectiveIcp does; the report (ProjectiveIcpResult) and its failure reasons are the same. Only the order in
- * which the per-pair terms are summed differs (per source row, then rows in order), so the systems agree to rounding
- * and the results do not depend on the number of threads.
+ * which the per-pair terms are summed differs (per chunk of source points, then chunks in order), so the systems agree
+ * to rounding and the results do not depend on the number of threads.
  *
- * Each iteration is two steps per source row: the association and the gates, scalar, write the inliers' moved
- * points, target normals and residuals into compact arrays; then the 21 + 6 sums are accumulated from those arrays in
- * double, four pairs at a time (vector lanes; AVX2 where the CPU has it, chosen at run time). Tukey's biweight needs
- * the median |r| before any weight is known: the first step runs for all rows, the median is selected from the
- * compact residuals by a radix histogram (exact, linear time), and the second step then reads the compact arrays only.
- * With OpenMP (compiled with -fopenmp, i.e. _OPENMP defined) rows run in parallel; without it the same code runs
- * serially. Sums are combined per row and then in row order, so results do not depend on the number of threads.
+ * Each level first compacts its valid source points (in order; most pixels of a frame are usually background without
+ * depth). Each iteration is then two steps per chunk of 512 of them: the association and the gates write the
+ * inliers' moved points, target normals and residuals into compact arrays (the projection is a separate, vectorized
+ * loop); then the 21 + 6 sums are accumulated from those arrays in double, four pairs at a time (vector lanes; AVX2
+ * where the CPU has it, chosen at run time). Tukey's biweight needs the median |r| before any weight is known: the
+ * first step runs for all chunks, the median is selected from the compact residuals by a radix histogram (exact,
+ * linear time), and the second step then reads the compact arrays only.
+ * With OpenMP (compiled with -fopenmp, i.e. _OPENMP defined) chunks run in parallel; without it the same code runs
+ * serially. Sums are combined per chunk and then in chunk order, so results do not depend on the number of threads.
  *
  * Input, either way:
  * - setInputSourcePyramid(const DepthPyramid&) / setInputTargetPyramid(const DepthPyramid&) read the pyramids'
@@ -199,8 +201,8 @@ private:
     std::vector<float> sx, sy, sz;    ///< source point moved by the estimate, metres
     std::vector<float> nx, ny, nz;    ///< target normal
     std::vector<double> residual_m;   ///< n . (d - s), metres
-    std::vector<std::size_t> count;   ///< pairs per row
-    std::size_t chunk = 0;            ///< source points per row
+    std::vector<std::size_t> count;   ///< pairs per chunk
+    std::size_t chunk = 0;            ///< source points per chunk
     void resize(std::size_t points, std::size_t chunks);
   };
 
