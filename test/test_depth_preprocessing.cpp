@@ -446,7 +446,8 @@ TEST(DepthPyramid, MapsAndCloudsHoldTheSameFloatsAndCloudsAreOptional)
   for (int u = 0; u < 40; ++u)
     depth.at(u, 100) = 0.0f; // a run of missing pixels
   auto same = [](float a, float b) { return (std::isnan(a) && std::isnan(b)) || a == b; };
-  for (const DepthPyramidOptions& base : {DepthPyramidOptions::forRawDepth(), DepthPyramidOptions::forRenderedDepth()}) {
+  for (const DepthPyramidOptions& base :
+       {DepthPyramidOptions::forRawDepth(), DepthPyramidOptions::forRenderedDepth()}) {
     DepthPyramid with_clouds, maps_only;
     DepthPyramidOptions options = base;
     with_clouds.build(depth, k, options);

@@ -1,7 +1,8 @@
 // Steady-state tracking allocates nothing: after a warm-up frame, the per-frame stages (both pyramids with normals, the
 // fused ICP least squares and Tukey, ProjectiveIcp's in-place entry point, and the tracker's whole frame with the
-// software renderer) make no heap allocation; with the VTK renderer, VTK and Mesa do (counted, printed). Counted with a replacement of the global operator new in this test
-// executable, on Castle-simu frames (real data) against the model rendered at the previous ground-truth pose.
+// software renderer) make no heap allocation; with the VTK renderer, VTK and Mesa do (counted, printed). Counted with
+// a replacement of the global operator new in this test executable, on Castle-simu frames (real data) against the
+// model rendered at the previous ground-truth pose.
 // To find an allocation that breaks a test: TRAP=1 gdb -ex run --args test_steady_state_allocations, then `bt` where
 // it stops (an allocation in the counted frames executes a trap instruction).
 #include <pcl/cad_tracking/depth/depth_pyramid.h>

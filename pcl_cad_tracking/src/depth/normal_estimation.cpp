@@ -102,8 +102,12 @@ class MapAccess
 {
 public:
   explicit MapAccess(VertexNormalMap& map)
-      : x_(map.x_m.data()), y_(map.y_m.data()), z_(map.z_m.data()), nx_(map.normal_x.data()),
-        ny_(map.normal_y.data()), nz_(map.normal_z.data())
+      : x_(map.x_m.data())
+      , y_(map.y_m.data())
+      , z_(map.z_m.data())
+      , nx_(map.normal_x.data())
+      , ny_(map.normal_y.data())
+      , nz_(map.normal_z.data())
   {}
   Eigen::Vector3f point(std::size_t i) const
   {
@@ -145,8 +149,7 @@ turnsMoreThan(const Eigen::Vector3f& a, const Eigen::Vector3f& b, float min_cosi
  * normals). Rows are independent, so they run in parallel when OpenMP is there. */
 template <typename Access>
 void
-crossProductNormals(const Access& access, int width, int height, float max_depth_jump_ratio,
-                    float max_crease_angle_deg)
+crossProductNormals(const Access& access, int width, int height, float max_depth_jump_ratio, float max_crease_angle_deg)
 {
   const float min_crease_cosine = std::cos(max_crease_angle_deg * static_cast<float>(M_PI) / 180.0f);
   // 180 degrees turns the test off (its four square roots are most of the method's cost).
@@ -154,7 +157,8 @@ crossProductNormals(const Access& access, int width, int height, float max_depth
   const float squared_min_crease_cosine = min_crease_cosine * min_crease_cosine;
   const std::size_t stride = static_cast<std::size_t>(width);
 #ifdef _OPENMP
-#pragma omp parallel for schedule(static) if (static_cast<std::size_t>(width) * static_cast<std::size_t>(height) > 20000)
+#pragma omp parallel for schedule(static) if (static_cast <std::size_t>(width) * static_cast <std::size_t>(height) >   \
+                                              20000)
 #endif
   for (int v = 0; v < height; ++v) {
     const std::size_t row = static_cast<std::size_t>(v) * stride;

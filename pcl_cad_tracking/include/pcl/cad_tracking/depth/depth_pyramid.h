@@ -85,8 +85,8 @@ struct DepthPyramidLevel
  *
  * build() keeps every buffer between calls and reallocates only when the image size or the number of levels changes,
  * so that steady-state tracking allocates nothing (with the default, cross-product normals). The per-pixel loops run
- * across rows in parallel when OpenMP is there (the results do not depend on the number of threads). Not thread-safe; use one
- * pyramid per stream (one for the raw frames, one for the rendered ones). */
+ * across rows in parallel when OpenMP is there (the results do not depend on the number of threads). Not thread-safe;
+ * use one pyramid per stream (one for the raw frames, one for the rendered ones). */
 class DepthPyramid
 {
 public:

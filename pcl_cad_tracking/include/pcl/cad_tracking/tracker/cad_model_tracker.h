@@ -83,8 +83,8 @@ struct TrackingReport
  *
  * A frame that cannot be used (wrong size, no valid depth, the model out of view, too few inliers, a degenerate
  * system, a low inlier ratio) leaves the pose unchanged and says why in its report; tracking continues with the next
- * frame. Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb through its renderer when
- * no DISPLAY is set. */
+ * frame. Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb through its renderer
+ * when no DISPLAY is set. */
 class CadModelTracker
 {
 public:

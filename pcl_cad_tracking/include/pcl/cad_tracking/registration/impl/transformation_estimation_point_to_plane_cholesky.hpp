@@ -34,10 +34,11 @@ namespace detail {
  * \param[out] reciprocal_condition lambda_min / lambda_max of M (0 when it could not be computed)
  * \return false for a degenerate or non-finite system (parameters then unspecified) */
 inline bool
-solvePointToPlaneSystem(const Eigen::Matrix<double, 6, 6>& system_matrix, const Eigen::Matrix<double, 6, 1>& system_vector,
-                        std::size_t number_of_pairs, const Eigen::Vector3d& sum_source_m,
-                        double sum_squared_source_norm_m2, double min_reciprocal_condition,
-                        Eigen::Matrix<double, 6, 1>& parameters, double& reciprocal_condition)
+solvePointToPlaneSystem(const Eigen::Matrix<double, 6, 6>& system_matrix,
+                        const Eigen::Matrix<double, 6, 1>& system_vector, std::size_t number_of_pairs,
+                        const Eigen::Vector3d& sum_source_m, double sum_squared_source_norm_m2,
+                        double min_reciprocal_condition, Eigen::Matrix<double, 6, 1>& parameters,
+                        double& reciprocal_condition)
 {
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
@@ -50,8 +51,8 @@ solvePointToPlaneSystem(const Eigen::Matrix<double, 6, 6>& system_matrix, const 
   if (!(spread_m2 > 0.0))
     return false;
   Matrix6d about_centroid = Matrix6d::Identity();
-  about_centroid.bottomLeftCorner<3, 3>() << 0.0, -centroid_m.z(), centroid_m.y(), centroid_m.z(), 0.0,
-      -centroid_m.x(), -centroid_m.y(), centroid_m.x(), 0.0;
+  about_centroid.bottomLeftCorner<3, 3>() << 0.0, -centroid_m.z(), centroid_m.y(), centroid_m.z(), 0.0, -centroid_m.x(),
+      -centroid_m.y(), centroid_m.x(), 0.0;
   Vector6d scale;
   scale << Eigen::Vector3d::Constant(1.0 / std::sqrt(spread_m2)), Eigen::Vector3d::Ones();
   const Matrix6d normalized_matrix =
