@@ -60,6 +60,10 @@ bilateralFilterDepth(const DepthFrame& in, DepthFrame& out, float sigma_space_px
 
   const float inv_two_sigma_depth_sq = 1.0f / (2.0f * sigma_depth_m * sigma_depth_m);
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  // Rows are independent (the output is a separate frame), so they run in parallel; each pixel's sums are the same.
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 8)
+#endif
   for (int v = 0; v < in.height; ++v) {
     const int v_begin = std::max(0, v - radius_px);
     const int v_end = std::min(in.height - 1, v + radius_px);

@@ -32,9 +32,10 @@ struct RawDepthFilterOptions
  * NaN neighbours carry no weight, so missing data never pull a depth towards anything. (pcl::FastBilateralFilter is not
  * used: it replaces NaN depths by the frame's maximum depth, smooths them in, and returns them as finite values.)
  *
- * Brute force with exact weights, one core: about 0.6 us per valid pixel at radius 6, i.e. 0.2 to 0.35 s for a full
- * 640x480 frame on the development machine. Fine for evaluation runs; too slow for 30 Hz (the paper runs it on the
- * GPU), which would need threads or a tabulated range kernel.
+ * Brute force with exact weights, rows in parallel with OpenMP: 25 ms for the 82k valid pixels of the noisy-sphere
+ * frame of pcl_cad_benchmark_normals at radius 6 on the 2-core development machine (49 ms on one core). Fine for
+ * evaluation runs; too slow for 30 Hz (the paper runs it on the GPU), which would need a tabulated range kernel or a
+ * separable approximation.
  * \param[in] in depth in metres, NaN where missing
  * \param[out] out filtered depth; resized only if its size differs; must not be `in`
  * \param[in] sigma_space_px spatial Gaussian sigma, pixels (> 0)
