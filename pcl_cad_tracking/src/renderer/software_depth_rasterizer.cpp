@@ -629,7 +629,12 @@ SoftwareDepthRasterizer::render(const Eigen::Isometry3d& camera_from_model, doub
   const int num_triangles = static_cast<int>(triangles_.size());
   const auto start = std::chrono::steady_clock::now();
   auto rasterized = start;
-  PCL_CAD_TRACKING_OMP(omp parallel num_threads(num_threads_))
+  // At most the threads the buffers were sized for, and no more than the caller's OpenMP setting now (the tracker's
+  // TrackerOptions::num_threads lowers it for a frame).
+#ifdef _OPENMP
+  const int team_threads = std::max(1, std::min(num_threads_, omp_get_max_threads()));
+#endif
+  PCL_CAD_TRACKING_OMP(omp parallel num_threads(team_threads))
   {
     const int thread = threadIndex();
     // The team may be smaller than asked for (e.g. when called from inside another parallel region).

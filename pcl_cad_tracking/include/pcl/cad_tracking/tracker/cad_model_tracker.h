@@ -42,9 +42,10 @@ struct TrackerOptions
    * model. The fraction is of the model rather than of the raw frame, because real frames also see background that
    * the model does not have. 0 disables the test. */
   double min_model_inlier_ratio = 0.3;
-  /** Threads for the per-pixel stages (pyramids, normals, fused ICP) through OpenMP; 0 = OpenMP's default
-   * (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each frame. On a
-   * machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices. */
+  /** Threads for the per-pixel stages (pyramids, normals, fused ICP, the software renderer) through OpenMP; 0 =
+   * OpenMP's default (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each
+   * frame. On a machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices
+   * (Castle-simu on one thread: 10.6 ms per frame with the software renderer, docs/PERFORMANCE.md). */
   int num_threads = 0;
   /** How the model is rendered at P(k-1): VTK's offscreen OpenGL pipeline (the default) or the library's CPU
    * rasterizer, which gives the same depth without a display, faster on a CPU-only machine, and without allocating
