@@ -16,7 +16,6 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -741,9 +740,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   ProjectiveIcpLevelReport report;
   report.level = level;
   auto failLevel = [&](const std::string& reason) {
-    std::ostringstream text;
-    text << "level " << level << ": " << reason;
-    result_.failure_reason = text.str();
+    result_.failure_reason = detail::levelFailureMessage(level, reason);
     result_.levels.push_back(report);
     return false;
   };

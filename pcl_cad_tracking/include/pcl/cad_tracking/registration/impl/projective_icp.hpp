@@ -15,7 +15,6 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
-#include <sstream>
 #include <type_traits>
 #include <typeinfo>
 
@@ -280,9 +279,7 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
   ProjectiveIcpLevelReport report;
   report.level = level;
   auto failLevel = [&](const std::string& reason) {
-    std::ostringstream text;
-    text << "level " << level << ": " << reason;
-    result_.failure_reason = text.str();
+    result_.failure_reason = detail::levelFailureMessage(level, reason);
     result_.levels.push_back(report);
     return false;
   };

@@ -52,6 +52,13 @@ checkIcpLevel(const CameraIntrinsics& level_intrinsics, bool target_organized, s
   return std::string();
 }
 
+/** \brief A level's failure as the report states it: "level L: reason". */
+inline std::string
+levelFailureMessage(int level, const std::string& reason)
+{
+  return "level " + std::to_string(level) + ": " + reason;
+}
+
 inline std::string
 tooFewInliersMessage(std::size_t inliers, std::size_t pairs, std::size_t min_inliers)
 {
