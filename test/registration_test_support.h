@@ -4,6 +4,11 @@
 // and a rotation error that float results do not blur.
 
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
+#include <pcl/cad_tracking/io/visp_castle_simu.h>
+#include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+
+#include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 
@@ -48,6 +53,30 @@ perturbation(const Eigen::Vector3d& translation_m, const Eigen::Vector3d& axis, 
   delta.translation() = translation_m;
   return delta;
 }
+
+/** A test suite on the Castle-simu dataset with a VTK renderer holding its CAD model and depth intrinsics, both made
+ * once per suite (loading the model and starting the renderer cost more than most tests). */
+class CastleSimuSuite : public ::testing::Test
+{
+protected:
+  static void SetUpTestSuite()
+  {
+    dataset_ = new CastleSimuDataset(std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu");
+    renderer_ = new DepthRenderer();
+    renderer_->setModel(loadCadModel(dataset_->modelParts()));
+    renderer_->setIntrinsics(dataset_->depthIntrinsics());
+  }
+  static void TearDownTestSuite()
+  {
+    delete renderer_;
+    delete dataset_;
+    renderer_ = nullptr;
+    dataset_ = nullptr;
+  }
+
+  static inline CastleSimuDataset* dataset_ = nullptr;
+  static inline DepthRenderer* renderer_ = nullptr;
+};
 
 } // namespace test
 } // namespace cad_tracking

@@ -172,22 +172,9 @@ printTimes(const Pair& pair, bool tukey, const std::string& name)
               modular_ms, fused_ms, modular_ms / fused_ms);
 }
 
-class FusedIcpCastle : public ::testing::Test
+class FusedIcpCastle : public pcl::cad_tracking::test::CastleSimuSuite
 {
 protected:
-  static void SetUpTestSuite()
-  {
-    dataset_ = new CastleSimuDataset(std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu");
-    renderer_ = new DepthRenderer();
-    renderer_->setModel(loadCadModel(dataset_->modelParts()));
-    renderer_->setIntrinsics(dataset_->depthIntrinsics());
-  }
-  static void TearDownTestSuite()
-  {
-    delete renderer_;
-    delete dataset_;
-  }
-
   /** Target rendered at frame 20's pose, source at delta * that pose, both with the rendered-depth options. */
   static Pair renderedPair(const Eigen::Isometry3d& delta)
   {
@@ -212,12 +199,8 @@ protected:
             perturbation({-0.005, 0.005, -0.01}, {1.0, 1.0, 0.0}, 1.0)};
   }
 
-  static CastleSimuDataset* dataset_;
-  static DepthRenderer* renderer_;
 };
 
-CastleSimuDataset* FusedIcpCastle::dataset_ = nullptr;
-DepthRenderer* FusedIcpCastle::renderer_ = nullptr;
 
 } // namespace
 

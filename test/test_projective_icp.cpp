@@ -33,22 +33,9 @@ using Icp = ProjectiveIcp<pcl::PointNormal, pcl::PointNormal>;
 namespace {
 
 /** The Castle-simu scene: the real CAD model, the dataset's intrinsics and a ground-truth pose as the target. */
-class CastleScene : public ::testing::Test
+class CastleScene : public pcl::cad_tracking::test::CastleSimuSuite
 {
 protected:
-  static void SetUpTestSuite()
-  {
-    dataset_ = new CastleSimuDataset(std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu");
-    renderer_ = new DepthRenderer();
-    renderer_->setModel(loadCadModel(dataset_->modelParts()));
-    renderer_->setIntrinsics(dataset_->depthIntrinsics());
-  }
-  static void TearDownTestSuite()
-  {
-    delete renderer_;
-    delete dataset_;
-  }
-
   /** Renders the target at the dataset's frame-20 pose and the source at `delta` * that pose, optionally with
    * Gaussian depth noise, aligns, and returns the recovered camera_target_from_camera_source. */
   Eigen::Isometry3d align(const Eigen::Isometry3d& delta, double noise_sigma_m, Icp& icp, unsigned seed = 1,
@@ -123,12 +110,8 @@ protected:
     return largest_m;
   }
 
-  static CastleSimuDataset* dataset_;
-  static DepthRenderer* renderer_;
 };
 
-CastleSimuDataset* CastleScene::dataset_ = nullptr;
-DepthRenderer* CastleScene::renderer_ = nullptr;
 
 /** A camera so narrow (fx = 5000 px on 160 x 120) that every ray is within 0.013 % of the optical axis: a pair's
  * distance between two fronto-parallel planes is then their separation to within 7 micrometres. */
