@@ -46,6 +46,21 @@ fieldsOf(const std::string& line)
   return fields;
 }
 
+/** Calls `row(fields, line_number)` for every line of `file` that is not blank or a comment, with its fields. */
+template <typename Row>
+void
+forEachRow(std::ifstream& file, const Row& row)
+{
+  std::string line;
+  int line_number = 0;
+  while (std::getline(file, line)) {
+    ++line_number;
+    const std::vector<std::string> fields = fieldsOf(line);
+    if (!fields.empty())
+      row(fields, line_number);
+  }
+}
+
 std::string
 folderName(const std::string& folder)
 {
@@ -66,13 +81,7 @@ readDepthList(const std::string& folder)
   if (!file)
     throw InputError(list_path, 0, "cannot open the depth frame list");
   std::vector<TumFrame> frames;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(file, line)) {
-    ++line_number;
-    const std::vector<std::string> fields = fieldsOf(line);
-    if (fields.empty())
-      continue;
+  forEachRow(file, [&](const std::vector<std::string>& fields, int line_number) {
     if (fields.size() != 2)
       throw InputError(list_path, line_number,
                        "expected 'timestamp filename', got " + std::to_string(fields.size()) + " fields");
@@ -86,7 +95,7 @@ readDepthList(const std::string& folder)
     const std::filesystem::path file_path(fields[1]);
     frame.path = file_path.is_absolute() ? fields[1] : folder + "/" + fields[1];
     frames.push_back(frame);
-  }
+  });
   if (frames.empty())
     throw InputError(list_path, 0, "lists no depth frames");
   return frames;
@@ -104,13 +113,7 @@ readGroundTruth(const std::string& folder)
   std::ifstream file(path);
   if (!file)
     throw InputError(path, 0, "cannot open the ground-truth file");
-  std::string line;
-  int line_number = 0;
-  while (std::getline(file, line)) {
-    ++line_number;
-    const std::vector<std::string> fields = fieldsOf(line);
-    if (fields.empty())
-      continue;
+  forEachRow(file, [&](const std::vector<std::string>& fields, int line_number) {
     if (fields.size() != 8)
       throw InputError(path, line_number,
                        "expected 'timestamp tx ty tz qx qy qz qw', got " + std::to_string(fields.size()) + " fields");
@@ -134,7 +137,7 @@ readGroundTruth(const std::string& folder)
     // Our poses are camera_from_model; with the model frame = TUM's world that is the inverse of TUM's pose.
     pose.camera_from_world = world_from_camera.inverse();
     poses.push_back(pose);
-  }
+  });
   // Only a lookup table: sorting (stably) costs nothing and accepts files merged from several recordings.
   std::stable_sort(poses.begin(), poses.end(),
                    [](const TumPose& a, const TumPose& b) { return a.timestamp_s < b.timestamp_s; });
