@@ -116,6 +116,26 @@ struct RunResult
   std::vector<double> render_ms, raw_ms, rendered_ms, update_ms, total_ms, translation_mm, rotation_deg;
   std::size_t steady_allocations_per_frame = 0;
   int failures = 0;
+
+  /** One frame's stage times (ms) and its pose error against ground truth. */
+  void addFrame(const StageTimes& times, const Eigen::Isometry3d& truth, const Eigen::Isometry3d& estimate)
+  {
+    render_ms.push_back(times.render_ms);
+    raw_ms.push_back(times.raw_preprocessing_ms);
+    rendered_ms.push_back(times.rendered_preprocessing_ms);
+    update_ms.push_back(times.pose_update_ms);
+    total_ms.push_back(times.total_ms);
+    const PoseError error = computePoseError(truth, estimate);
+    translation_mm.push_back(error.translation_m * 1e3);
+    rotation_deg.push_back(error.rotation_deg);
+  }
+
+  /** Allocations per frame since `count_after_warm_up` was read, after the first two of `frames` frames. */
+  void setSteadyAllocations(std::size_t count_after_warm_up, std::size_t frames)
+  {
+    if (frames > 2)
+      steady_allocations_per_frame = (allocation_count.load() - count_after_warm_up) / (frames - 2);
+  }
 };
 
 /** The tracker as the library ships it, with the given options (fused or modular path). */
@@ -136,18 +156,9 @@ runTracker(const BenchmarkSequence& sequence, const TrackerOptions& options)
       allocations_after_warm_up = allocation_count.load();
     tracker.track(sequence.frames[i], report); // the report is reused, as a real-time caller would
     result.failures += report.tracked ? 0 : 1;
-    result.render_ms.push_back(report.times.render_ms);
-    result.raw_ms.push_back(report.times.raw_preprocessing_ms);
-    result.rendered_ms.push_back(report.times.rendered_preprocessing_ms);
-    result.update_ms.push_back(report.times.pose_update_ms);
-    result.total_ms.push_back(report.times.total_ms);
-    const PoseError error = computePoseError(sequence.ground_truth[i], tracker.pose());
-    result.translation_mm.push_back(error.translation_m * 1e3);
-    result.rotation_deg.push_back(error.rotation_deg);
+    result.addFrame(report.times, sequence.ground_truth[i], tracker.pose());
   }
-  if (sequence.frames.size() > 2)
-    result.steady_allocations_per_frame =
-        (allocation_count.load() - allocations_after_warm_up) / (sequence.frames.size() - 2);
+  result.setSteadyAllocations(allocations_after_warm_up, sequence.frames.size());
   return result;
 }
 
@@ -209,18 +220,15 @@ runStockPcl(const BenchmarkSequence& sequence, int iterations)
     auto ms = [](Clock::time_point a, Clock::time_point b) {
       return std::chrono::duration<double, std::milli>(b - a).count();
     };
-    result.render_ms.push_back(ms(start, rendered_at));
-    result.raw_ms.push_back(ms(rendered_at, raw_at));
-    result.rendered_ms.push_back(ms(raw_at, preprocessed_at));
-    result.update_ms.push_back(ms(preprocessed_at, end));
-    result.total_ms.push_back(ms(start, end));
-    const PoseError error = computePoseError(sequence.ground_truth[i], pose);
-    result.translation_mm.push_back(error.translation_m * 1e3);
-    result.rotation_deg.push_back(error.rotation_deg);
+    StageTimes times;
+    times.render_ms = ms(start, rendered_at);
+    times.raw_preprocessing_ms = ms(rendered_at, raw_at);
+    times.rendered_preprocessing_ms = ms(raw_at, preprocessed_at);
+    times.pose_update_ms = ms(preprocessed_at, end);
+    times.total_ms = ms(start, end);
+    result.addFrame(times, sequence.ground_truth[i], pose);
   }
-  if (sequence.frames.size() > 2)
-    result.steady_allocations_per_frame =
-        (allocation_count.load() - allocations_after_warm_up) / (sequence.frames.size() - 2);
+  result.setSteadyAllocations(allocations_after_warm_up, sequence.frames.size());
   return result;
 }
 
