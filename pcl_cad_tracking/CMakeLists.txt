@@ -13,6 +13,9 @@ pcl_cad_tracking_strict_warnings(pcl_cad_tracking)
 # because those headers name pcl::PointCloud and friends.
 target_include_directories(pcl_cad_tracking SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pcl_cad_tracking PUBLIC ${PCL_DEFINITIONS})
+# Where scripts/setup.sh puts fetched models (the Stanford bunny): the simulation's benchmark scenes read them there.
+set_source_files_properties(src/simulation/benchmark_sequences.cpp PROPERTIES COMPILE_DEFINITIONS
+                            PCL_CAD_TRACKING_BUILD_DATA_DIR="${CMAKE_BINARY_DIR}/datasets")
 target_link_libraries(pcl_cad_tracking
   PUBLIC Eigen3::Eigen ${PCL_LIBRARIES}
   PRIVATE ${PCL_CAD_TRACKING_VTK_LIBRARIES} Boost::filesystem OpenNI2::OpenNI2 PNG::PNG)

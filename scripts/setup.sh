@@ -36,6 +36,19 @@ else
   echo "setup: all ${#packages[@]} Debian packages already installed"
 fi
 
+# The Stanford bunny comes from the npm registry; npm may come with a nodejs of another origin, so look for the
+# command rather than for Debian's package.
+if ! command -v npm >/dev/null || ! command -v node >/dev/null; then
+  echo "setup: installing Debian's npm (for the Stanford bunny model)"
+  sudo_cmd=()
+  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -q
+  "${sudo_cmd[@]}" apt-get install -y -q npm
+fi
+mkdir -p "$build_dir"
+bash "$repo_root/scripts/fetch_bunny.sh" "$build_dir/datasets/bunny"
+
 jobs=$(nproc)
 mkdir -p "$build_dir"
 echo "setup: configuring and building (Release, $jobs jobs) in $build_dir"

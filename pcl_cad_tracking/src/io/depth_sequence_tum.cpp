@@ -199,7 +199,14 @@ public:
     std::vector<std::string> paths;
     for (const TumFrame& frame : frames_)
       paths.push_back(frame.path);
-    intrinsics_ = options.intrinsics.resolve(paths, "TUM sequence " + folder);
+    IntrinsicsSource intrinsics_source = options.intrinsics;
+    const std::filesystem::path folder_path(folder);
+    if (!intrinsics_source.intrinsics && intrinsics_source.path.empty() &&
+        std::filesystem::is_regular_file(folder_path / tumCalibrationFileName(), error))
+      intrinsics_source.path = (folder_path / tumCalibrationFileName()).string();
+    intrinsics_ = intrinsics_source.resolve(paths, "TUM sequence " + folder);
+    if (std::filesystem::is_regular_file(folder_path / tumModelFileName(), error))
+      model_path_ = (folder_path / tumModelFileName()).string();
     // The PNGs' unit is a property of the files, so it overrides whatever scale the calibration carried.
     intrinsics_.depth_scale_m_per_unit = 1.0 / depth_units_per_metre_;
   }
@@ -224,6 +231,14 @@ public:
   {
     return has_ground_truth_;
   }
+  std::vector<CadModelPart> modelParts() const override
+  {
+    if (model_path_.empty())
+      return {};
+    CadModelPart part;
+    part.path = model_path_;
+    return {part};
+  }
 
 protected:
   SequenceFrame loadFrame(int index) const override
@@ -243,6 +258,7 @@ private:
   double depth_units_per_metre_;
   std::vector<TumFrame> frames_;
   CameraIntrinsics intrinsics_;
+  std::string model_path_;
   bool has_ground_truth_ = false;
 };
 

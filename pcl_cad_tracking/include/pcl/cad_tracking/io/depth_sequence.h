@@ -204,12 +204,28 @@ std::unique_ptr<DepthSequence> openVispCastelSequence(const std::string& root = 
 /** \brief Options of openTumSequence(). */
 struct TumSequenceOptions
 {
-  IntrinsicsSource intrinsics; ///< required; TUM's recommended values for its registered depth: tumDefaultIntrinsics()
+  /** Required unless the folder holds tumCalibrationFileName(); TUM's recommended values for its registered depth:
+   * tumDefaultIntrinsics(). */
+  IntrinsicsSource intrinsics;
   double depth_units_per_metre = 5000.0; ///< raw PNG units per metre; 5000 in all TUM RGB-D sequences
   /** \brief A ground-truth pose is associated with a depth frame when their timestamps differ by strictly less than
    * this; 0.02 s is the default `--max_difference` of TUM's associate.py. */
   double max_ground_truth_time_difference_s = 0.02;
 };
+
+/** \brief "depth_camera.yaml": the intrinsics file a TUM-layout folder may hold (see openTumSequence()). */
+inline const char*
+tumCalibrationFileName()
+{
+  return "depth_camera.yaml";
+}
+
+/** \brief "model.ply": the CAD model file a TUM-layout folder may hold (see openTumSequence()). */
+inline const char*
+tumModelFileName()
+{
+  return "model.ply";
+}
 
 /** \brief fx = fy = 525, cx = 319.5, cy = 239.5, 640x480, 0.0002 m per unit: what TUM recommends for its depth
  * images, which the Kinect's driver registered to the colour camera (so the colour camera's ground truth applies). */
@@ -227,7 +243,11 @@ CameraIntrinsics tumDefaultIntrinsics();
  *   timestamp (ties: the earlier) when the difference is below max_ground_truth_time_difference_s; otherwise it has
  *   none. Unlike associate.py, which matches the two lists one-to-one greedily, a line may serve several frames;
  *   with TUM's 100 Hz ground truth against 30 Hz depth both give the same pairs.
- * - initialCameraFromModel(): frame 0's ground truth, when it has one. No CAD model.
+ * - initialCameraFromModel(): frame 0's ground truth, when it has one.
+ * - Two optional files of this project's own (pcl_cad_simulate writes them; TUM's sequences have neither): the
+ *   intrinsics as `depth_camera.yaml` (tumCalibrationFileName(), ROS camera_info YAML), used when `options` gives
+ *   no intrinsics, and the CAD model as `model.ply` (tumModelFileName()), in the ground truth's world frame, which
+ *   modelParts() then returns. Without it there is no CAD model.
  * \throws InputError with path and line for a missing folder or depth.txt and for malformed lines
  * \throws std::invalid_argument for missing intrinsics or non-positive options */
 std::unique_ptr<DepthSequence> openTumSequence(const std::string& folder, const TumSequenceOptions& options);

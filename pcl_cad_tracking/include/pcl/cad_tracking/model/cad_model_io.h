@@ -51,6 +51,11 @@ TriangleMesh loadCadModel(const std::string& path, double unit_scale_m_per_unit 
  * \throws InputError for an empty list, a non-finite placement, or any part that loadCadModel() rejects */
 TriangleMesh loadCadModel(const std::vector<CadModelPart>& parts);
 
+/** \brief Writes a mesh as a binary little-endian PLY file (float vertices in metres, int triangle lists), which
+ * loadCadModel() reads back exactly.
+ * \throws InputError naming the file when it cannot be written, std::invalid_argument for an empty mesh */
+void saveMeshPly(const std::string& path, const TriangleMesh& mesh);
+
 /** \brief Reads a ViSP model-based tracker `.cao` file (format "V1").
  *
  * Layout, one item per line, `#` starting a comment anywhere (outside the quotes of a load() path):

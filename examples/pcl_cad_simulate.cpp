@@ -1,0 +1,124 @@
+// pcl_cad_simulate: writes the simulated benchmark sequences (realistic depth-sensor noise over the project's renders,
+// exact ground truth) in the TUM RGB-D layout that pcl_cad_track reads.
+#include <pcl/cad_tracking/common/progress_bar.h>
+#include <pcl/cad_tracking/io/depth_frame_io.h>
+#include <pcl/cad_tracking/visualization/image_export.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/simulation/benchmark_sequences.h>
+
+#include <pcl/console/parse.h>
+#include <pcl/console/print.h>
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace pcl::cad_tracking;
+using pcl::console::print_error;
+using pcl::console::print_info;
+
+namespace {
+
+void
+printHelp(const char* program)
+{
+  std::string names;
+  for (const std::string& name : benchmarkSequenceNames())
+    names += " " + name;
+  print_info("Simulates depth sequences with exact ground truth and writes them in the TUM RGB-D layout\n"
+             "(depth/*.png, depth.txt, groundtruth.txt, depth_camera.yaml, model.ply), one folder per sequence and\n"
+             "sensor: OUT/<sequence>_<sensor>, with false-colour previews of its first, middle and last frames.\n"
+             "`pcl_cad_track -sequence OUT/<sequence>_<sensor>` tracks one.\n"
+             "Usage: %s [options]\n"
+             "  -sequence NAMES     comma-separated benchmark sequences, or all (default):%s\n"
+             "  -sensor NAMES       comma-separated sensors: ideal, kinect_v1, realsense_d435, sr300, or benchmark\n"
+             "                      (default: kinect_v1,realsense_d435)\n"
+             "  -frame_scale S      stretch (S > 1) or shorten (S < 1) every camera path in time (default 1)\n"
+             "  -renderer NAME      software (default, no X display) or vtk\n"
+             "  -out DIR            output folder (default out/simulated)\n",
+             program, names.c_str());
+}
+
+std::vector<std::string>
+splitCommas(const std::string& text)
+{
+  std::vector<std::string> items;
+  std::stringstream stream(text);
+  std::string item;
+  while (std::getline(stream, item, ','))
+    if (!item.empty())
+      items.push_back(item);
+  return items;
+}
+
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+  if (pcl::console::find_switch(argc, argv, "-h") || pcl::console::find_switch(argc, argv, "--help")) {
+    printHelp(argv[0]);
+    return 0;
+  }
+  try {
+    std::string sequences_text = "all", sensors_text = "benchmark", renderer_name = "software",
+                out_dir = "out/simulated";
+    double frame_scale = 1.0;
+    pcl::console::parse_argument(argc, argv, "-sequence", sequences_text);
+    pcl::console::parse_argument(argc, argv, "-sensor", sensors_text);
+    pcl::console::parse_argument(argc, argv, "-frame_scale", frame_scale);
+    pcl::console::parse_argument(argc, argv, "-renderer", renderer_name);
+    pcl::console::parse_argument(argc, argv, "-out", out_dir);
+    const DepthRendererBackend backend = parseDepthRendererBackend(renderer_name);
+
+    const std::vector<std::string> sequences =
+        sequences_text == "all" ? benchmarkSequenceNames() : splitCommas(sequences_text);
+    std::vector<DepthSensorPreset> sensors;
+    if (sensors_text == "benchmark")
+      sensors = benchmarkSensorPresets();
+    else
+      for (const std::string& name : splitCommas(sensors_text))
+        sensors.push_back(parseDepthSensorPreset(name));
+    // Every name is checked before anything is written, so a typo does not leave half a benchmark behind.
+    std::vector<SimulatedSequenceSpec> specs;
+    for (const std::string& sequence : sequences)
+      for (const DepthSensorPreset sensor : sensors)
+        specs.push_back(makeBenchmarkSequence(sequence, sensor, frame_scale));
+
+    std::printf("%-24s %7s %9s %9s %10s %10s %9s %9s %8s %8s\n", "sequence", "frames", "speed m/s", "max m/s",
+                "ang deg/s", "max deg/s", "model cov", "min cov", "invalid", "seconds");
+    const auto start = std::chrono::steady_clock::now();
+    int total_frames = 0;
+    for (const SimulatedSequenceSpec& spec : specs) {
+      ProgressBar progress("simulating " + spec.name, spec.num_frames);
+      const SimulatedSequenceSummary summary = writeSimulatedSequence(
+          spec, out_dir + "/" + spec.name, backend, [&progress](int done) { progress.update(done); });
+      progress.finish();
+      // What a person looks at first: the first, middle and last raw frames in false colour.
+      for (const int frame : {0, spec.num_frames / 2, spec.num_frames - 1}) {
+        char name[64];
+        std::snprintf(name, sizeof(name), "/preview_%06d.png", frame);
+        char depth_name[64];
+        std::snprintf(depth_name, sizeof(depth_name), "/depth/%06d.png", frame);
+        const std::string folder = out_dir + "/" + spec.name;
+        saveRgbPng(folder + name, falseColourDepth(loadDepthPng(folder + depth_name, 5000.0)));
+      }
+      total_frames += summary.frames;
+      std::printf("%-24s %7d %9.3f %9.3f %10.1f %10.1f %8.1f%% %8.1f%% %7.1f%% %8.2f\n", spec.name.c_str(),
+                  summary.frames, summary.mean_speed_m_per_s, summary.max_speed_m_per_s,
+                  summary.mean_angular_speed_deg_per_s, summary.max_angular_speed_deg_per_s,
+                  100.0 * summary.mean_model_coverage, 100.0 * summary.min_model_coverage,
+                  100.0 * summary.invalid_ratio, summary.seconds);
+      std::fflush(stdout);
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("%zu sequences, %d frames in %.1f s (%s renderer), written to %s/\n", specs.size(), total_frames,
+                seconds, toString(backend).c_str(), out_dir.c_str());
+    return 0;
+  } catch (const std::exception& error) {
+    print_error("%s\n", error.what());
+    return 2;
+  }
+}
