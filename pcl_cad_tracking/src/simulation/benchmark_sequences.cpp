@@ -225,34 +225,33 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     spec.description = "Target 1, Sequence 1.1: whole target in view, side to side twice with the optical centre on "
                        "the target, then closer until the range is partially lost";
     spec.trajectory = paced({key(0.0, -0.75, 1.25, 0.0, 0.0, 0.0), key(0.2, -0.75, 1.2, 0.0, 0.0, 0.0),
-                             key(-0.2, -0.75, 1.2, 0.0, 0.0, 0.0), key(0.2, -0.7, 1.15, 0.0, 0.0, 0.0),
-                             key(-0.15, -0.7, 1.1, 0.0, 0.0, 0.0), key(0.0, -0.45, 0.75, 0.0, 0.05, 0.0),
+                             key(-0.2, -0.75, 1.2, 0.0, 0.0, 0.0), key(0.15, -0.7, 1.1, 0.0, 0.0, 0.0),
+                             key(0.0, -0.45, 0.75, 0.0, 0.05, 0.0),
                              key(0.05, -0.3, 0.5, 0.02, 0.1, 0.0)},
-                            0.3, 11);
+                            0.4, 11);
   } else if (name == "seq1.2") {
     spec.scene = target1();
     spec.description = "Target 1, Sequence 1.2: starts on the right with half of the target in view, moves closer "
                        "until the range is partially lost, then side to side twice";
     spec.trajectory = paced({key(0.55, -0.6, 0.9, 0.55, 0.05, 0.0), key(0.45, -0.35, 0.55, 0.45, 0.15, 0.0),
                              key(0.35, -0.45, 0.75, 0.3, 0.1, 0.0), key(-0.1, -0.5, 0.8, -0.1, 0.1, 0.0),
-                             key(0.3, -0.5, 0.8, 0.3, 0.1, 0.0), key(-0.1, -0.5, 0.8, -0.1, 0.1, 0.0)},
-                            0.28, 12);
+                             key(0.3, -0.5, 0.8, 0.3, 0.1, 0.0)},
+                            0.4, 12);
   } else if (name == "seq1.3") {
     spec.scene = target1();
     spec.description = "Target 1, Sequence 1.3: starts on the left with half of the target in view, moves closer and "
                        "yaws from side to side, then back and forth; close enough to lose range";
     spec.trajectory = paced({key(-0.55, -0.6, 0.9, -0.55, 0.05, 0.0), key(-0.4, -0.4, 0.6, -0.35, 0.1, 0.0),
                              key(-0.4, -0.4, 0.6, -0.1, 0.15, 0.0), key(-0.4, -0.4, 0.6, -0.6, 0.1, 0.0),
-                             key(-0.35, -0.3, 0.45, -0.3, 0.1, 0.0), key(-0.35, -0.55, 0.85, -0.3, 0.1, 0.0),
-                             key(-0.3, -0.35, 0.5, -0.25, 0.1, 0.0)},
-                            0.25, 13, {1.0, 0.6, 0.6, 1.0, 1.0, 1.0});
+                             key(-0.35, -0.3, 0.45, -0.3, 0.1, 0.0), key(-0.35, -0.55, 0.85, -0.3, 0.1, 0.0)},
+                            0.35, 13, {1.0, 0.6, 0.6, 1.0, 1.0, 1.0});
   } else if (name == "seq2.1") {
     spec.scene = target2();
     spec.description = "Target 2, Sequence 2.1: dashboard completely in view, closer to its left side, then around "
                        "the gear stick to its right side; no notable roll or pitch";
     spec.trajectory = paced({key(0.0, -1.1, 0.3, 0.0, 0.1, 0.05), key(-0.3, -0.75, 0.25, -0.35, 0.1, 0.08),
                              key(-0.05, -0.85, 0.2, 0.0, 0.0, 0.0), key(0.35, -0.8, 0.22, 0.35, 0.1, 0.05)},
-                            0.28, 21);
+                            0.35, 21);
   } else if (name == "seq2.2") {
     spec.scene = target2();
     spec.description = "Target 2, Sequence 2.2: starts close on the right side, moves around the gear stick so that "
@@ -260,14 +259,14 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
                        "view";
     spec.trajectory = paced({key(0.4, -0.65, 0.25, 0.45, 0.1, 0.1), key(0.05, -0.75, 0.15, 0.0, 0.0, -0.05),
                              key(0.4, -0.65, 0.25, 0.45, 0.1, 0.1), key(0.15, -1.15, 0.32, 0.0, 0.1, 0.05)},
-                            0.28, 22);
+                            0.4, 22);
   } else if (name == "seq3.1") {
     spec.scene = target3();
     spec.description = "Target 3, Sequence 3.1: the curved wall completely in view, from the right to the left at "
                        "constant distance, no notable roll or pitch";
     spec.trajectory = paced({key(0.3, -0.95, 0.3, 0.0, 0.0, 0.25), key(0.0, -1.0, 0.3, 0.0, 0.0, 0.25),
                              key(-0.3, -0.95, 0.3, 0.0, 0.0, 0.25)},
-                            0.2, 31);
+                            0.25, 31);
   } else if (name == "bunny") {
     spec.scene.name = "bunny";
     Eigen::Isometry3d model_from_bunny = Eigen::Isometry3d::Identity();
@@ -291,7 +290,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     spec.description = "the Stanford bunny (15 cm) on a table with a mug, hand-held at 0.45-0.8 m, a box passing in "
                        "front between 1.2 s and 2.4 s";
     spec.trajectory = makeHandHeldTrajectory(Eigen::Vector3d(0.0, 0.0, 0.07), Eigen::Vector3d(0.0, -1.0, 0.8),
-                                             up_world, 0.45, 0.8, 35.0, 0.02, 6, 0.25, 41);
+                                             up_world, 0.45, 0.8, 35.0, 0.02, 5, 0.25, 41);
   } else if (name == "castle") {
     spec.scene.name = "castle";
     const CastleSimuDataset castle;
@@ -321,7 +320,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     table_pose.translation() = centre + (lowest - 0.001 - centre.dot(z)) * z;
     spec.scene.unmodelled.append(makePlaneMesh(0.6, 0.6, 2), table_pose);
     spec.description = "ViSP's Castle-simu model (chateau.cao and cube.cao) on a table, hand-held at 0.5-0.75 m";
-    spec.trajectory = makeHandHeldTrajectory(centre, view, castle_up, 0.5, 0.75, 30.0, 0.02, 5, 0.25, 51);
+    spec.trajectory = makeHandHeldTrajectory(centre, view, castle_up, 0.5, 0.75, 30.0, 0.02, 4, 0.3, 51);
     return finish(spec, preset, frame_scale, castle_up, 8);
   } else if (name == "cube") {
     spec.scene.name = "cube";
@@ -336,9 +335,8 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     };
     // Azimuth 0 looks square on at the -y face: with the top, two faces. +-45 deg looks over a corner: three.
     spec.trajectory = paced({around(40.0, 35.0, 0.5), around(0.0, 30.0, 0.48), around(0.0, 25.0, 0.55),
-                             around(-45.0, 35.0, 0.5), around(-90.0, 30.0, 0.5), around(-90.0, 25.0, 0.45),
-                             around(-50.0, 40.0, 0.55)},
-                            0.2, 61);
+                             around(-45.0, 35.0, 0.5), around(-90.0, 28.0, 0.47), around(-50.0, 40.0, 0.55)},
+                            0.3, 61);
   } else {
     std::string names;
     for (const std::string& known : benchmarkSequenceNames())

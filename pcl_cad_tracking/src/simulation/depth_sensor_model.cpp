@@ -323,11 +323,14 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
       const float z = scene_m[index(u, v)];
       if (!std::isfinite(z))
         continue;
-      // One-sided differences where the other side is another surface, so that silhouettes keep a normal.
+      // One-sided differences where the other side is another surface, so that silhouettes keep a normal. The
+      // neighbour test is looser than `ratio` here: a surface at 88 degrees changes depth by 5 % per pixel (at
+      // 580 px focal length) and must still count as one surface, or the steepest pixels would get no normal.
+      constexpr double normal_neighbour_ratio = 0.1;
       const float zl = scene_m[index(u - 1, v)], zr = scene_m[index(u + 1, v)];
       const float zu = scene_m[index(u, v - 1)], zd = scene_m[index(u, v + 1)];
-      const bool l = continuous(z, zl, ratio), r = continuous(z, zr, ratio);
-      const bool up = continuous(z, zu, ratio), down = continuous(z, zd, ratio);
+      const bool l = continuous(z, zl, normal_neighbour_ratio), r = continuous(z, zr, normal_neighbour_ratio);
+      const bool up = continuous(z, zu, normal_neighbour_ratio), down = continuous(z, zd, normal_neighbour_ratio);
       if (!(l || r) || !(up || down))
         continue;
       const Eigen::Vector3d p = intrinsics_.backProject(u, v, z);
@@ -410,23 +413,39 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     }
   }
 
-  // 3. Matching. Edge fattening: a window that straddles an edge matches the nearer surface's pattern.
+  // 3. Matching. Edge fattening: a window that straddles an edge matches the nearer surface's pattern. Only the near
+  // side of a depth step spreads (a slanted surface has nearer pixels too, but no edge to straddle).
   std::vector<float> matched_m = seen_m;
   if (m.edge_fattening_px > 0) {
     const int r = m.edge_fattening_px;
-    std::vector<float> row_min(n);
     const float inf = std::numeric_limits<float>::infinity();
+    std::vector<float> near_side_m(n, inf), row_min(n, inf);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        // Steps of the scene itself: a pixel the sensor lost (shadow, incidence) is not an edge to straddle.
+        const float z = scene_m[index(u, v)];
+        if (!std::isfinite(z) || !std::isfinite(seen_m[index(u, v)]))
+          continue;
+        const int neighbours[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+        for (const auto& d : neighbours) {
+          const int qu = u + d[0], qv = v + d[1];
+          if (qu < 0 || qv < 0 || qu >= w || qv >= h)
+            continue;
+          const float zq = scene_m[index(qu, qv)];
+          if (!std::isfinite(zq) || zq > z * (1.0 + ratio)) {
+            near_side_m[index(u, v)] = z;
+            break;
+          }
+        }
+      }
 #ifdef _OPENMP
 #pragma omp parallel for schedule(static)
 #endif
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         float z_min = inf;
-        for (int q = std::max(0, u - r); q <= std::min(w - 1, u + r); ++q) {
-          const float z = seen_m[index(q, v)];
-          if (std::isfinite(z))
-            z_min = std::min(z_min, z);
-        }
+        for (int q = std::max(0, u - r); q <= std::min(w - 1, u + r); ++q)
+          z_min = std::min(z_min, near_side_m[index(q, v)]);
         row_min[index(u, v)] = z_min;
       }
 #ifdef _OPENMP
@@ -438,8 +457,8 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
         for (int q = std::max(0, v - r); q <= std::min(h - 1, v + r); ++q)
           z_min = std::min(z_min, row_min[index(u, q)]);
         const std::size_t i = index(u, v);
-        const float z = seen_m[i];
-        if (z_min < inf && (!std::isfinite(z) || z_min < z * (1.0 - ratio)))
+        const float z = scene_m[i];
+        if (z_min < inf && (!std::isfinite(z) || z_min * (1.0 + ratio) < z))
           matched_m[i] = z_min;
       }
   }

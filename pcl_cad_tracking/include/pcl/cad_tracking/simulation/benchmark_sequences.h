@@ -34,7 +34,7 @@ std::string defaultBunnyModelPath();
 
 /** \brief The spec of benchmark sequence `name` seen by `preset`'s sensor at its own intrinsics (640 x 480). The
  * camera path is the same for every preset; the frame count follows from the path's length at its mean speed
- * (0.25-0.3 m/s, with faster segments), at 30 Hz.
+ * (0.25-0.4 m/s, 8-13 mm per frame, with faster segments), at 30 Hz.
  * \param[in] frame_scale multiplies the frame count (the path is travelled slower for > 1), for quick runs (< 1)
  * \throws std::invalid_argument for an unknown name; InputError when the bunny or the castle model is missing */
 SimulatedSequenceSpec makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset,

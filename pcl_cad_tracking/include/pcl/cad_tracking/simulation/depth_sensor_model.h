@@ -71,11 +71,12 @@ struct DepthSensorModel
    * neighbour displaced by a Gaussian offset of this sigma (Nguyen et al.: 0.8 px on the Kinect). 0 = off. */
   double lateral_sigma_px = 0.0;
   /** Two neighbouring depths differ by more than this fraction of the nearer one: a discontinuity (silhouette or
-   * self-occlusion edge) rather than a slanted surface. */
-  double discontinuity_ratio = 0.02;
-  /** Correlation-window edge fattening, pixels: a farther pixel this close (Chebyshev distance) to a nearer surface
-   * takes that surface's depth, as block matching of a window that straddles the edge locks onto the brighter, nearer
-   * pattern. 0 = off. */
+   * self-occlusion edge) rather than a slanted surface. 5 % keeps surfaces up to about 87 degrees from the viewing
+   * ray continuous at 580 px focal length (their depth changes by tan(theta) / f per pixel). */
+  double discontinuity_ratio = 0.05;
+  /** Correlation-window edge fattening, pixels: a farther pixel (or one without data) this close (Chebyshev
+   * distance) to the near side of a depth step takes that side's depth, as block matching of a window that straddles
+   * the edge locks onto the brighter, nearer pattern. 0 = off. */
   int edge_fattening_px = 0;
   /** Occlusion shadows of the projector (or the second stereo camera) at +baseline_m x: a point it cannot see gives no
    * data. Needs baseline_m != 0. */

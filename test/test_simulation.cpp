@@ -1,0 +1,493 @@
+// The depth-sensor simulation: each preset's noise against its formula, determinism, the geometry of its artefacts
+// (shadow side, range limits, lens), the camera paths, and the TUM-layout output read back by the project's reader.
+#include "test_support.h"
+
+#include <pcl/cad_tracking/depth/depth_filters.h>
+#include <pcl/cad_tracking/evaluation/pose_errors.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/simulation/benchmark_sequences.h>
+#include <pcl/cad_tracking/simulation/depth_sensor_model.h>
+#include <pcl/cad_tracking/simulation/simulated_sequence.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+using namespace pcl::cad_tracking;
+
+namespace {
+
+CameraIntrinsics
+vga(double focal_px)
+{
+  CameraIntrinsics k;
+  k.fx = k.fy = focal_px;
+  k.cx = 319.5;
+  k.cy = 239.5;
+  k.width = 640;
+  k.height = 480;
+  return k;
+}
+
+/** A fronto-parallel plane at depth z filling the image, rendered exactly. */
+DepthFrame
+planeAt(double depth_m, const CameraIntrinsics& intrinsics)
+{
+  DepthFrame frame(intrinsics.width, intrinsics.height);
+  std::fill(frame.depth_m.begin(), frame.depth_m.end(), static_cast<float>(depth_m));
+  return frame;
+}
+
+/** A plane through (0, 0, z) tilted 30 degrees about the camera's y axis: its true disparity sweeps many quantization
+ * steps across the image, as real surfaces do (on a fronto-parallel plane every pixel would sit at the same offset
+ * from the disparity grid, and the error statistics would depend on that one offset). */
+DepthFrame
+tiltedPlaneAt(double depth_m, const CameraIntrinsics& intrinsics, DepthRenderer& renderer)
+{
+  Eigen::Isometry3d camera_from_plane = Eigen::Isometry3d::Identity();
+  camera_from_plane.translation() = Eigen::Vector3d(0.0, 0.0, depth_m);
+  camera_from_plane.linear() = Eigen::AngleAxisd(M_PI / 6.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  renderer.setModel(makePlaneMesh(4.0, 4.0));
+  renderer.setIntrinsics(intrinsics);
+  return renderer.render(camera_from_plane);
+}
+
+struct NoiseCheck
+{
+  double rms_m = 0.0;          ///< measured RMS of raw - ideal
+  double expected_rms_m = 0.0; ///< the model's formula, averaged over the same pixels
+  double mean_m = 0.0;         ///< measured bias
+  std::size_t count = 0;
+};
+
+/** Raw - ideal over the central 80 columns (depth within a few per cent of the centre's) against the model's
+ * per-pixel variance: its sigma_z(z, 30 deg) plus the uniform rounding of disparity steps and of the output unit. */
+NoiseCheck
+checkNoise(const DepthFrame& raw, const DepthFrame& ideal, const DepthSensorModel& model)
+{
+  NoiseCheck check;
+  double sum = 0.0, sum_sq = 0.0, expected_sq = 0.0;
+  for (int v = 40; v < 440; ++v)
+    for (int u = 280; u < 360; ++u) {
+      const double r = raw.at(u, v), i = ideal.at(u, v);
+      if (!std::isfinite(r) || !std::isfinite(i))
+        continue;
+      sum += r - i;
+      sum_sq += (r - i) * (r - i);
+      const double sigma = model.axialSigmaM(i, M_PI / 6.0);
+      const double step = model.quantizationStepM(i);
+      const double out_step = model.output_step_m;
+      expected_sq += model.disparity_sigma_px > 0.0
+                         ? sigma * sigma + step * step / 12.0 + out_step * out_step / 12.0
+                         : std::max(sigma * sigma, step * step / 12.0) + out_step * out_step / 12.0;
+      ++check.count;
+    }
+  if (check.count > 0) {
+    check.rms_m = std::sqrt(sum_sq / check.count);
+    check.expected_rms_m = std::sqrt(expected_sq / check.count);
+    check.mean_m = sum / check.count;
+  }
+  return check;
+}
+
+} // namespace
+
+TEST(DepthSensorPresets, NamesRoundTripAndUnknownNamesAreRefused)
+{
+  for (const DepthSensorPreset preset : allDepthSensorPresets())
+    EXPECT_EQ(parseDepthSensorPreset(toString(preset)), preset);
+  try {
+    parseDepthSensorPreset("kinect");
+    FAIL() << "accepted an unknown sensor";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("kinect_v1"), std::string::npos) << error.what();
+  }
+}
+
+TEST(DepthSensorPresets, KinectAxialNoiseFollowsNguyenOnAPlaneAtEveryDepth)
+{
+  const DepthSensorModel kinect = depthSensorModel(DepthSensorPreset::kinect_v1);
+  const DepthSensorSimulator simulator(kinect, kinect.intrinsics);
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  for (const double z : {0.6, 1.0, 1.5, 2.0, 3.0}) {
+    // Nguyen, Izadi & Lovell 2012, the total including quantization.
+    EXPECT_NEAR(kinect.axialSigmaM(z), 0.0012 + 0.0019 * (z - 0.4) * (z - 0.4), 1e-12);
+    const DepthFrame ideal = tiltedPlaneAt(z, kinect.intrinsics, renderer);
+    const NoiseCheck check = checkNoise(simulator.simulate(ideal, 7), ideal, kinect);
+    ASSERT_GT(check.count, 25000u) << "z " << z;
+    // 30k samples: the RMS estimate scatters by 0.4 %; 5 % leaves room for the disparity grid's residual pattern.
+    EXPECT_NEAR(check.rms_m, check.expected_rms_m, 0.05 * check.expected_rms_m) << "z " << z;
+    EXPECT_LT(std::abs(check.mean_m), 0.1 * check.expected_rms_m) << "z " << z;
+  }
+}
+
+TEST(DepthSensorPresets, KinectDepthsLieOnTheEighthPixelDisparityGrid)
+{
+  const DepthSensorModel kinect = depthSensorModel(DepthSensorPreset::kinect_v1);
+  DepthSensorModel no_rounding = kinect;
+  no_rounding.output_step_m = 0.0; // see the disparity grid itself, not the 1 mm output unit on top
+  const DepthSensorSimulator simulator(no_rounding, kinect.intrinsics);
+  const DepthFrame raw = simulator.simulate(planeAt(2.0, kinect.intrinsics), 3);
+  const double fb = 580.0 * 0.075;
+  int checked = 0;
+  for (const float z : raw.depth_m) {
+    if (!std::isfinite(z))
+      continue;
+    const double eighths = fb / z * 8.0;
+    ASSERT_NEAR(eighths, std::round(eighths), 1e-3) << z;
+    ++checked;
+  }
+  EXPECT_GT(checked, 250000);
+  // At 2 m one disparity step is z^2 / (8 f b) = 11.5 mm: few distinct depths on a plane.
+  EXPECT_NEAR(kinect.quantizationStepM(2.0), 4.0 / (8.0 * fb), 1e-12);
+}
+
+TEST(DepthSensorPresets, RealSenseAxialNoiseIsQuadraticInDepth)
+{
+  const DepthSensorModel d435 = depthSensorModel(DepthSensorPreset::realsense_d435);
+  DepthSensorModel no_holes = d435;
+  no_holes.hole_fraction = 0.0;
+  const DepthSensorSimulator simulator(no_holes, d435.intrinsics);
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  for (const double z : {0.5, 1.0, 2.0, 4.0}) {
+    EXPECT_NEAR(d435.axialSigmaM(z), z * z * 0.08 / (385.0 * 0.050), 1e-12); // Intel: RMS = z^2 subpixel / (f b)
+    const DepthFrame ideal = tiltedPlaneAt(z, d435.intrinsics, renderer);
+    const NoiseCheck check = checkNoise(simulator.simulate(ideal, 11), ideal, no_holes);
+    ASSERT_GT(check.count, 25000u) << "z " << z;
+    EXPECT_NEAR(check.rms_m, check.expected_rms_m, 0.05 * check.expected_rms_m) << "z " << z;
+    EXPECT_LT(std::abs(check.mean_m), 0.1 * check.expected_rms_m) << "z " << z;
+  }
+}
+
+TEST(DepthSensorPresets, Sr300AxialNoiseFollowsItsFormula)
+{
+  const DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
+  const DepthSensorSimulator simulator(sr300, sr300.intrinsics);
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  for (const double z : {0.3, 0.5, 0.9}) {
+    const DepthFrame ideal = tiltedPlaneAt(z, sr300.intrinsics, renderer);
+    const NoiseCheck check = checkNoise(simulator.simulate(ideal, 13), ideal, sr300);
+    ASSERT_GT(check.count, 25000u) << "z " << z;
+    EXPECT_NEAR(check.rms_m, check.expected_rms_m, 0.05 * check.expected_rms_m) << "z " << z;
+  }
+}
+
+TEST(DepthSensorPresets, RealSenseHolesCoverTheirFraction)
+{
+  const DepthSensorModel d435 = depthSensorModel(DepthSensorPreset::realsense_d435);
+  const DepthSensorSimulator simulator(d435, d435.intrinsics);
+  const DepthFrame raw = simulator.simulate(planeAt(1.0, d435.intrinsics), 5);
+  const double lost = 1.0 - static_cast<double>(raw.countValid()) / raw.depth_m.size();
+  // Overlapping blobs cover a little less than the fraction of their summed areas.
+  EXPECT_GT(lost, 0.6 * d435.hole_fraction);
+  EXPECT_LT(lost, 1.2 * d435.hole_fraction);
+}
+
+TEST(DepthSensorPresets, SameSeedSameFrameBitForBitOtherSeedOtherFrame)
+{
+  // A box in front of a wall: every effect (shadows, fattening, lateral noise, flying pixels, holes) acts.
+  TriangleMesh scene = makeBoxMesh(Eigen::Vector3d(-0.1, -0.1, 0.7), Eigen::Vector3d(0.1, 0.1, 0.9));
+  TriangleMesh wall = makePlaneMesh(2.0, 2.0);
+  scene.append(wall, Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, 1.5)));
+  for (const DepthSensorPreset preset : allDepthSensorPresets()) {
+    const DepthSensorModel model = depthSensorModel(preset);
+    DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+    renderer.setModel(scene);
+    renderer.setIntrinsics(model.intrinsics);
+    const DepthFrame ideal = renderer.render(Eigen::Isometry3d::Identity());
+    const DepthSensorSimulator simulator(model, model.intrinsics);
+    const DepthFrame a = simulator.simulate(ideal, 42), b = simulator.simulate(ideal, 42);
+    const DepthFrame c = simulator.simulate(ideal, 43);
+    ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
+    EXPECT_EQ(0, std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float)))
+        << toString(preset);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a.depth_m.size(); ++i)
+      differ += (a.depth_m[i] != c.depth_m[i] && !(std::isnan(a.depth_m[i]) && std::isnan(c.depth_m[i]))) ? 1 : 0;
+    if (preset == DepthSensorPreset::ideal)
+      EXPECT_EQ(differ, 0u);
+    else
+      EXPECT_GT(differ, a.depth_m.size() / 10) << toString(preset);
+  }
+}
+
+TEST(DepthSensorPresets, ShadowsFallOnTheSideAwayFromTheProjectorWithTheWidthGeometryGives)
+{
+  // A vertical bar at 0.8 m in front of a wall at 1.5 m. The projector (Kinect) or second camera (D435) sits at +x,
+  // so the wall just left of the bar is hidden from it: an invalid band of f b (1/z_bar - 1/z_wall) pixels there, and
+  // none on the right.
+  TriangleMesh scene = makeBoxMesh(Eigen::Vector3d(-0.05, -1.0, 0.8), Eigen::Vector3d(0.05, 1.0, 0.85));
+  scene.append(makePlaneMesh(3.0, 3.0), Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, 1.5)));
+  for (const DepthSensorPreset preset : {DepthSensorPreset::kinect_v1, DepthSensorPreset::realsense_d435}) {
+    DepthSensorModel model = depthSensorModel(preset);
+    model.lateral_sigma_px = 0.0; // measure the shadow's geometry alone
+    model.edge_fattening_px = 0;
+    model.flying_pixel_probability = 0.0;
+    model.hole_fraction = 0.0;
+    DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+    renderer.setModel(scene);
+    renderer.setIntrinsics(model.intrinsics);
+    const DepthFrame ideal = renderer.render(Eigen::Isometry3d::Identity());
+    const DepthFrame raw = DepthSensorSimulator(model, model.intrinsics).simulate(ideal, 1);
+    const int v = 240;
+    int bar_left = -1, bar_right = -1;
+    for (int u = 0; u < 640; ++u)
+      if (ideal.at(u, v) < 1.0f) {
+        if (bar_left < 0)
+          bar_left = u;
+        bar_right = u;
+      }
+    ASSERT_GT(bar_left, 0);
+    int shadow_left = 0, shadow_right = 0;
+    for (int u = bar_left - 1; u >= 0 && !std::isfinite(raw.at(u, v)); --u)
+      ++shadow_left;
+    for (int u = bar_right + 1; u < 640 && !std::isfinite(raw.at(u, v)); ++u)
+      ++shadow_right;
+    const double expected_px = model.intrinsics.fx * model.baseline_m * (1.0 / 0.8 - 1.0 / 1.5);
+    EXPECT_NEAR(shadow_left, expected_px, 1.5) << toString(preset);
+    EXPECT_EQ(shadow_right, 0) << toString(preset);
+  }
+}
+
+TEST(DepthSensorPresets, NoDataNearerThanTheMinimumRangeNorFartherThanTheMaximum)
+{
+  const DepthSensorModel kinect = depthSensorModel(DepthSensorPreset::kinect_v1);
+  const DepthSensorSimulator simulator(kinect, kinect.intrinsics);
+  EXPECT_EQ(simulator.simulate(planeAt(0.35, kinect.intrinsics), 1).countValid(), 0u);
+  EXPECT_EQ(simulator.simulate(planeAt(4.5, kinect.intrinsics), 1).countValid(), 0u);
+  EXPECT_GT(simulator.simulate(planeAt(0.45, kinect.intrinsics), 1).countValid(), 300000u);
+  for (const float z : simulator.simulate(planeAt(0.45, kinect.intrinsics), 1).depth_m)
+    if (std::isfinite(z)) {
+      ASSERT_GE(z, 0.4f);
+    }
+}
+
+TEST(DepthSensorPresets, GrazingSurfacesLoseTheirData)
+{
+  // A plane tilted 75 degrees, 0.8 m ahead: across the image the viewing ray meets it at 45-90 degrees. Kinect loses nothing below
+  // 70 degrees, everything beyond 85, and in between a share rising linearly.
+  DepthSensorModel kinect = depthSensorModel(DepthSensorPreset::kinect_v1);
+  kinect.lateral_sigma_px = 0.0; // the plane's far edge is a silhouette; keep it out of the count
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setModel(makePlaneMesh(5.0, 5.0));
+  renderer.setIntrinsics(kinect.intrinsics);
+  Eigen::Isometry3d camera_from_plane = Eigen::Isometry3d::Identity();
+  camera_from_plane.translation() = Eigen::Vector3d(0.0, 0.0, 0.8);
+  camera_from_plane.linear() = Eigen::AngleAxisd(75.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Vector3d normal = camera_from_plane.linear().col(2);
+  const DepthFrame ideal = renderer.render(camera_from_plane);
+  const DepthFrame raw = DepthSensorSimulator(kinect, kinect.intrinsics).simulate(ideal, 2);
+  std::size_t had[3] = {0, 0, 0}, lost[3] = {0, 0, 0}; // below 65 deg, 76-79 deg, beyond 86 deg
+  for (int v = 5; v < 475; ++v)
+    for (int u = 5; u < 635; ++u) {
+      const float z = ideal.at(u, v);
+      if (!std::isfinite(z) || z < 0.45f || z > 3.8f)
+        continue;
+      const Eigen::Vector3d ray = kinect.intrinsics.backProject(u, v, 1.0).normalized();
+      const double theta_deg = std::acos(std::abs(ray.dot(normal))) * 180.0 / M_PI;
+      const int bin = theta_deg < 65.0 ? 0 : (theta_deg > 76.0 && theta_deg < 79.0) ? 1 : theta_deg > 86.0 ? 2 : -1;
+      if (bin < 0)
+        continue;
+      ++had[bin];
+      lost[bin] += std::isfinite(raw.at(u, v)) ? 0 : 1;
+    }
+  ASSERT_GT(had[0], 1000u);
+  ASSERT_GT(had[1], 1000u);
+  ASSERT_GT(had[2], 1000u);
+  EXPECT_LT(static_cast<double>(lost[0]) / had[0], 0.002);
+  // 76-79 degrees: 40-60 % of the 70-85 degree ramp.
+  EXPECT_NEAR(static_cast<double>(lost[1]) / had[1], 0.5, 0.12);
+  EXPECT_GT(static_cast<double>(lost[2]) / had[2], 0.99);
+}
+
+TEST(DepthSensorPresets, LensDistortionIsUndoneByTheTrackersUndistorter)
+{
+  DepthSensorModel model = depthSensorModel(DepthSensorPreset::ideal);
+  model.distortion.k1 = -0.12;
+  model.distortion.k2 = 0.05;
+  model.distortion.p1 = 0.001;
+  const CameraIntrinsics pinhole = vga(525.0);
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setModel(makeSphereMesh(0.3, 24, 48));
+  renderer.setIntrinsics(pinhole);
+  const DepthFrame ideal = renderer.render(Eigen::Isometry3d(Eigen::Translation3d(0.1, 0.05, 1.0)));
+  const DepthSensorSimulator simulator(model, pinhole);
+  EXPECT_EQ(simulator.rawIntrinsics().distortion.k1, -0.12);
+  const DepthFrame raw = simulator.simulate(ideal, 1);
+  DepthFrame undistorted;
+  undistortDepth(raw, simulator.rawIntrinsics(), undistorted);
+  // Nearest-pixel resampling both ways: each pixel is off by at most one, so depths agree to a pixel's slope and
+  // the silhouette moves by at most a pixel.
+  std::size_t both = 0, close = 0, raw_moved = 0;
+  for (std::size_t i = 0; i < ideal.depth_m.size(); ++i) {
+    if (std::isfinite(ideal.depth_m[i]) && std::isfinite(undistorted.depth_m[i])) {
+      ++both;
+      close += std::abs(ideal.depth_m[i] - undistorted.depth_m[i]) < 0.005f ? 1 : 0;
+    }
+    raw_moved += std::isfinite(ideal.depth_m[i]) != std::isfinite(raw.depth_m[i]) ? 1 : 0;
+  }
+  EXPECT_GT(raw_moved, 1000u); // the distortion did move the sphere in the raw image
+  EXPECT_GT(static_cast<double>(close), 0.98 * static_cast<double>(both));
+  EXPECT_GT(both, 0.97 * ideal.countValid());
+}
+
+TEST(DepthSensorPresets, InvalidParametersAreRefusedWithTheirName)
+{
+  DepthSensorModel model = depthSensorModel(DepthSensorPreset::kinect_v1);
+  model.lateral_sigma_px = -1.0;
+  try {
+    DepthSensorSimulator(model, model.intrinsics);
+    FAIL() << "accepted a negative sigma";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("lateral_sigma_px"), std::string::npos) << error.what();
+  }
+  CameraIntrinsics absurd = model.intrinsics;
+  absurd.fx = -5.0;
+  EXPECT_THROW(DepthSensorSimulator(depthSensorModel(DepthSensorPreset::ideal), absurd), std::invalid_argument);
+  const DepthSensorSimulator simulator(depthSensorModel(DepthSensorPreset::ideal), vga(500.0));
+  EXPECT_THROW(simulator.simulate(DepthFrame(320, 240), 1), std::invalid_argument);
+}
+
+TEST(CameraTrajectories, PassThroughTheirKeyframesAndKeepTheMeanSpeed)
+{
+  std::vector<CameraKeyframe> keys(3);
+  keys[0].position_world_m = Eigen::Vector3d(0.0, -1.0, 0.5);
+  keys[1].position_world_m = Eigen::Vector3d(0.3, -1.0, 0.5);
+  keys[2].position_world_m = Eigen::Vector3d(0.3, -0.7, 0.6);
+  for (int k = 0; k < 3; ++k) {
+    keys[k].time_s = k;
+    keys[k].look_at_world_m = Eigen::Vector3d::Zero();
+  }
+  const CameraTrajectory path(retimeForMeanSpeed(keys, Eigen::Vector3d::UnitZ(), 0.25), Eigen::Vector3d::UnitZ());
+  for (const CameraKeyframe& key : path.keyframes()) {
+    const Eigen::Isometry3d world_from_camera = path.cameraFromWorld(key.time_s).inverse();
+    EXPECT_LT((world_from_camera.translation() - key.position_world_m).norm(), 1e-9);
+    // Optical axis towards the look-at point, image x horizontal (up is z), image y pointing down.
+    const Eigen::Vector3d forward = (key.look_at_world_m - key.position_world_m).normalized();
+    EXPECT_GT(world_from_camera.linear().col(2).dot(forward), 1.0 - 1e-9);
+    EXPECT_NEAR(world_from_camera.linear().col(0).z(), 0.0, 1e-9);
+    EXPECT_LT(world_from_camera.linear().col(1).z(), 0.0);
+  }
+  double length = 0.0;
+  const int steps = 3000;
+  for (int k = 1; k <= steps; ++k)
+    length += (path.cameraFromWorld(path.durationS() * k / steps).inverse().translation() -
+               path.cameraFromWorld(path.durationS() * (k - 1) / steps).inverse().translation())
+                  .norm();
+  EXPECT_NEAR(length / path.durationS(), 0.25, 0.0025);
+  EXPECT_THROW(CameraTrajectory({keys[0]}, Eigen::Vector3d::UnitZ()), std::invalid_argument);
+}
+
+TEST(MeshPrimitives, NewShapesHaveTheirDimensions)
+{
+  Eigen::Vector3f lo, hi;
+  makePyramidMesh(0.08, 0.11).bounds(lo, hi);
+  EXPECT_NEAR(hi.z(), 0.11f, 1e-6f);
+  EXPECT_NEAR(hi.x(), 0.08f, 1e-6f);
+  makeHemisphereMesh(0.1, 8, 16).bounds(lo, hi);
+  EXPECT_NEAR(lo.z(), 0.0f, 1e-6f);
+  EXPECT_NEAR(hi.z(), 0.1f, 1e-6f);
+  makeTorusMesh(0.18, 0.02, 24, 8).bounds(lo, hi);
+  EXPECT_NEAR(hi.x(), 0.20f, 1e-6f);
+  EXPECT_NEAR(hi.z(), 0.02f, 1e-3f);
+  makeCylinderMesh(0.03, 0.2, 12).bounds(lo, hi);
+  EXPECT_NEAR(hi.z(), 0.2f, 1e-6f);
+  EXPECT_EQ(makeExtrudedProfileMesh({{0.0, 0.0}, {0.1, 0.0}, {0.2, 0.05}}, 0.5).numTriangles(), 4u);
+  EXPECT_THROW(makePyramidMesh(0.0, 1.0), std::invalid_argument);
+  // A hemisphere seen from straight above: its pole 1 m - r away.
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setModel(makeHemisphereMesh(0.1, 24, 48));
+  renderer.setIntrinsics(vga(525.0));
+  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity();
+  camera_from_model.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  camera_from_model.translation() = Eigen::Vector3d(0.0, 0.0, 1.0);
+  const DepthFrame depth = renderer.render(camera_from_model);
+  EXPECT_NEAR(depth.at(320, 240), 0.9f, 2e-4f);
+}
+
+class SimulatedSequenceTest : public pcl::cad_tracking::test::ScratchDirectoryTest
+{};
+
+TEST_F(SimulatedSequenceTest, TumOutputReadsBackWithTheExactGroundTruthModelAndIntrinsics)
+{
+  SimulatedSequenceSpec spec = makeBenchmarkSequence("cube", DepthSensorPreset::kinect_v1, 0.05);
+  spec.sensor.distortion.k1 = -0.05; // the written calibration must carry it
+  ASSERT_GE(spec.num_frames, 5);
+  const SimulatedSequenceSummary summary = writeSimulatedSequence(spec, path("cube"));
+  EXPECT_EQ(summary.frames, spec.num_frames);
+  EXPECT_GT(summary.mean_model_coverage, 0.005);
+
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(path("cube"));
+  ASSERT_EQ(sequence->size(), spec.num_frames);
+  EXPECT_TRUE(sequence->hasGroundTruth());
+  const CameraIntrinsics k = sequence->intrinsics();
+  EXPECT_EQ(k.fx, spec.intrinsics.fx);
+  EXPECT_EQ(k.width, 640);
+  EXPECT_NEAR(k.distortion.k1, -0.05, 1e-12);
+  ASSERT_EQ(sequence->modelParts().size(), 1u);
+  const TriangleMesh model = loadCadModel(sequence->modelParts());
+  // The loader renumbers vertices in order of first use; the triangles' corners are what must survive, exactly.
+  ASSERT_EQ(model.numTriangles(), spec.scene.model.numTriangles());
+  for (std::size_t t = 0; t < model.numTriangles(); ++t)
+    for (int corner = 0; corner < 3; ++corner)
+      EXPECT_EQ(model.vertices_model_m[static_cast<std::size_t>(model.triangles[t][corner])],
+                spec.scene.model.vertices_model_m[static_cast<std::size_t>(spec.scene.model.triangles[t][corner])]);
+
+  const DepthSensorSimulator simulator(spec.sensor, spec.intrinsics);
+  for (int i = 0; i < sequence->size(); ++i) {
+    const SequenceFrame frame = sequence->frame(i);
+    const Eigen::Isometry3d truth = spec.trajectory.cameraFromWorld(i / spec.frame_rate_hz);
+    ASSERT_TRUE(frame.ground_truth_camera_from_model);
+    const PoseError error = computePoseError(truth, *frame.ground_truth_camera_from_model);
+    EXPECT_LT(error.translation_m, 1e-8) << i;
+    EXPECT_LT(error.rotation_deg, 1e-5) << i;
+    EXPECT_NEAR(frame.timestamp_s, i / 30.0, 1e-6);
+    EXPECT_GT(frame.depth.countValid(), 10000u) << i;
+  }
+  EXPECT_TRUE(sequence->initialCameraFromModel());
+  EXPECT_LT(computePoseError(spec.trajectory.cameraFromWorld(0.0), *sequence->initialCameraFromModel()).translation_m,
+            1e-8);
+}
+
+TEST_F(SimulatedSequenceTest, WrittenDepthIsTheSimulatorsUpToThePngUnit)
+{
+  SimulatedSequenceSpec spec = makeBenchmarkSequence("seq3.1", DepthSensorPreset::realsense_d435, 0.03);
+  spec.num_frames = 2;
+  writeSimulatedSequence(spec, path("wall"));
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(path("wall"));
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setModel(spec.scene.staticGeometry());
+  renderer.setIntrinsics(spec.intrinsics);
+  const DepthSensorSimulator simulator(spec.sensor, spec.intrinsics);
+  // Frame 1 again from the ideal render and the seed the writer derives; equal within TUM's 0.2 mm PNG unit.
+  const DepthFrame ideal = renderer.render(spec.trajectory.cameraFromWorld(1.0 / 30.0));
+  const SequenceFrame frame = sequence->frame(1);
+  std::size_t finite = 0, equal = 0;
+  for (std::size_t i = 0; i < ideal.depth_m.size(); ++i)
+    if (std::isfinite(frame.depth.depth_m[i])) {
+      ++finite;
+      equal += std::abs(frame.depth.depth_m[i] - ideal.depth_m[i]) < 0.05f ? 1 : 0;
+    }
+  EXPECT_GT(finite, 50000u);
+  EXPECT_GT(static_cast<double>(equal), 0.97 * static_cast<double>(finite));
+}
+
+TEST(BenchmarkSequences, EveryNameBuildsForEveryBenchmarkSensorAndUnknownNamesAreRefused)
+{
+  int frames = 0;
+  for (const std::string& name : benchmarkSequenceNames())
+    for (const DepthSensorPreset preset : benchmarkSensorPresets()) {
+      const SimulatedSequenceSpec spec = makeBenchmarkSequence(name, preset);
+      EXPECT_FALSE(spec.scene.model.empty()) << name;
+      EXPECT_GT(spec.num_frames, 30) << name;
+      EXPECT_EQ(spec.name, name + "_" + toString(preset));
+      frames += spec.num_frames;
+    }
+  EXPECT_LT(frames, 2200); // small enough for CI
+  EXPECT_THROW(makeBenchmarkSequence("seq9.9", DepthSensorPreset::kinect_v1), std::invalid_argument);
+}
