@@ -165,11 +165,14 @@ readPngRows(png_structp png, png_infop info, png_bytepp rows)
 }
 
 bool
-writePng(png_structp png, png_infop info, std::FILE* file, png_uint_32 width, png_uint_32 height, png_bytepp rows)
+writePng(png_structp png, png_infop info, std::FILE* file, png_uint_32 width, png_uint_32 height, png_bytepp rows,
+         int zlib_level)
 {
   if (setjmp(png_jmpbuf(png)))
     return false;
   png_init_io(png, file);
+  if (zlib_level >= 0)
+    png_set_compression_level(png, zlib_level);
   png_set_IHDR(png, info, width, height, 16, PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
@@ -361,9 +364,12 @@ loadDepthPng(const std::string& path, double units_per_metre)
 }
 
 void
-saveDepthPng(const std::string& path, const DepthFrame& frame, double units_per_metre)
+saveDepthPng(const std::string& path, const DepthFrame& frame, double units_per_metre, int zlib_level)
 {
   requirePositiveFinite(units_per_metre, "saveDepthPng: units_per_metre");
+  if (zlib_level < -1 || zlib_level > 9)
+    throw std::invalid_argument("saveDepthPng: zlib_level must be -1 (default) or 0-9, not " +
+                                std::to_string(zlib_level));
   requireNonEmpty(frame, "saveDepthPng");
   const std::size_t row_bytes = 2 * static_cast<std::size_t>(frame.width);
   std::vector<unsigned char> pixels(row_bytes * static_cast<std::size_t>(frame.height));
@@ -388,7 +394,7 @@ saveDepthPng(const std::string& path, const DepthFrame& frame, double units_per_
   if (handles.info == nullptr)
     throw std::runtime_error("saveDepthPng: libpng could not allocate an info struct");
   if (!writePng(handles.png, handles.info, file.get(), static_cast<png_uint_32>(frame.width),
-                static_cast<png_uint_32>(frame.height), rows.data()))
+                static_cast<png_uint_32>(frame.height), rows.data(), zlib_level))
     throw std::runtime_error("saveDepthPng: cannot write " + path + ": " + error_state.message);
   if (std::fclose(file.release()) != 0)
     throw std::runtime_error("saveDepthPng: cannot write " + path);

@@ -19,7 +19,8 @@ enum class Draw : std::uint64_t {
   flying = 4,
   flying_weight = 5,
   hole = 6,
-  axial = 7 // and 8
+  axial = 7, // and 8
+  edge_band = 9 // and 10
 };
 
 std::uint64_t
@@ -75,7 +76,10 @@ validateModel(const DepthSensorModel& m)
       {"hole_radius_px", m.hole_radius_px},
       {"incidence_dropout_start_deg", m.incidence_dropout_start_deg},
       {"max_incidence_deg", m.max_incidence_deg},
-      {"output_step_m", m.output_step_m}};
+      {"output_step_m", m.output_step_m},
+      {"edge_band_decay_px", m.edge_band_decay_px},
+      {"edge_band_bias_decay_px", m.edge_band_bias_decay_px},
+      {"edge_band_sigma_m", m.edge_band_sigma_m}};
   for (const auto& [name, value] : values)
     if (!nonNegativeFinite(value))
       throw std::invalid_argument("DepthSensorModel '" + m.name + "': " + name + " must be finite and >= 0, not " +
@@ -86,6 +90,9 @@ validateModel(const DepthSensorModel& m)
     throw std::invalid_argument("DepthSensorModel '" + m.name + "': baseline_m must be finite and within 1 m");
   if (m.edge_fattening_px < 0 || m.edge_fattening_px > 16)
     throw std::invalid_argument("DepthSensorModel '" + m.name + "': edge_fattening_px must be in [0, 16]");
+  if (!std::isfinite(m.edge_band_bias_m) || m.edge_band_decay_px > 64.0)
+    throw std::invalid_argument("DepthSensorModel '" + m.name +
+                                "': edge_band_bias_m must be finite and edge_band_decay_px at most 64");
   if (m.hole_radius_px > 64.0)
     throw std::invalid_argument("DepthSensorModel '" + m.name + "': hole_radius_px must be at most 64");
   if (m.flying_pixel_probability > 1.0 || m.hole_fraction > 1.0)
@@ -243,6 +250,12 @@ depthSensorModel(DepthSensorPreset preset)
     m.incidence_dropout_start_deg = 70.0;
     m.max_incidence_deg = 85.0;
     m.output_step_m = 0.000124986647;
+    m.edge_band_decay_px = 6.0;
+    m.edge_band_bias_decay_px = 6.0;
+    m.edge_band_bias_m = -0.0022;
+    m.edge_band_sigma_m = 0.0032;
+    m.hole_fraction = 0.09;
+    m.hole_radius_px = 4.0;
     break;
   }
   return m;
@@ -315,9 +328,6 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
   // 2. What the sensor can triangulate at all: range, occlusion shadows, grazing incidence. Decided on the scene's
   // geometry, so that a surface out of range still casts its shadow.
   std::vector<float> incidence_rad(n, 0.0f);
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static)
-#endif
   for (int v = 1; v < h - 1; ++v)
     for (int u = 1; u < w - 1; ++u) {
       const float z = scene_m[index(u, v)];
@@ -370,14 +380,8 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     // Surfaces nearer than 5 cm are skipped, so no column shifts by more than |f b| / 0.05 m.
     const int offset = static_cast<int>(std::ceil(std::abs(fb) / 0.05)) + 2;
     const int columns = w + 2 * offset;
-#ifdef _OPENMP
-#pragma omp parallel
-#endif
     {
       std::vector<float> nearest_m(static_cast<std::size_t>(columns));
-#ifdef _OPENMP
-#pragma omp for schedule(static)
-#endif
       for (int v = 0; v < h; ++v) {
         std::fill(nearest_m.begin(), nearest_m.end(), std::numeric_limits<float>::infinity());
         auto column = [&](int u, float z) { return u - fb / z + offset; };
@@ -438,9 +442,6 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
           }
         }
       }
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static)
-#endif
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         float z_min = inf;
@@ -448,9 +449,6 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
           z_min = std::min(z_min, near_side_m[index(q, v)]);
         row_min[index(u, v)] = z_min;
       }
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static)
-#endif
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         float z_min = inf;
@@ -485,9 +483,6 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
 
   std::vector<float> out_m = matched_m;
   if (m.lateral_sigma_px > 0.0 || m.flying_pixel_probability > 0.0) {
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static)
-#endif
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         const std::size_t i = index(u, v);
@@ -537,15 +532,69 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
       }
   }
 
+  // The edge band: the distance of every pixel to the nearest step of the scene (Chebyshev, by a forward and a
+  // backward sweep), then bias and noise fading with it.
+  std::vector<float> edge_offset_m;
+  if (m.edge_band_decay_px > 0.0) {
+    const int far =
+        static_cast<int>(std::ceil(5.0 * std::max(m.edge_band_decay_px, m.edge_band_bias_decay_px))) + 1;
+    std::vector<int> distance(n, far);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const float z = scene_m[index(u, v)];
+        if (!std::isfinite(z))
+          continue;
+        const bool step = (u + 1 < w && !continuous(z, scene_m[index(u + 1, v)], ratio)) ||
+                          (u > 0 && !continuous(z, scene_m[index(u - 1, v)], ratio)) ||
+                          (v + 1 < h && !continuous(z, scene_m[index(u, v + 1)], ratio)) ||
+                          (v > 0 && !continuous(z, scene_m[index(u, v - 1)], ratio));
+        if (step)
+          distance[index(u, v)] = 1;
+      }
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        int& d = distance[index(u, v)];
+        if (u > 0)
+          d = std::min(d, distance[index(u - 1, v)] + 1);
+        if (v > 0) {
+          d = std::min(d, distance[index(u, v - 1)] + 1);
+          if (u > 0)
+            d = std::min(d, distance[index(u - 1, v - 1)] + 1);
+          if (u + 1 < w)
+            d = std::min(d, distance[index(u + 1, v - 1)] + 1);
+        }
+      }
+    for (int v = h - 1; v >= 0; --v)
+      for (int u = w - 1; u >= 0; --u) {
+        int& d = distance[index(u, v)];
+        if (u + 1 < w)
+          d = std::min(d, distance[index(u + 1, v)] + 1);
+        if (v + 1 < h) {
+          d = std::min(d, distance[index(u, v + 1)] + 1);
+          if (u + 1 < w)
+            d = std::min(d, distance[index(u + 1, v + 1)] + 1);
+          if (u > 0)
+            d = std::min(d, distance[index(u - 1, v + 1)] + 1);
+        }
+      }
+    edge_offset_m.assign(n, 0.0f);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (distance[i] >= far)
+        continue;
+      const double d = distance[i] - 1;
+      const double bias_fade = m.edge_band_bias_decay_px > 0.0 ? std::exp(-d / m.edge_band_bias_decay_px) : 0.0;
+      edge_offset_m[i] = static_cast<float>(m.edge_band_bias_m * bias_fade +
+                                            m.edge_band_sigma_m * std::exp(-d / m.edge_band_decay_px) *
+                                                gaussianDraw(seed, i, Draw::edge_band));
+    }
+  }
+
   // 4. Measurement: disparity noise and quantization, then the output unit.
   const bool triangulates = m.baseline_m != 0.0 && m.disparity_focal_px > 0.0;
   const double fb = m.disparity_focal_px * std::abs(m.baseline_m);
   raw.width = w;
   raw.height = h;
   raw.depth_m.resize(n);
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static)
-#endif
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const std::size_t i = index(u, v);
@@ -555,8 +604,10 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
         continue;
       }
       double measured_m = z;
+      if (!edge_offset_m.empty())
+        measured_m += edge_offset_m[i];
       if (triangulates) {
-        double disparity_px = fb / z;
+        double disparity_px = fb / measured_m;
         double sigma_px = m.disparity_sigma_px;
         if (!(sigma_px > 0.0)) {
           // Nguyen's sigma is the total the sensor shows, quantization included; add only the rest.
@@ -569,7 +620,7 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
           disparity_px = std::round(disparity_px / m.disparity_step_px) * m.disparity_step_px;
         measured_m = disparity_px > 0.0 ? fb / disparity_px : std::numeric_limits<double>::quiet_NaN();
       } else {
-        measured_m = z + m.axialSigmaM(z, incidence_rad[i]) * gaussianDraw(seed, i, Draw::axial);
+        measured_m += m.axialSigmaM(z, incidence_rad[i]) * gaussianDraw(seed, i, Draw::axial);
       }
       if (m.output_step_m > 0.0)
         measured_m = std::round(measured_m / m.output_step_m) * m.output_step_m;

@@ -312,7 +312,8 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
 
     char name[32];
     std::snprintf(name, sizeof(name), "depth/%06d.png", frame);
-    saveDepthPng((root / name).string(), raw, 5000.0);
+    // Fast compression: with zlib's default, encoding was a third of the generation time.
+    saveDepthPng((root / name).string(), raw, 5000.0, 1);
     const std::string timestamp = fixed(time_s, 6);
     depth_list << timestamp << ' ' << name << '\n';
     const Eigen::Isometry3d world_from_camera = camera_from_world.inverse();

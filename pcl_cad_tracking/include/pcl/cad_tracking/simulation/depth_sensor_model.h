@@ -84,6 +84,15 @@ struct DepthSensorModel
   /** Flying pixels: each silhouette pixel (background side of a discontinuity) becomes, with this probability, a mix
    * of the two depths with a uniform random weight, as stereo matching blends the two sides. 0 = off. */
   double flying_pixel_probability = 0.0;
+  /** Edge band: depth near a step of the scene is biased and noisier, fading with the distance d (pixels, 1 at the
+   * step): an extra Gaussian sigma edge_band_sigma_m exp(-(d - 1) / edge_band_decay_px) and a bias
+   * edge_band_bias_m exp(-(d - 1) / edge_band_bias_decay_px) (negative: nearer). It stands for the smoothing a sensor's depth pipeline applies across edges
+   * (the SR300's is wide, castel shows 3.7 mm of spread and -2.3 mm of bias at the silhouette); drawn independently
+   * per pixel, so it matches the spread's statistics, not its spatial smoothness. decay 0 = off. */
+  double edge_band_decay_px = 0.0;
+  double edge_band_bias_decay_px = 1.0;
+  double edge_band_bias_m = 0.0;
+  double edge_band_sigma_m = 0.0;
   /** Holes: this fraction of the image lost in round blobs of radius hole_radius_px (untextured or dark spots the
    * sensor cannot match). 0 = off. */
   double hole_fraction = 0.0;
@@ -118,8 +127,11 @@ DepthSensorModel depthSensorModel(DepthSensorPreset preset);
  * corrupts it (edge fattening, lateral noise and flying pixels at discontinuities, holes); then the disparity is
  * measured with noise and quantized, and the depth rounded to the output unit.
  *
- * Deterministic: the output depends only on the input, the intrinsics, the model and the seed, not on the number of
- * threads, because each random draw is a hash of (seed, pixel, purpose) rather than a step of a shared generator. */
+ * Deterministic: the output depends only on the input, the intrinsics, the model and the seed, because each random
+ * draw is a hash of (seed, pixel, purpose) rather than a step of a shared generator; pixels may therefore be
+ * processed in any order. Single-threaded: sequence generation is bound by rendering and PNG encoding, and OpenMP
+ * barriers between this function's passes spun for longer than the passes took whenever the other core was busy
+ * (37 % of a generation run in libgomp's spin-wait, measured with perf). */
 class DepthSensorSimulator
 {
 public:
