@@ -6,10 +6,7 @@
 #include <pcl/cad_tracking/evaluation/sensor_realism.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
-#include <pcl/cad_tracking/model/mesh_primitives.h>
-#include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
-#include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
@@ -24,32 +21,6 @@
 using namespace pcl::cad_tracking;
 
 namespace {
-
-/** A table 1 mm under the model's lowest point along `up`, the model's nearest axis to the image's up. */
-TriangleMesh
-tableUnder(const TriangleMesh& model, const Eigen::Isometry3d& camera_from_model)
-{
-  const Eigen::Vector3d image_up_model = -camera_from_model.linear().transpose().col(1);
-  Eigen::Index axis = 0;
-  image_up_model.cwiseAbs().maxCoeff(&axis);
-  Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  up[axis] = image_up_model[axis] > 0.0 ? 1.0 : -1.0;
-  double lowest = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3f& v : model.vertices_model_m) {
-    lowest = std::min(lowest, v.cast<double>().dot(up));
-    centre += v.cast<double>() / static_cast<double>(model.vertices_model_m.size());
-  }
-  Eigen::Isometry3d model_from_table = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d x = up.unitOrthogonal();
-  model_from_table.linear().col(0) = x;
-  model_from_table.linear().col(1) = up.cross(x);
-  model_from_table.linear().col(2) = up;
-  model_from_table.translation() = centre + (lowest - 0.001 - centre.dot(up)) * up;
-  TriangleMesh table;
-  table.append(makePlaneMesh(0.5, 0.5, 2), model_from_table);
-  return table;
-}
 
 struct Verdict
 {
@@ -79,50 +50,20 @@ main(int argc, char** argv)
     boost::filesystem::create_directories(out_dir);
     const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
     const TriangleMesh model = loadCadModel(sequence->modelParts());
-    const CameraIntrinsics raw_intrinsics = sequence->intrinsics();
-    CameraIntrinsics pinhole = raw_intrinsics;
-    pinhole.distortion = BrownConradyDistortion();
-
-    TrackerOptions options;
-    options.renderer_backend = DepthRendererBackend::SOFTWARE;
-    CadModelTracker tracker(model, raw_intrinsics, options);
-    tracker.reset(*sequence->initialCameraFromModel());
-    TriangleMesh scene = model;
-    scene.append(tableUnder(model, *sequence->initialCameraFromModel()));
-    DepthRenderer model_renderer(DepthRendererBackend::SOFTWARE), scene_renderer(DepthRendererBackend::SOFTWARE);
-    model_renderer.setModel(model);
-    model_renderer.setIntrinsics(pinhole);
-    scene_renderer.setModel(scene);
-    scene_renderer.setIntrinsics(pinhole);
     DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
-    sr300.distortion = raw_intrinsics.distortion; // castel's lens, as the real frames have it
-    const DepthSensorSimulator simulator(sr300, pinhole);
-
+    sr300.distortion = sequence->intrinsics().distortion; // the sequence's lens, as its real frames have it
     const std::vector<double> edges_m = {0.25, 0.30, 0.35, 0.40, 0.45, 0.50};
-    // [0]: real, [1]: simulated; each split into frames the parameters were chosen on (even) and held out (odd).
-    SensorRealismStatistics stats[2][2] = {{SensorRealismStatistics(edges_m), SensorRealismStatistics(edges_m)},
-                                          {SensorRealismStatistics(edges_m), SensorRealismStatistics(edges_m)}};
-    TrackingReport report;
-    int tracked = 0;
-    DepthFrame rendered_model, ideal_scene, simulated;
-    for (int i = 0; i < sequence->size(); ++i) {
-      const SequenceFrame frame = sequence->frame(i);
-      tracker.track(frame.depth, report);
-      tracked += report.tracked ? 1 : 0;
-      model_renderer.render(tracker.pose(), rendered_model);
-      scene_renderer.render(tracker.pose(), ideal_scene);
-      simulator.simulate(ideal_scene, 1000 + static_cast<std::uint64_t>(i), simulated);
-      stats[0][i % 2].accumulate(rendered_model, frame.depth);
-      stats[1][i % 2].accumulate(rendered_model, simulated);
-    }
+    const SensorRealismComparison comparison = compareSimulationWithSequence(
+        *sequence, model, tableUnderModel(model, *sequence->initialCameraFromModel()), sr300, edges_m);
+    const int tracked = comparison.tracked_frames;
     std::printf("pcl_cad_simulation_realism: %s, %d frames (%d tracked), sr300 model against the real frames, inside "
                 "the model's silhouette at the tracked poses\n",
                 sequence->name().c_str(), sequence->size(), tracked);
 
     Verdict verdict;
     for (int split = 0; split < 2; ++split) {
-      const SensorRealismStatistics& real = stats[0][split];
-      const SensorRealismStatistics& sim = stats[1][split];
+      const SensorRealismStatistics& real = comparison.real[static_cast<std::size_t>(split)];
+      const SensorRealismStatistics& sim = comparison.simulated[static_cast<std::size_t>(split)];
       std::printf("\n%s frames (%zu):\n", split == 0 ? "even (parameters chosen on these)" : "odd (held out)",
                   real.frames());
       std::printf("%-22s %9s %12s %12s %12s %12s %10s %10s\n", "group", "pixels", "real sigma", "sim sigma",

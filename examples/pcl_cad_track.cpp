@@ -4,12 +4,14 @@
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/evaluation/reprojection_metrics.h>
+#include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
+#include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
 #include <pcl/cad_tracking/visualization/plots.h>
 
 #include <pcl/console/parse.h>
@@ -22,6 +24,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -37,6 +40,9 @@ printHelp(const char* program)
   print_info(
       "Tracks a depth sequence against a CAD model and evaluates the result.\n"
       "Usage: %s [options]\n"
+      "  -method NAME         model (default: the model-based tracker, Korkalo & Kahn) or frame_to_frame (the\n"
+      "                       baseline: each frame aligned to the previous one; the model is used only for the\n"
+      "                       initial pose and for the metrics)\n"
       "  -sequence SPEC       castle-simu (default), castel, a TUM RGB-D folder, or a folder of organized PCD files\n"
       "  -model PART          CAD model part (PATH[@16 numbers][@scale=S]); repeat to combine; default: the\n"
       "                       sequence's own model (ViSP datasets)\n"
@@ -58,7 +64,7 @@ printHelp(const char* program)
       "  -corrected_gt        also report errors against the ground truth corrected by the best isometry between\n"
       "                       the trajectories (Umeyama; the first paper's Section 4.1)\n"
       "  -frames N            track only the first N frames\n"
-      "  -out DIR             output folder (default out/track_<sequence>)\n",
+      "  -out DIR             output folder (default out/track_<sequence>, out/track_<sequence>_frame_to_frame)\n",
       program);
 }
 
@@ -91,6 +97,34 @@ writeTumPose(std::ofstream& file, double timestamp_s, const Eigen::Isometry3d& c
        << ' ' << t.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
 }
 
+/** frames.csv: one line per frame with its errors, metrics, ICP figures and stage times. */
+void
+writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
+{
+  std::ofstream csv(path);
+  csv << "frame,timestamp_s,tracked,reset,translation_error_mm,camera_position_error_mm,rotation_error_deg,"
+         "quaternion_angle_deg,metric_b_median_abs_mm,metric_b_coarse_ratio,metric_a_coarse_ratio,inliers_level0,"
+         "inlier_ratio_level0,rms_residual_mm,render_ms,raw_preprocessing_ms,rendered_preprocessing_ms,"
+         "pose_update_ms,total_ms,failure\n";
+  for (const FrameEvaluation& record : evaluation.frames) {
+    const std::optional<PoseError>& error = record.error;
+    const ProjectiveIcpLevelReport& finest = record.finest_level;
+    const StageTimes& t = record.times;
+    std::string failure_field = record.failure;
+    std::replace(failure_field.begin(), failure_field.end(), ',', ';');
+    std::replace(failure_field.begin(), failure_field.end(), '\n', ' ');
+    csv << record.frame << ',' << fixed(record.timestamp_s, 6) << ',' << (record.tracked() ? 1 : 0) << ','
+        << (record.reset ? 1 : 0) << ',' << (error ? fixed(error->translation_m * 1e3, 4) : "") << ','
+        << (error ? fixed(error->camera_position_m * 1e3, 4) : "") << ','
+        << (error ? fixed(error->rotation_deg, 5) : "") << ',' << (error ? fixed(error->quaternion_angle_deg, 5) : "")
+        << ',' << fixed(record.metric_b_median_abs_m * 1e3, 4) << ',' << fixed(record.metric_b_coarse_outlier_ratio, 5)
+        << ',' << fixed(record.metric_a_coarse_outlier_ratio, 5) << ',' << finest.inliers << ','
+        << fixed(finest.inlier_ratio, 4) << ',' << fixed(finest.rms_residual_m * 1e3, 4) << ',' << fixed(t.render_ms, 3)
+        << ',' << fixed(t.raw_preprocessing_ms, 3) << ',' << fixed(t.rendered_preprocessing_ms, 3) << ','
+        << fixed(t.pose_update_ms, 3) << ',' << fixed(t.total_ms, 3) << ',' << failure_field << '\n';
+  }
+}
+
 } // namespace
 
 int
@@ -105,6 +139,10 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-sequence", spec);
     pcl::console::parse_argument(argc, argv, "-intrinsics", intrinsics_path);
     pcl::console::parse_argument(argc, argv, "-initial_pose", initial_pose_text);
+    std::string method = "model";
+    pcl::console::parse_argument(argc, argv, "-method", method);
+    if (method != "model" && method != "frame_to_frame")
+      throw std::invalid_argument("-method " + method + ": expected model or frame_to_frame");
     DepthSequenceOptions sequence_options;
     sequence_options.intrinsics.path = intrinsics_path;
     const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec, sequence_options);
@@ -130,7 +168,7 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-frames", num_frames);
     num_frames = std::clamp(num_frames, 0, sequence->size());
     if (out_dir.empty() && pcl::console::parse_argument(argc, argv, "-out", out_dir) < 0)
-      out_dir = "out/track_" + sequence->name();
+      out_dir = "out/track_" + sequence->name() + (method == "model" ? "" : "_" + method);
     if (!boost::filesystem::is_directory(out_dir))
       boost::filesystem::create_directories(out_dir);
 
@@ -153,118 +191,60 @@ main(int argc, char** argv)
       throw std::invalid_argument("no -initial_pose given and the sequence has no known initial pose");
 
     const CameraIntrinsics intrinsics = sequence->intrinsics();
-    CadModelTracker tracker(model, intrinsics, options);
-    tracker.reset(initial_pose);
-    DepthRenderer& renderer = tracker.renderer();
-
-    std::ofstream trajectory(out_dir + "/trajectory_tum.txt");
-    std::ofstream csv(out_dir + "/frames.csv");
-    trajectory << "# timestamp tx ty tz qx qy qz qw (model_from_camera, metres), pcl_cad_track on " << sequence->name()
-               << '\n';
-    csv << "frame,timestamp_s,tracked,reset,translation_error_mm,camera_position_error_mm,rotation_error_deg,"
-           "quaternion_angle_deg,metric_b_median_abs_mm,metric_b_coarse_ratio,metric_a_coarse_ratio,inliers_level0,"
-           "inlier_ratio_level0,rms_residual_mm,render_ms,raw_preprocessing_ms,rendered_preprocessing_ms,"
-           "pose_update_ms,total_ms,failure\n";
-
-    std::vector<double> translation_mm, position_mm, rotation_deg, quaternion_deg, b_median_mm, b_coarse;
-    std::vector<double> render_ms, raw_ms, rendered_ms, update_ms, total_ms;
-    std::vector<int> reset_frames, failed_frames;
-    std::vector<Eigen::Isometry3d> estimates_for_alignment, truths_for_alignment; // tracked frames with GT
-    DifferenceHistogram all_a, all_b;
-    DepthFrame rendered_at_estimate, rendered_at_truth;
-    ProgressBar progress("tracking " + sequence->name(), num_frames);
-    TrackingReport report; // reused: the tracker then allocates nothing of its own per frame
-    for (int i = 0; i < num_frames; ++i) {
-      SequenceFrame frame;
-      std::string failure;
-      try {
-        frame = sequence->frame(i);
-        tracker.track(frame.depth, report);
-        failure = report.failure_reason;
-      } catch (const InputError& error) {
-        // An unreadable frame is one failed frame, not the end of the run.
-        failure = error.what();
-        frame.index = i;
-        frame.timestamp_s = 0.0;
-        report.tracked = false;
-        report.camera_from_model = tracker.pose();
-        report.times = StageTimes(); // not the previous frame's
-        report.icp.levels.clear();
-      }
-      if (!failure.empty())
-        failed_frames.push_back(i);
-      const Eigen::Isometry3d estimate = tracker.pose();
-      writeTumPose(trajectory, frame.timestamp_s, estimate);
-
-      double b_median = std::nan(""), b_ratio = std::nan(""), a_ratio = std::nan("");
-      if (!frame.depth.depth_m.empty()) {
-        renderer.render(estimate, rendered_at_estimate);
-        // Against the frame in the renderer's pinhole geometry: undistorted when -undistort is given.
-        const bool undistorted = options.raw_filter.undistort && failure.empty();
-        const DifferenceHistogram b =
-            metricB(rendered_at_estimate, undistorted ? tracker.lastPinholeRawDepth() : frame.depth);
-        all_b.accumulate(b);
-        b_median = b.median_abs_m * 1e3;
-        b_ratio = b.coarse_outlier_ratio;
-        b_median_mm.push_back(b_median);
-        b_coarse.push_back(b_ratio);
-      }
-      PoseError error;
-      bool reset = false;
-      if (frame.ground_truth_camera_from_model) {
-        error = computePoseError(*frame.ground_truth_camera_from_model, estimate);
-        if (failure.empty()) {
-          estimates_for_alignment.push_back(estimate);
-          truths_for_alignment.push_back(*frame.ground_truth_camera_from_model);
-        }
-        translation_mm.push_back(error.translation_m * 1e3);
-        position_mm.push_back(error.camera_position_m * 1e3);
-        rotation_deg.push_back(error.rotation_deg);
-        quaternion_deg.push_back(error.quaternion_angle_deg);
-        if (!rendered_at_estimate.depth_m.empty()) {
-          renderer.render(*frame.ground_truth_camera_from_model, rendered_at_truth);
-          const DifferenceHistogram a = metricA(rendered_at_truth, rendered_at_estimate);
-          all_a.accumulate(a);
-          a_ratio = a.coarse_outlier_ratio;
-        }
-        if (resets_enabled && exceedsResetLimits(error)) {
-          reset = true;
-          reset_frames.push_back(i);
-          tracker.reset(*frame.ground_truth_camera_from_model);
-        }
-      }
-      const StageTimes& t = report.times;
-      if (failure.empty()) {
-        render_ms.push_back(t.render_ms);
-        raw_ms.push_back(t.raw_preprocessing_ms);
-        rendered_ms.push_back(t.rendered_preprocessing_ms);
-        update_ms.push_back(t.pose_update_ms);
-        total_ms.push_back(t.total_ms);
-      }
-      const ProjectiveIcpLevelReport finest =
-          report.icp.levels.empty() ? ProjectiveIcpLevelReport() : report.icp.levels.back();
-      std::string failure_field = failure;
-      std::replace(failure_field.begin(), failure_field.end(), ',', ';');
-      std::replace(failure_field.begin(), failure_field.end(), '\n', ' ');
-      csv << i << ',' << fixed(frame.timestamp_s, 6) << ',' << (failure.empty() ? 1 : 0) << ',' << (reset ? 1 : 0)
-          << ',' << (frame.ground_truth_camera_from_model ? fixed(error.translation_m * 1e3, 4) : "") << ','
-          << (frame.ground_truth_camera_from_model ? fixed(error.camera_position_m * 1e3, 4) : "") << ','
-          << (frame.ground_truth_camera_from_model ? fixed(error.rotation_deg, 5) : "") << ','
-          << (frame.ground_truth_camera_from_model ? fixed(error.quaternion_angle_deg, 5) : "") << ','
-          << fixed(b_median, 4) << ',' << fixed(b_ratio, 5) << ',' << fixed(a_ratio, 5) << ',' << finest.inliers << ','
-          << fixed(finest.inlier_ratio, 4) << ',' << fixed(finest.rms_residual_m * 1e3, 4) << ','
-          << fixed(t.render_ms, 3) << ',' << fixed(t.raw_preprocessing_ms, 3) << ','
-          << fixed(t.rendered_preprocessing_ms, 3) << ',' << fixed(t.pose_update_ms, 3) << ',' << fixed(t.total_ms, 3)
-          << ',' << failure_field << '\n';
-      if (!failure.empty())
-        pcl::console::print_warn("\nframe %d: tracking failure: %s\n", i, failure.c_str());
-      progress.update(i + 1);
+    // The model-based tracker renders with its own renderer, which also serves the metrics; the baseline has no
+    // model, so the evaluation renders the model at its estimates with a renderer of its own, as the paper evaluates
+    // KinectFusion.
+    std::unique_ptr<DepthTracker> tracker;
+    std::unique_ptr<DepthRenderer> evaluation_renderer;
+    DepthRenderer* renderer = nullptr;
+    if (method == "model") {
+      auto model_tracker = std::make_unique<CadModelTracker>(model, intrinsics, options);
+      renderer = &model_tracker->renderer();
+      tracker = std::move(model_tracker);
+    } else {
+      tracker = std::make_unique<FrameToFrameTracker>(intrinsics, options);
+      evaluation_renderer = std::make_unique<DepthRenderer>(options.renderer_backend);
+      evaluation_renderer->setIntrinsics(intrinsics);
+      evaluation_renderer->setModel(model);
+      renderer = evaluation_renderer.get();
     }
+
+    TrackingEvaluationOptions evaluation_options;
+    evaluation_options.num_frames = num_frames;
+    evaluation_options.resets = resets_enabled;
+    ProgressBar progress("tracking " + sequence->name(), num_frames);
+    evaluation_options.on_frame = [&](const FrameEvaluation& record) {
+      if (!record.tracked())
+        pcl::console::print_warn("\nframe %d: tracking failure: %s\n", record.frame, record.failure.c_str());
+      progress.update(record.frame + 1);
+    };
+    const TrackingEvaluation evaluation =
+        evaluateTracking(*sequence, *tracker, *renderer, initial_pose, evaluation_options);
     progress.finish();
 
+    std::ofstream trajectory(out_dir + "/trajectory_tum.txt");
+    trajectory << "# timestamp tx ty tz qx qy qz qw (model_from_camera, metres), pcl_cad_track "
+               << (method == "model" ? "" : "-method " + method + " ") << "on " << sequence->name() << '\n';
+    for (const FrameEvaluation& record : evaluation.frames)
+      writeTumPose(trajectory, record.timestamp_s, record.estimated_camera_from_model);
+    writeFramesCsv(out_dir + "/frames.csv", evaluation);
+
+    const std::vector<double>& translation_mm = evaluation.translation_error_mm;
+    const DifferenceHistogram& all_a = evaluation.metric_a;
+    const DifferenceHistogram& all_b = evaluation.metric_b;
+    const std::vector<double>& b_median_mm = evaluation.metric_b_median_abs_mm;
+    std::vector<double> render_ms, raw_ms, rendered_ms, update_ms, total_ms;
+    for (const StageTimes& t : evaluation.tracked_frame_times) {
+      render_ms.push_back(t.render_ms);
+      raw_ms.push_back(t.raw_preprocessing_ms);
+      rendered_ms.push_back(t.rendered_preprocessing_ms);
+      update_ms.push_back(t.pose_update_ms);
+      total_ms.push_back(t.total_ms);
+    }
+
     // Summary in the papers' terms.
-    std::printf("\npcl_cad_track: %s, %d frames, %zu triangles, iterations", sequence->name().c_str(), num_frames,
-                model.numTriangles());
+    std::printf("\npcl_cad_track: %s, method %s, %d frames, %zu triangles, iterations", sequence->name().c_str(),
+                evaluation.method.c_str(), num_frames, model.numTriangles());
     for (const int n : options.iterations_per_level)
       std::printf(" %d", n);
     std::printf(", rejection %.0f mm / %.0f deg, %s%s%s, %s renderer, %d thread(s)\n", options.max_distance_m * 1e3,
@@ -273,11 +253,12 @@ main(int argc, char** argv)
                 toString(options.renderer_backend).c_str(),
                 options.num_threads > 0 ? options.num_threads : parallelThreads());
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
-                num_frames - static_cast<int>(failed_frames.size()), num_frames, failed_frames.size(),
-                reset_frames.size());
+                num_frames - static_cast<int>(evaluation.failed_frames.size()), num_frames,
+                evaluation.failed_frames.size(), evaluation.reset_frames.size());
     if (!translation_mm.empty()) {
-      const ErrorStatistics t = summarize(translation_mm), c = summarize(position_mm), r = summarize(rotation_deg),
-                            q = summarize(quaternion_deg);
+      const ErrorStatistics t = summarize(translation_mm), c = summarize(evaluation.camera_position_error_mm),
+                            r = summarize(evaluation.rotation_error_deg),
+                            q = summarize(evaluation.quaternion_angle_deg);
       std::printf("%-44s %10s %10s %10s %10s\n", "error vs ground truth", "mean", "std", "median", "max");
       std::printf("%-44s %10.4f %10.4f %10.4f %10.4f\n", "translation ||tg - tc|| (mm)", t.mean_abs, t.std_dev_abs,
                   t.median_abs, t.max_abs);
@@ -287,16 +268,17 @@ main(int argc, char** argv)
                   r.std_dev_abs, r.median_abs, r.max_abs);
       std::printf("%-44s %10.5f %10.5f %10.5f %10.5f\n", "quaternion angle difference (deg)", q.mean_abs, q.std_dev_abs,
                   q.median_abs, q.max_abs);
-      if (corrected_ground_truth && estimates_for_alignment.size() >= 3) {
+      if (corrected_ground_truth && evaluation.tracked_estimates.size() >= 3) {
         // The first paper's "corrected ground truth" (Section 4.1): the isometry that best maps the ground-truth
         // trajectory onto the estimated one, removing a constant calibration offset from the comparison.
         const Eigen::Isometry3d model_corrected_from_model =
-            alignTrajectories(estimates_for_alignment, truths_for_alignment);
+            alignTrajectories(evaluation.tracked_estimates, evaluation.tracked_ground_truths);
         const std::vector<Eigen::Isometry3d> corrected =
-            correctGroundTruth(truths_for_alignment, model_corrected_from_model);
+            correctGroundTruth(evaluation.tracked_ground_truths, model_corrected_from_model);
         std::vector<double> corrected_mm;
         for (std::size_t k = 0; k < corrected.size(); ++k)
-          corrected_mm.push_back(computePoseError(corrected[k], estimates_for_alignment[k]).camera_position_m * 1e3);
+          corrected_mm.push_back(computePoseError(corrected[k], evaluation.tracked_estimates[k]).camera_position_m *
+                                 1e3);
         // Only positions: camera centres alone leave the isometry's rotation weakly determined on a short, nearly
         // straight trajectory (0.18 deg off on Castle-simu), which would swamp the rotation errors it is meant to
         // clean.
@@ -318,7 +300,7 @@ main(int argc, char** argv)
                   "preprocessing %.2f, pose update %.2f, total %.2f\n",
                   total_ms.size(), median(render_ms), median(raw_ms), median(rendered_ms), median(update_ms),
                   median(total_ms));
-    const Eigen::Isometry3d final_pose = tracker.pose();
+    const Eigen::Isometry3d& final_pose = evaluation.final_camera_from_model;
     const Eigen::AngleAxisd final_rotation(final_pose.linear());
     const Eigen::Vector3d final_axis_angle = final_rotation.axis() * final_rotation.angle();
     std::printf("final camera_from_model: translation (%.5f, %.5f, %.5f) m, axis-angle (%.5f, %.5f, %.5f) rad\n",
@@ -327,8 +309,10 @@ main(int argc, char** argv)
 
     // Plots for people.
     if (!translation_mm.empty()) {
-      plotErrorsPerFrame(out_dir + "/errors.png", translation_mm, rotation_deg, reset_frames,
-                         "pcl_cad_track on " + sequence->name() + ": error vs ground truth (translation ||tg - tc||)");
+      plotErrorsPerFrame(out_dir + "/errors.png", translation_mm, evaluation.rotation_error_deg,
+                         evaluation.reset_frames,
+                         "pcl_cad_track " + (method == "model" ? "" : "-method " + method + " ") + "on " +
+                             sequence->name() + ": error vs ground truth (translation ||tg - tc||)");
       plotHistogram(out_dir + "/metric_a.png", all_a, "Metric A: depth at ground truth - depth at estimate");
     }
     if (all_b.pixels > 0)

@@ -188,6 +188,50 @@ TEST_F(PlotsTest, ErrorsPerFrameWritesTheRequestedSizeAndShowsResets)
   EXPECT_GT(differingPixels(with_resets, no_resets), 300u);
 }
 
+TEST_F(PlotsTest, PositionErrorsByMethodDrawEachMethodAndItsResetsInItsColour)
+{
+  // Figure 5 of the paper with three methods: red, green and blue lines, each method's resets in its own colour.
+  const std::vector<double> model_mm = wave(200, 3.0, 1.0, 40.0);
+  std::vector<double> baseline_mm(200);
+  for (std::size_t i = 0; i < baseline_mm.size(); ++i)
+    baseline_mm[i] = 0.2 * static_cast<double>(i % 90);      // drifts, reset every 90 frames
+  std::vector<double> third_mm = wave(150, 10.0, 4.0, 25.0); // fewer frames: the axis spans the longest method
+  third_mm[70] = std::numeric_limits<double>::quiet_NaN();   // a gap
+  const PlotSize size{1000, 600};
+  std::vector<MethodErrorSeries> methods = {
+      {"model-based", model_mm, {}}, {"frame-to-frame", baseline_mm, {90, 180}}, {"third", third_mm, {}}};
+  plotPositionErrorsByMethod(path("methods.png"), methods, "Sequence: sensor position error", size);
+  const DecodedPng with_resets = expectPlot(path("methods.png"), 1000, 600);
+  EXPECT_GT(pixelsNear(with_resets, 214, 39, 40), 400u);  // red: model-based
+  EXPECT_GT(pixelsNear(with_resets, 44, 160, 44), 400u);  // green: frame-to-frame
+  EXPECT_GT(pixelsNear(with_resets, 31, 119, 180), 400u); // blue: the third
+
+  // The baseline's two resets are green dashed lines across the chart (and a legend entry): green pixels grow by
+  // a good part of two chart heights, and no other colour does.
+  methods[1].reset_frames.clear();
+  plotPositionErrorsByMethod(path("methods_no_resets.png"), methods, "Sequence: sensor position error", size);
+  const DecodedPng no_resets = expectPlot(path("methods_no_resets.png"), 1000, 600);
+  EXPECT_GT(pixelsNear(with_resets, 44, 160, 44), pixelsNear(no_resets, 44, 160, 44) + 400u);
+  EXPECT_LT(pixelsNear(with_resets, 214, 39, 40), pixelsNear(no_resets, 214, 39, 40) + 100u);
+  EXPECT_GT(differingPixels(with_resets, no_resets), 400u);
+
+  const std::string file = path("bad_methods.png");
+  expectErrorNaming<std::invalid_argument>([&] { plotPositionErrorsByMethod(file, {}, "t"); }, file);
+  expectErrorNaming<std::invalid_argument>([&] { plotPositionErrorsByMethod(file, {{"a", {}, {}}}, "t"); }, file);
+  expectErrorNaming<std::invalid_argument>(
+      [&] {
+        plotPositionErrorsByMethod(file, {{"a", {1.0, 2.0}, {2}}}, "t");
+      },
+      file);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  expectErrorNaming<std::invalid_argument>(
+      [&] {
+        plotPositionErrorsByMethod(file, {{"a", {1.0}, {}}, {"b", {nan}, {}}}, "t");
+      },
+      file);
+  EXPECT_FALSE(std::filesystem::exists(file));
+}
+
 TEST_F(PlotsTest, HistogramWritesBarsAndAnEmptyHistogramStillPlots)
 {
   const DifferenceHistogram histogram = exampleHistogram();

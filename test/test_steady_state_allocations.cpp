@@ -1,8 +1,8 @@
 // Steady-state tracking allocates nothing: after a warm-up frame, the per-frame stages (both pyramids with normals, the
-// fused ICP least squares and Tukey, ProjectiveIcp's in-place entry point, and the tracker's whole frame with the
-// software renderer) make no heap allocation; with the VTK renderer, VTK and Mesa do (counted, printed). Counted with
-// a replacement of the global operator new in this test executable, on Castle-simu frames (real data) against the
-// model rendered at the previous ground-truth pose.
+// fused ICP least squares and Tukey, ProjectiveIcp's in-place entry point, the tracker's whole frame with the software
+// renderer, and the frame-to-frame baseline's whole frame) make no heap allocation; with the VTK renderer, VTK and Mesa
+// do (counted, printed). Counted with a replacement of the global operator new in this test executable, on Castle-simu
+// frames (real data) against the model rendered at the previous ground-truth pose.
 // To find an allocation that breaks a test: TRAP=1 gdb -ex run --args test_steady_state_allocations, then `bt` where
 // it stops (an allocation in the counted frames executes a trap instruction).
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
@@ -12,6 +12,7 @@
 #include <pcl/cad_tracking/registration/projective_icp.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
+#include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
 
 #include <gtest/gtest.h>
 
@@ -220,4 +221,21 @@ TEST_F(SteadyState, TrackerFrameAllocatesNothingWithTheSoftwareRenderer)
                   static_cast<double>(allocations) / static_cast<double>(raw_->size() - 1));
     }
   }
+}
+
+TEST_F(SteadyState, FrameToFrameTrackerAllocatesNothing)
+{
+  // The baseline's frames: its own pyramid, ICP against the previous frame's pyramid, the swap of the two roles.
+  FrameToFrameTracker tracker(*intrinsics_);
+  const CastleSimuDataset dataset(std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu");
+  tracker.reset(dataset.depthCameraFromModel(10));
+  TrackingReport report;
+  tracker.track((*raw_)[0], report); // the reference
+  std::size_t tracked = 0;
+  const std::size_t allocations = allocationsAfterWarmUp([&](std::size_t i) {
+    tracker.track((*raw_)[i], report);
+    tracked += report.tracked && !report.icp.levels.empty() ? 1 : 0;
+  });
+  EXPECT_EQ(tracked, raw_->size());
+  EXPECT_EQ(allocations, 0u);
 }

@@ -1,7 +1,13 @@
 #include <pcl/cad_tracking/evaluation/sensor_realism.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/simulation/depth_sensor_model.h>
+#include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace pcl {
@@ -177,6 +183,79 @@ SensorRealismStatistics::residualHistogram(int bins) const
     for (double& value : histogram)
       value /= static_cast<double>(all_.residuals_m.size());
   return histogram;
+}
+
+TriangleMesh
+tableUnderModel(const TriangleMesh& model, const Eigen::Isometry3d& camera_from_model)
+{
+  if (model.empty())
+    throw std::invalid_argument("tableUnderModel: empty model");
+  const Eigen::Vector3d image_up_model = -camera_from_model.linear().transpose().col(1);
+  Eigen::Index axis = 0;
+  image_up_model.cwiseAbs().maxCoeff(&axis);
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  up[axis] = image_up_model[axis] > 0.0 ? 1.0 : -1.0;
+  double lowest = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& v : model.vertices_model_m) {
+    lowest = std::min(lowest, v.cast<double>().dot(up));
+    centre += v.cast<double>() / static_cast<double>(model.vertices_model_m.size());
+  }
+  Eigen::Isometry3d model_from_table = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d x = up.unitOrthogonal();
+  model_from_table.linear().col(0) = x;
+  model_from_table.linear().col(1) = up.cross(x);
+  model_from_table.linear().col(2) = up;
+  model_from_table.translation() = centre + (lowest - 0.001 - centre.dot(up)) * up;
+  TriangleMesh table;
+  table.append(makePlaneMesh(0.5, 0.5, 2), model_from_table);
+  return table;
+}
+
+SensorRealismComparison
+compareSimulationWithSequence(const DepthSequence& sequence, const TriangleMesh& model, const TriangleMesh& unmodelled,
+                              const DepthSensorModel& sensor, const std::vector<double>& depth_bin_edges_m)
+{
+  const std::optional<Eigen::Isometry3d> initial = sequence.initialCameraFromModel();
+  if (!initial)
+    throw std::invalid_argument("compareSimulationWithSequence: sequence " + sequence.name() +
+                                " has no initial pose to track from");
+  const CameraIntrinsics raw_intrinsics = sequence.intrinsics();
+  CameraIntrinsics pinhole = raw_intrinsics;
+  pinhole.distortion = BrownConradyDistortion();
+  TrackerOptions options;
+  options.renderer_backend = DepthRendererBackend::SOFTWARE;
+  CadModelTracker tracker(model, raw_intrinsics, options);
+  tracker.reset(*initial);
+  TriangleMesh scene = model;
+  scene.append(unmodelled);
+  DepthRenderer model_renderer(DepthRendererBackend::SOFTWARE), scene_renderer(DepthRendererBackend::SOFTWARE);
+  model_renderer.setModel(model);
+  model_renderer.setIntrinsics(pinhole);
+  scene_renderer.setModel(scene);
+  scene_renderer.setIntrinsics(pinhole);
+  const DepthSensorSimulator simulator(sensor, pinhole);
+
+  SensorRealismComparison comparison;
+  for (int split = 0; split < 2; ++split) {
+    comparison.real.emplace_back(depth_bin_edges_m);
+    comparison.simulated.emplace_back(depth_bin_edges_m);
+  }
+  TrackingReport report;
+  DepthFrame rendered_model, ideal_scene, simulated;
+  for (int i = 0; i < sequence.size(); ++i) {
+    const SequenceFrame frame = sequence.frame(i);
+    tracker.track(frame.depth, report);
+    comparison.tracked_frames += report.tracked ? 1 : 0;
+    model_renderer.render(tracker.pose(), rendered_model);
+    scene_renderer.render(tracker.pose(), ideal_scene);
+    // One seed per frame, fixed, so that the comparison is the same on every run.
+    simulator.simulate(ideal_scene, 1000 + static_cast<std::uint64_t>(i), simulated);
+    comparison.real[static_cast<std::size_t>(i % 2)].accumulate(rendered_model, frame.depth);
+    comparison.simulated[static_cast<std::size_t>(i % 2)].accumulate(rendered_model, simulated);
+  }
+  comparison.frames = sequence.size();
+  return comparison;
 }
 
 } // namespace cad_tracking

@@ -236,16 +236,19 @@ addLine(vtkChartXY* chart, const std::vector<double>& x, const std::vector<doubl
   return line;
 }
 
+/** Grey, for markers that belong to no series. */
+constexpr std::array<unsigned char, 3> kMarkerGrey = {90, 90, 90};
+
 /** Dashed vertical lines at the given x from y_min to y_max, one legend entry for all of them. */
 void
 addVerticalMarkers(vtkChartXY* chart, const std::vector<int>& x_positions, double y_min, double y_max,
-                   const std::string& label)
+                   const std::string& label, const std::array<unsigned char, 3>& colour = kMarkerGrey)
 {
   bool first = true;
   for (const int x : x_positions) {
     vtkPlot* marker = chart->AddPlot(vtkChart::LINE);
     marker->SetInputData(makeTable({double(x), double(x)}, {y_min, y_max}), 0, 1);
-    marker->SetColor(90, 90, 90, 255);
+    marker->SetColor(colour[0], colour[1], colour[2], 255);
     marker->SetWidth(2.0f);
     marker->GetPen()->SetLineType(vtkPen::DASH_LINE);
     marker->SetLabel(label);
@@ -353,6 +356,51 @@ plotErrorsPerFrame(const std::string& png_path, const std::vector<double>& trans
   fixAxis(bottom, vtkAxis::LEFT, 0.0, rotation_top_deg, "rotation error (deg)", 5);
   fixAxis(bottom, vtkAxis::BOTTOM, 0.0, x_max, "frame number", 10, true);
 
+  canvas.write(png_path);
+}
+
+void
+plotPositionErrorsByMethod(const std::string& png_path, const std::vector<MethodErrorSeries>& methods,
+                           const std::string& title, const PlotSize& size)
+{
+  checkSize(png_path, size);
+  if (methods.empty())
+    throw std::invalid_argument(png_path + ": no method to plot");
+  double error_max_mm = 0.0;
+  std::size_t longest = 0;
+  for (const MethodErrorSeries& method : methods) {
+    if (method.error_mm.empty())
+      throw std::invalid_argument(png_path + ": method '" + method.name + "' has no frames");
+    const double method_max_mm = finiteMax(method.error_mm);
+    if (std::isnan(method_max_mm))
+      throw std::invalid_argument(png_path + ": method '" + method.name + "' has no finite error value");
+    error_max_mm = std::max(error_max_mm, method_max_mm);
+    longest = std::max(longest, method.error_mm.size());
+    const int frame_count = static_cast<int>(method.error_mm.size());
+    for (const int frame : method.reset_frames)
+      if (frame < 0 || frame >= frame_count)
+        throw std::invalid_argument(png_path + ": method '" + method.name + "': reset frame " + std::to_string(frame) +
+                                    " is outside [0, " + std::to_string(frame_count) + ")");
+  }
+  checkWritable(png_path);
+
+  // The paper's Figure 5 colours first (red model-based, green KinectFusion, blue the third), then the palette's rest.
+  std::vector<std::array<unsigned char, 3>> colours = {kPalette[0], kPalette[2], kPalette[1]};
+  for (std::size_t i = 3; i < kPalette.size(); ++i)
+    colours.push_back(kPalette[i]);
+
+  Canvas canvas(size);
+  vtkChartXY* chart =
+      canvas.addChart(0.0f, 0.0f, static_cast<float>(size.width_px), static_cast<float>(size.height_px));
+  canvas.setTitle(chart, title);
+  const double top_mm = errorAxisMaximum(error_max_mm);
+  for (std::size_t i = 0; i < methods.size(); ++i) {
+    const std::array<unsigned char, 3>& colour = colours[i % colours.size()];
+    addLine(chart, frameNumbers(methods[i].error_mm.size()), methods[i].error_mm, methods[i].name, colour, 2.0f);
+    addVerticalMarkers(chart, methods[i].reset_frames, 0.0, top_mm, methods[i].name + ": reset", colour);
+  }
+  fixAxis(chart, vtkAxis::LEFT, 0.0, top_mm, "position error (mm)", 8);
+  fixAxis(chart, vtkAxis::BOTTOM, 0.0, std::max(1.0, static_cast<double>(longest - 1)), "frame number", 10, true);
   canvas.write(png_path);
 }
 

@@ -1,6 +1,9 @@
 #pragma once
 
 #include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/model/triangle_mesh.h>
+
+#include <Eigen/Geometry>
 
 #include <cstddef>
 #include <string>
@@ -84,6 +87,33 @@ private:
   Pixels all_;
   std::vector<double> per_frame_invalid_, per_frame_sigma_;
 };
+
+class DepthSequence;
+struct DepthSensorModel;
+
+/** \brief Real frames and their simulation side by side, each split into the frames a sensor model's parameters
+ * were chosen on (even indices) and the frames held out to judge it (odd indices). */
+struct SensorRealismComparison
+{
+  std::vector<SensorRealismStatistics> real;      ///< [0] even frames, [1] odd frames
+  std::vector<SensorRealismStatistics> simulated; ///< the same frames simulated
+  int frames = 0;
+  int tracked_frames = 0;
+};
+
+/** \brief Tracks `sequence` against `model` (CadModelTracker with its defaults, software renderer, from the
+ * sequence's initial pose), then simulates every frame with `sensor` (the model plus `unmodelled` rendered at the
+ * tracked pose, the sequence's pinhole intrinsics, the sensor's distortion) and accumulates both against the model
+ * rendered at the tracked pose.
+ * \param[in] depth_bin_edges_m as SensorRealismStatistics takes them
+ * \throws whatever the sequence, the tracker or the simulator throws for bad input */
+SensorRealismComparison compareSimulationWithSequence(const DepthSequence& sequence, const TriangleMesh& model,
+                                                      const TriangleMesh& unmodelled, const DepthSensorModel& sensor,
+                                                      const std::vector<double>& depth_bin_edges_m);
+
+/** \brief A table 1 mm under the model's lowest point, perpendicular to the model axis nearest to the image's up at
+ * `camera_from_model` (the up of a model standing on a table seen by a camera held upright), 1 x 1 m. */
+TriangleMesh tableUnderModel(const TriangleMesh& model, const Eigen::Isometry3d& camera_from_model);
 
 } // namespace cad_tracking
 } // namespace pcl

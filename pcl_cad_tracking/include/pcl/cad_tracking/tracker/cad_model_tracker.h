@@ -1,77 +1,16 @@
 #pragma once
 
-#include <pcl/cad_tracking/camera/camera_intrinsics.h>
-#include <pcl/cad_tracking/depth/depth_filters.h>
-#include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
-#include <pcl/cad_tracking/registration/projective_icp_result.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/tracker/depth_tracker.h>
 
 #include <Eigen/Geometry>
 
 #include <memory>
 #include <string>
-#include <vector>
 
 namespace pcl {
 namespace cad_tracking {
-
-/** \brief Options of CadModelTracker, with the paper's defaults. */
-struct TrackerOptions
-{
-  std::vector<int> iterations_per_level = {10, 5, 4}; ///< ICP iterations per pyramid level, coarsest first
-  double max_distance_m = 0.05;                       ///< pairs farther apart are rejected (paper: 50 mm)
-  double max_angle_deg = 20.0;                        ///< pairs whose normals differ more are rejected (paper: 20 deg)
-  /** Weights pairs by Tukey's biweight of their point-to-plane residual (TransformationEstimationPointToPlaneCholesky::
-   * setTukeyWeighting), as ViSP's dense depth tracker does; false gives the paper's plain least squares. On by
-   * default because CAD models rarely hold everything the camera sees: on Castle-simu, whose .cao model lacks a
-   * fifth of the scene, the mean error falls from 0.58 mm / 0.28 deg to 0.030 mm / 0.005 deg (docs/ACCURACY.md). */
-  bool tukey_weighting = true;
-  /** Floor of Tukey's residual scale, metres: below it exact data would down-weight the millimetre residuals of the
-   * first iterations. 0.1 mm measured best on Castle-simu (1 mm: 0.54 mm mean error; 0.01 mm: 0.075 mm). */
-  double tukey_min_scale_m = 1e-4;
-  /** Lets ProjectiveIcp run its fused path (same result, several times faster); false forces the modular PCL
-   * path, for comparisons. */
-  bool use_fused_path = true;
-  RawDepthFilterOptions raw_filter; ///< optional bilateral filter and lens undistortion, both off
-  /** Adds PCL's CorrespondenceRejectorMedianDistance after the paper's two rejectors: pairs farther apart than this
-   * many times the median pair distance are dropped. 0 = off (the paper's pipeline). */
-  double median_rejection_factor = 0.0;
-  /** A frame whose finest-level inliers cover less than this fraction of the model's visible surface (the rendered
-   * points) is flagged as a failure and the pose is kept: ICP that slid into a wrong minimum pairs only part of the
-   * model. The fraction is of the model rather than of the raw frame, because real frames also see background that
-   * the model does not have. 0 disables the test. */
-  double min_model_inlier_ratio = 0.3;
-  /** Threads for the per-pixel stages (pyramids, normals, fused ICP, the software renderer) through OpenMP; 0 =
-   * OpenMP's default (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each
-   * frame. On a machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices
-   * (Castle-simu on one thread: 10.6 ms per frame with the software renderer, docs/PERFORMANCE.md). */
-  int num_threads = 0;
-  /** How the model is rendered at P(k-1): VTK's offscreen OpenGL pipeline (the default) or the library's CPU
-   * rasterizer, which gives the same depth without a display, faster on a CPU-only machine, and without allocating
-   * per frame (docs/PERFORMANCE.md). */
-  DepthRendererBackend renderer_backend = DepthRendererBackend::VTK_OPENGL;
-};
-
-/** \brief Wall time of one frame's stages, in milliseconds, as in the paper's Table 1. */
-struct StageTimes
-{
-  double render_ms = 0.0;                 ///< constructing the artificial depth map (render + read-back)
-  double raw_preprocessing_ms = 0.0;      ///< filters, pyramid and normals of the raw depth
-  double rendered_preprocessing_ms = 0.0; ///< pyramid and normals of the artificial depth
-  double pose_update_ms = 0.0;            ///< ICP and composing the increment
-  double total_ms = 0.0;                  ///< the whole track() call
-};
-
-/** \brief What track() did with one frame. */
-struct TrackingReport
-{
-  bool tracked = false;                                                ///< the pose was updated from this frame
-  std::string failure_reason;                                          ///< why not, when tracked is false
-  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity(); ///< the pose after this frame
-  ProjectiveIcpResult icp; ///< iterations, inliers, residual per level, last 6x6 system
-  StageTimes times;
-};
 
 /** \brief Tracks a depth camera against a CAD model: the loop of Korkalo & Kahn 2016, Figure 2.
  *
@@ -85,38 +24,35 @@ struct TrackingReport
  * A frame that cannot be used (wrong size, no valid depth, the model out of view, too few inliers, a degenerate
  * system, a low inlier ratio) leaves the pose unchanged and says why in its report; tracking continues with the next
  * frame. Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb through its renderer
- * when no DISPLAY is set. */
-class CadModelTracker
+ * when no DISPLAY is set. FrameToFrameTracker is the same loop without the model, the papers' drifting baseline. */
+class CadModelTracker : public DepthTracker
 {
 public:
   /** \throws std::invalid_argument for an empty model or intrinsics that fail CameraIntrinsics::validate(). */
   CadModelTracker(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
                   const TrackerOptions& options = TrackerOptions());
-  ~CadModelTracker();
-  CadModelTracker(const CadModelTracker&) = delete;
-  CadModelTracker& operator=(const CadModelTracker&) = delete;
+  ~CadModelTracker() override;
 
-  /** \brief Sets the pose the next frame starts from (initialization, or a reset to ground truth). */
-  void reset(const Eigen::Isometry3d& camera_from_model);
+  /** \brief "model". */
+  std::string method() const override;
 
-  /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size). */
-  TrackingReport track(const DepthFrame& raw_depth);
+  /** \brief Sets the pose the next frame starts from (initialization, or a reset to ground truth): the model is
+   * rendered there for the next frame. */
+  void reset(const Eigen::Isometry3d& camera_from_model) override;
 
-  /** \brief The same, writing into `report`: a report reused from frame to frame keeps the capacity of its strings
-   * and per-level vector, so that steady-state tracking allocates nothing (with the SOFTWARE renderer backend; VTK
-   * and Mesa allocate inside every VTK render, see docs/PERFORMANCE.md). */
-  void track(const DepthFrame& raw_depth, TrackingReport& report);
+  using DepthTracker::track;
 
-  const Eigen::Isometry3d& pose() const;
+  /** \brief Tracks one raw frame into a reused `report`; steady-state tracking then allocates nothing with the
+   * SOFTWARE renderer backend (VTK and Mesa allocate inside every VTK render, see docs/PERFORMANCE.md). */
+  void track(const DepthFrame& raw_depth, TrackingReport& report) override;
 
-  const CameraIntrinsics& intrinsics() const;
+  const Eigen::Isometry3d& pose() const override;
 
-  const TrackerOptions& options() const;
+  const CameraIntrinsics& intrinsics() const override;
 
-  /** \brief The last frame given to track() in the ideal pinhole geometry the renderer uses: undistorted when
-   * TrackerOptions::raw_filter.undistort is set, otherwise the frame itself (never bilateral-filtered). This is what
-   * metric B must compare the rendering with. */
-  const DepthFrame& lastPinholeRawDepth() const;
+  const TrackerOptions& options() const override;
+
+  const DepthFrame& lastPinholeRawDepth() const override;
 
   /** \brief The tracker's renderer, holding the model and the intrinsics, for evaluation renders (metrics A and B).
    * Rendering with it between frames does not disturb tracking. */

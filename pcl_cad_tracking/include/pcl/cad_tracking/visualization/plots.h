@@ -36,6 +36,29 @@ void plotErrorsPerFrame(const std::string& png_path, const std::vector<double>& 
                         const std::vector<double>& rotation_error_deg, const std::vector<int>& reset_frames,
                         const std::string& title, const PlotSize& size = {});
 
+/** \brief One tracking method's curve in plotPositionErrorsByMethod(). */
+struct MethodErrorSeries
+{
+  std::string name;              ///< legend label, e.g. "model-based"
+  std::vector<double> error_mm;  ///< one value per frame starting at frame 0, millimetres; NaN leaves a gap
+  std::vector<int> reset_frames; ///< frames at which this method was reset, each in [0, error_mm.size())
+};
+
+/** \brief Korkalo & Kahn's Figure 5 with several methods on one chart: each method's position error per frame as a
+ * line of its own colour (in order: red, green, blue, as the paper draws the model-based tracker, KinectFusion and
+ * the third method, then further colours of the palette), with a dashed vertical line in the same colour at every
+ * frame where that method was reset, and a legend naming each method and its resets.
+ *
+ * Drawn with VTK's charts in an offscreen window like plotErrorsPerFrame(). Methods may cover different numbers of
+ * frames; the frame axis spans the longest.
+ * \param[in] methods which position measure is the caller's choice (the paper's is the sensor position error,
+ * PoseError::camera_position_m); the axis says "position error (mm)", so say which in `title`
+ * \throws std::invalid_argument naming the file if there is no method, a method has no frames or no finite value, a
+ * reset frame is out of its method's range, or the size is not in [200, 8192] pixels
+ * \throws std::runtime_error naming the file if it cannot be written */
+void plotPositionErrorsByMethod(const std::string& png_path, const std::vector<MethodErrorSeries>& methods,
+                                const std::string& title, const PlotSize& size = {});
+
 /** \brief Korkalo & Kahn's Figures 6-7 as a PNG: the normalized histogram (largest bin = 1) of a DifferenceHistogram
  * as bars over [-range, range] mm, the coarse-outlier ratio and pixel count in the legend.
  *

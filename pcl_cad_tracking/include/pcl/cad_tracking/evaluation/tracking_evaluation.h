@@ -1,0 +1,107 @@
+#pragma once
+
+#include <pcl/cad_tracking/evaluation/pose_errors.h>
+#include <pcl/cad_tracking/evaluation/reprojection_metrics.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/registration/projective_icp_result.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/tracker/depth_tracker.h>
+
+#include <Eigen/Geometry>
+
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace pcl {
+namespace cad_tracking {
+
+/** \brief What evaluateTracking() measured on one frame: the columns of pcl_cad_track's frames.csv. */
+struct FrameEvaluation
+{
+  int frame = 0;            ///< index in the sequence
+  double timestamp_s = 0.0; ///< the frame's timestamp; 0 when the frame could not be read
+  /** The tracker's failure reason, or the InputError of a frame that could not be read; empty when it tracked. */
+  std::string failure;
+  /** The pose was reset to the ground truth after this frame (its error exceeded the reset limits). */
+  bool reset = false;
+  /** The tracker's pose after this frame, before any reset: what the trajectory file records. */
+  Eigen::Isometry3d estimated_camera_from_model = Eigen::Isometry3d::Identity();
+  std::optional<Eigen::Isometry3d> ground_truth_camera_from_model; ///< where the sequence has ground truth
+  std::optional<PoseError> error; ///< estimate against ground truth, where there is ground truth
+  /** Metric B of this frame (model rendered at the estimate against the raw depth, in the renderer's pinhole
+   * geometry): median |d| in metres and coarse-outlier ratio; NaN when the frame has no depth (it could not be read).
+   */
+  double metric_b_median_abs_m = std::numeric_limits<double>::quiet_NaN();
+  double metric_b_coarse_outlier_ratio = std::numeric_limits<double>::quiet_NaN();
+  /** Metric A's coarse-outlier ratio of this frame (model at the ground truth against model at the estimate); NaN
+   * without ground truth or without depth. */
+  double metric_a_coarse_outlier_ratio = std::numeric_limits<double>::quiet_NaN();
+  /** The finest ICP level's report (inliers, inlier ratio, RMS residual); zeros when ICP did not run on the frame. */
+  ProjectiveIcpLevelReport finest_level;
+  StageTimes times; ///< the tracker's stage times; zeros when the frame could not be read
+
+  /** \brief The tracker used this frame (no failure). */
+  bool tracked() const
+  {
+    return failure.empty();
+  }
+};
+
+/** \brief A whole run of evaluateTracking(): per-frame records, the sequence's pooled metric histograms, and the
+ * series that summaries (Korkalo & Kahn's Tables 2-5) and plots (Figures 5-7) are made of. */
+struct TrackingEvaluation
+{
+  std::string method;                  ///< DepthTracker::method() of the tracker evaluated
+  std::vector<FrameEvaluation> frames; ///< one per frame evaluated, in order
+  DifferenceHistogram metric_a;        ///< metric A pooled over the frames with ground truth and depth
+  DifferenceHistogram metric_b;        ///< metric B pooled over the frames with depth
+  std::vector<int> reset_frames;       ///< frames after which the tracker was reset to the ground truth
+  std::vector<int> failed_frames;      ///< frames the tracker did not use (FrameEvaluation::failure not empty)
+  /** Error series over the frames with ground truth, in frame order (PoseError's measures; mm and degrees, the
+   * units of the paper's tables). */
+  std::vector<double> translation_error_mm, camera_position_error_mm, rotation_error_deg, quaternion_angle_deg;
+  std::vector<double> metric_b_median_abs_mm;  ///< per-frame metric B median |d| over the frames with depth, mm
+  std::vector<StageTimes> tracked_frame_times; ///< the stage times of the tracked frames, in order
+  /** The tracked frames with ground truth, estimate and ground truth paired, for alignTrajectories() (the paper's
+   * corrected ground truth). Frames reset to the ground truth are in: their estimate is the tracker's own. */
+  std::vector<Eigen::Isometry3d> tracked_estimates, tracked_ground_truths;
+  Eigen::Isometry3d final_camera_from_model = Eigen::Isometry3d::Identity(); ///< the tracker's pose at the end
+};
+
+/** \brief Options of evaluateTracking(). */
+struct TrackingEvaluationOptions
+{
+  int num_frames = -1; ///< frames to evaluate from frame 0; negative, or more than the sequence has: all of them
+  /** Reset the tracker to the ground truth after a frame whose error exceeds the limits below (Korkalo & Kahn,
+   * Section 4.1; exceedsResetLimits()), so that one loss does not spoil the statistics of the rest of the sequence. */
+  bool resets = true;
+  double reset_max_position_m = 0.2;    ///< reset limit on the sensor position error, metres (paper: 20 cm)
+  double reset_max_rotation_deg = 10.0; ///< reset limit on the rotation error, degrees (paper: 10 deg)
+  /** Called after every frame with its record (e.g. to move a ProgressBar or to log failures); may be empty. */
+  std::function<void(const FrameEvaluation&)> on_frame;
+};
+
+/** \brief Tracks `sequence` with `tracker` and evaluates every frame in Korkalo & Kahn's terms (Section 4): pose
+ * errors against the ground truth with resets, 3D reprojection metrics A and B, the tracker's stage times.
+ *
+ * The tracker is reset to `initial_camera_from_model` first. Per frame: load it (a frame that cannot be read, an
+ * InputError, is a failed frame, not the end of the run); track it, reusing one TrackingReport so that the tracker
+ * allocates nothing of its own per frame; render the model at the estimate with `model_renderer` for metric B against
+ * the raw depth (the undistorted frame, TrackerOptions::raw_filter.undistort, when the tracker used it); where there
+ * is ground truth, compute the pose error, render the model at the ground truth for metric A, and reset the tracker to
+ * the ground truth when the error exceeds the limits.
+ *
+ * The renderer is the evaluation's, not the tracker's: a tracker without a model (FrameToFrameTracker) is measured the
+ * way the paper measures KinectFusion, with the CAD model rendered at its estimates. For CadModelTracker pass its own
+ * renderer() (rendering between frames does not disturb it).
+ * \param[in] model_renderer holds the CAD model and intrinsics of the sequence's size (they should be the sequence's)
+ * \throws std::invalid_argument when the renderer's image size is not the sequence's */
+TrackingEvaluation evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRenderer& model_renderer,
+                                    const Eigen::Isometry3d& initial_camera_from_model,
+                                    const TrackingEvaluationOptions& options = TrackingEvaluationOptions());
+
+} // namespace cad_tracking
+} // namespace pcl

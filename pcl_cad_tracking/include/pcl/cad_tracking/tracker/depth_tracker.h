@@ -1,0 +1,119 @@
+#pragma once
+
+#include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/depth/depth_filters.h>
+#include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/registration/projective_icp_result.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+
+#include <Eigen/Geometry>
+
+#include <string>
+#include <vector>
+
+namespace pcl {
+namespace cad_tracking {
+
+/** \brief Options of the depth trackers (CadModelTracker, FrameToFrameTracker), with the paper's defaults. Each says
+ * where it applies; FrameToFrameTracker takes every option except renderer_backend, as it renders nothing. */
+struct TrackerOptions
+{
+  std::vector<int> iterations_per_level = {10, 5, 4}; ///< ICP iterations per pyramid level, coarsest first
+  double max_distance_m = 0.05;                       ///< pairs farther apart are rejected (paper: 50 mm)
+  double max_angle_deg = 20.0;                        ///< pairs whose normals differ more are rejected (paper: 20 deg)
+  /** Weights pairs by Tukey's biweight of their point-to-plane residual (TransformationEstimationPointToPlaneCholesky::
+   * setTukeyWeighting), as ViSP's dense depth tracker does; false gives the paper's plain least squares. On by
+   * default because CAD models rarely hold everything the camera sees: on Castle-simu, whose .cao model lacks a
+   * fifth of the scene, the mean error falls from 0.58 mm / 0.28 deg to 0.030 mm / 0.005 deg (docs/ACCURACY.md). */
+  bool tukey_weighting = true;
+  /** Floor of Tukey's residual scale, metres: below it exact data would down-weight the millimetre residuals of the
+   * first iterations. 0.1 mm measured best on Castle-simu (1 mm: 0.54 mm mean error; 0.01 mm: 0.075 mm). */
+  double tukey_min_scale_m = 1e-4;
+  /** Lets ProjectiveIcp run its fused path (same result, several times faster); false forces the modular PCL
+   * path, for comparisons. */
+  bool use_fused_path = true;
+  RawDepthFilterOptions raw_filter; ///< optional bilateral filter and lens undistortion, both off
+  /** Adds PCL's CorrespondenceRejectorMedianDistance after the paper's two rejectors: pairs farther apart than this
+   * many times the median pair distance are dropped. 0 = off (the paper's pipeline). */
+  double median_rejection_factor = 0.0;
+  /** A frame whose finest-level inliers cover less than this fraction of the model's visible surface (the rendered
+   * points) is flagged as a failure and the pose is kept: ICP that slid into a wrong minimum pairs only part of the
+   * model. The fraction is of the model rather than of the raw frame, because real frames also see background that
+   * the model does not have. FrameToFrameTracker applies it to its reference, the previous frame's points. 0 disables
+   * the test. */
+  double min_model_inlier_ratio = 0.3;
+  /** Threads for the per-pixel stages (pyramids, normals, fused ICP, the software renderer) through OpenMP; 0 =
+   * OpenMP's default (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each
+   * frame. On a machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices
+   * (Castle-simu on one thread: 10.6 ms per frame with the software renderer, docs/PERFORMANCE.md). */
+  int num_threads = 0;
+  /** How CadModelTracker renders the model at P(k-1): VTK's offscreen OpenGL pipeline (the default) or the library's
+   * CPU rasterizer, which gives the same depth without a display, faster on a CPU-only machine, and without allocating
+   * per frame (docs/PERFORMANCE.md). */
+  DepthRendererBackend renderer_backend = DepthRendererBackend::VTK_OPENGL;
+};
+
+/** \brief Wall time of one frame's stages, in milliseconds, as in the paper's Table 1. */
+struct StageTimes
+{
+  double render_ms = 0.0;            ///< constructing the artificial depth map (render + read-back); 0 without a model
+  double raw_preprocessing_ms = 0.0; ///< filters, pyramid and normals of the raw depth
+  /** Pyramid and normals of the artificial depth; 0 for FrameToFrameTracker, whose reference pyramid was built when
+   * that frame was the raw one. */
+  double rendered_preprocessing_ms = 0.0;
+  double pose_update_ms = 0.0; ///< ICP and composing the increment
+  double total_ms = 0.0;       ///< the whole track() call
+};
+
+/** \brief What track() did with one frame. */
+struct TrackingReport
+{
+  bool tracked = false;                                                ///< the pose was updated from this frame
+  std::string failure_reason;                                          ///< why not, when tracked is false
+  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity(); ///< the pose after this frame
+  ProjectiveIcpResult icp; ///< iterations, inliers, residual per level, last 6x6 system
+  StageTimes times;
+};
+
+/** \brief A tracker that estimates camera_from_model frame by frame from raw depth: what an evaluation loop
+ * (evaluateTracking()) needs of CadModelTracker (the paper's method) and FrameToFrameTracker (its KinectFusion-style
+ * baseline) alike. Not thread-safe; one tracker per thread. */
+class DepthTracker
+{
+public:
+  virtual ~DepthTracker() = default;
+  DepthTracker(const DepthTracker&) = delete;
+  DepthTracker& operator=(const DepthTracker&) = delete;
+
+  /** \brief A short name for tables, file names and command lines: "model" or "frame_to_frame". */
+  virtual std::string method() const = 0;
+
+  /** \brief Sets the pose the next frame starts from (initialization, or a reset to ground truth). */
+  virtual void reset(const Eigen::Isometry3d& camera_from_model) = 0;
+
+  /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size). */
+  TrackingReport track(const DepthFrame& raw_depth);
+
+  /** \brief The same, writing into `report`: a report reused from frame to frame keeps the capacity of its strings
+   * and per-level vector, so that steady-state tracking allocates nothing of the tracker's own. */
+  virtual void track(const DepthFrame& raw_depth, TrackingReport& report) = 0;
+
+  /** \brief The pose after the last frame (or the last reset()), camera_from_model. */
+  virtual const Eigen::Isometry3d& pose() const = 0;
+
+  virtual const CameraIntrinsics& intrinsics() const = 0;
+
+  virtual const TrackerOptions& options() const = 0;
+
+  /** \brief The last frame given to track() in the ideal pinhole geometry the renderer uses: undistorted when
+   * TrackerOptions::raw_filter.undistort is set, otherwise the frame itself (never bilateral-filtered). This is what
+   * metric B must compare the rendering with. Refers to the caller's frame when that was not undistorted, so it is
+   * valid only while that frame lives, and only after a track() that got past the frame-size check. */
+  virtual const DepthFrame& lastPinholeRawDepth() const = 0;
+
+protected:
+  DepthTracker() = default;
+};
+
+} // namespace cad_tracking
+} // namespace pcl

@@ -1,0 +1,102 @@
+#include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
+#include <pcl/cad_tracking/io/input_error.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace pcl {
+namespace cad_tracking {
+
+TrackingEvaluation
+evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRenderer& model_renderer,
+                 const Eigen::Isometry3d& initial_camera_from_model, const TrackingEvaluationOptions& options)
+{
+  const CameraIntrinsics intrinsics = sequence.intrinsics();
+  const CameraIntrinsics& render_intrinsics = model_renderer.getIntrinsics();
+  if (render_intrinsics.width != intrinsics.width || render_intrinsics.height != intrinsics.height)
+    throw std::invalid_argument("evaluateTracking: the model renderer draws " +
+                                std::to_string(render_intrinsics.width) + " x " +
+                                std::to_string(render_intrinsics.height) + " images, sequence " + sequence.name() +
+                                " has " + std::to_string(intrinsics.width) + " x " + std::to_string(intrinsics.height));
+  const int num_frames = options.num_frames < 0 ? sequence.size() : std::min(options.num_frames, sequence.size());
+
+  TrackingEvaluation evaluation;
+  evaluation.method = tracker.method();
+  evaluation.frames.reserve(static_cast<std::size_t>(num_frames));
+  tracker.reset(initial_camera_from_model);
+  DepthFrame rendered_at_estimate, rendered_at_truth;
+  TrackingReport report; // reused: the tracker then allocates nothing of its own per frame
+  for (int i = 0; i < num_frames; ++i) {
+    FrameEvaluation record;
+    record.frame = i;
+    SequenceFrame frame;
+    try {
+      frame = sequence.frame(i);
+      tracker.track(frame.depth, report);
+      record.failure = report.failure_reason;
+      record.times = report.times;
+      if (!report.icp.levels.empty())
+        record.finest_level = report.icp.levels.back();
+    } catch (const InputError& error) {
+      // An unreadable frame is one failed frame, not the end of the run.
+      record.failure = error.what();
+      frame = SequenceFrame();
+      frame.index = i;
+    }
+    record.timestamp_s = frame.timestamp_s;
+    if (!record.tracked())
+      evaluation.failed_frames.push_back(i);
+    record.estimated_camera_from_model = tracker.pose();
+
+    const bool has_depth = !frame.depth.depth_m.empty();
+    if (has_depth) {
+      model_renderer.render(record.estimated_camera_from_model, rendered_at_estimate);
+      // Against the frame in the renderer's pinhole geometry, which is the tracker's undistorted copy when it
+      // undistorts (and was given this frame: a frame that failed may have stopped before the undistortion).
+      const bool undistorted = tracker.options().raw_filter.undistort && record.tracked();
+      const DifferenceHistogram b =
+          metricB(rendered_at_estimate, undistorted ? tracker.lastPinholeRawDepth() : frame.depth);
+      evaluation.metric_b.accumulate(b);
+      record.metric_b_median_abs_m = b.median_abs_m;
+      record.metric_b_coarse_outlier_ratio = b.coarse_outlier_ratio;
+      evaluation.metric_b_median_abs_mm.push_back(b.median_abs_m * 1e3);
+    }
+    if (frame.ground_truth_camera_from_model) {
+      const Eigen::Isometry3d& truth = *frame.ground_truth_camera_from_model;
+      record.ground_truth_camera_from_model = truth;
+      const PoseError error = computePoseError(truth, record.estimated_camera_from_model);
+      record.error = error;
+      if (record.tracked()) {
+        evaluation.tracked_estimates.push_back(record.estimated_camera_from_model);
+        evaluation.tracked_ground_truths.push_back(truth);
+      }
+      evaluation.translation_error_mm.push_back(error.translation_m * 1e3);
+      evaluation.camera_position_error_mm.push_back(error.camera_position_m * 1e3);
+      evaluation.rotation_error_deg.push_back(error.rotation_deg);
+      evaluation.quaternion_angle_deg.push_back(error.quaternion_angle_deg);
+      if (has_depth) {
+        model_renderer.render(truth, rendered_at_truth);
+        const DifferenceHistogram a = metricA(rendered_at_truth, rendered_at_estimate);
+        evaluation.metric_a.accumulate(a);
+        record.metric_a_coarse_outlier_ratio = a.coarse_outlier_ratio;
+      }
+      if (options.resets && exceedsResetLimits(error, options.reset_max_position_m, options.reset_max_rotation_deg)) {
+        record.reset = true;
+        evaluation.reset_frames.push_back(i);
+        tracker.reset(truth);
+      }
+    }
+    if (record.tracked())
+      evaluation.tracked_frame_times.push_back(record.times);
+    evaluation.frames.push_back(std::move(record));
+    if (options.on_frame)
+      options.on_frame(evaluation.frames.back());
+  }
+  evaluation.final_camera_from_model = tracker.pose();
+  return evaluation;
+}
+
+} // namespace cad_tracking
+} // namespace pcl

@@ -1,0 +1,146 @@
+#include "tracking_stages.h"
+
+#include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
+
+#include <pcl/registration/correspondence_rejection_median_distance.h>
+
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+namespace pcl {
+namespace cad_tracking {
+namespace detail {
+
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointNormal>;
+
+/** Non-owning views of a pyramid's clouds: the pyramid keeps its buffers from frame to frame, and ProjectiveIcp
+ * only reads them during align(). */
+std::vector<Cloud::ConstPtr>
+levelClouds(const DepthPyramid& pyramid)
+{
+  std::vector<Cloud::ConstPtr> clouds;
+  for (int l = 0; l < pyramid.numLevels(); ++l)
+    clouds.emplace_back(std::shared_ptr<void>(), &pyramid.level(l).points_camera);
+  return clouds;
+}
+
+} // namespace
+
+TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const TrackerOptions& options, const char* who)
+    : options_(options)
+{
+  intrinsics.validate(who);
+  intrinsics_ = intrinsics;
+  raw_pyramid_options_.num_levels = static_cast<int>(options.iterations_per_level.size());
+  rendered_pyramid_options_.num_levels = raw_pyramid_options_.num_levels;
+  if (raw_pyramid_options_.num_levels < 1)
+    throw std::invalid_argument(std::string(who) + ": iterations_per_level must list at least one level");
+  icp_.setIterationsPerLevel(options.iterations_per_level);
+  icp_.setMaxCorrespondenceDistanceM(options.max_distance_m);
+  icp_.setMaxNormalAngleDeg(options.max_angle_deg);
+  icp_.setTargetIntrinsics(intrinsics);
+  icp_.setUseFusedPath(options.use_fused_path);
+  if (options.tukey_weighting) {
+    auto estimation =
+        std::make_shared<TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal, float>>();
+    estimation->setTukeyWeighting(true, options.tukey_min_scale_m);
+    icp_.setTransformationEstimation(estimation);
+  }
+  if (options.median_rejection_factor > 0.0) {
+    auto median = std::make_shared<pcl::registration::CorrespondenceRejectorMedianDistance>();
+    median->setMedianFactor(options.median_rejection_factor);
+    icp_.addCorrespondenceRejector(median);
+  }
+  in_place_ = icp_.fusedPathApplies();
+  raw_pyramid_options_.build_point_clouds = !in_place_;
+  rendered_pyramid_options_.build_point_clouds = !in_place_;
+  if (options.raw_filter.undistort && !intrinsics.distortion.isZero())
+    undistorter_.emplace(intrinsics);
+}
+
+void
+TrackingStages::startReport(const Eigen::Isometry3d& camera_from_model, TrackingReport& report)
+{
+  report.tracked = false;
+  report.failure_reason.clear();
+  report.camera_from_model = camera_from_model;
+  report.icp.valid = false;
+  report.icp.failure_reason.clear();
+  report.icp.levels.clear();
+  report.icp.last_system_matrix.setZero();
+  report.icp.last_system_vector.setZero();
+  report.times = StageTimes();
+}
+
+std::string
+TrackingStages::sizeMismatch(const DepthFrame& raw_depth) const
+{
+  if (raw_depth.width == intrinsics_.width && raw_depth.height == intrinsics_.height)
+    return std::string();
+  return "the frame is " + std::to_string(raw_depth.width) + " x " + std::to_string(raw_depth.height) +
+         ", the intrinsics " + std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height);
+}
+
+const DepthFrame&
+TrackingStages::preprocessRawFrame(const DepthFrame& raw_depth, DepthPyramid& pyramid)
+{
+  const DepthFrame* raw = &raw_depth;
+  if (undistorter_) {
+    undistorter_->undistort(*raw, undistorted_depth_);
+    raw = &undistorted_depth_;
+  }
+  const DepthFrame& pinhole = *raw;
+  if (options_.raw_filter.bilateral) {
+    const RawDepthFilterOptions& filter = options_.raw_filter;
+    bilateralFilterDepth(*raw, filtered_depth_, filter.bilateral_sigma_space_px, filter.bilateral_sigma_depth_m,
+                         filter.bilateral_radius_px);
+    raw = &filtered_depth_;
+  }
+  pyramid.build(*raw, intrinsics_, raw_pyramid_options_);
+  return pinhole;
+}
+
+Eigen::Isometry3d
+TrackingStages::align(const DepthPyramid& source, const DepthPyramid& target, TrackingReport& report)
+{
+  if (!in_place_ || !icp_.alignPyramidsInPlace(source, target)) {
+    icp_.setInputSourcePyramid(levelClouds(source));
+    icp_.setInputTargetPyramid(levelClouds(target));
+    icp_.align(aligned_);
+  }
+  report.icp = icp_.getResult();
+  Eigen::Isometry3d target_camera_from_source_camera;
+  target_camera_from_source_camera.matrix() = icp_.getFinalTransformation().cast<double>();
+  return target_camera_from_source_camera;
+}
+
+double
+TrackingStages::finestTargetInlierRatio(const ProjectiveIcpResult& icp)
+{
+  const ProjectiveIcpLevelReport* finest = icp.levels.empty() ? nullptr : &icp.levels.back();
+  return finest && finest->valid_target > 0 ? static_cast<double>(finest->inliers) / finest->valid_target : 0.0;
+}
+
+std::string
+TrackingStages::lowInlierRatioMessage(double inlier_ratio, const char* target) const
+{
+  return "only " + std::to_string(static_cast<int>(100.0 * inlier_ratio)) + " % of " + target +
+         " found a pair (minimum " + std::to_string(static_cast<int>(100.0 * options_.min_model_inlier_ratio)) +
+         " %): lost, or converged to a wrong pose";
+}
+
+Eigen::Isometry3d
+TrackingStages::composeIncrement(const Eigen::Isometry3d& previous_camera_from_current,
+                                 const Eigen::Isometry3d& previous_camera_from_model)
+{
+  Eigen::Isometry3d camera_from_model = previous_camera_from_current.inverse() * previous_camera_from_model;
+  camera_from_model.linear() = Eigen::Quaterniond(camera_from_model.linear()).normalized().toRotationMatrix();
+  return camera_from_model;
+}
+
+} // namespace detail
+} // namespace cad_tracking
+} // namespace pcl
