@@ -7,6 +7,7 @@
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
+#include <pcl/cad_tracking/visualization/plots.h>
 
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
@@ -99,6 +100,44 @@ main(int argc, char** argv)
       }
       row("all model pixels", real.overall(), sim.overall(), true);
     }
+    // Plots of the held-out frames, real against simulated.
+    const SensorRealismStatistics& real = comparison.real[1];
+    const SensorRealismStatistics& sim = comparison.simulated[1];
+    std::vector<double> distance_px, real_sigma_mm, sim_sigma_mm, real_invalid, sim_invalid, real_bias_mm, sim_bias_mm;
+    const auto real_rings = real.bySilhouetteDistance(), sim_rings = sim.bySilhouetteDistance();
+    for (std::size_t d = 0; d < real_rings.size(); ++d) {
+      distance_px.push_back(static_cast<double>(d + 1));
+      real_sigma_mm.push_back(real_rings[d].robust_sigma_m * 1e3);
+      sim_sigma_mm.push_back(sim_rings[d].robust_sigma_m * 1e3);
+      real_bias_mm.push_back(real_rings[d].median_m * 1e3);
+      sim_bias_mm.push_back(sim_rings[d].median_m * 1e3);
+      real_invalid.push_back(100.0 * real_rings[d].invalid_ratio);
+      sim_invalid.push_back(100.0 * sim_rings[d].invalid_ratio);
+    }
+    const std::string last = "(" + std::to_string(real_rings.size()) + " = deeper)";
+    plotCurves(out_dir + "/silhouette_spread.png", distance_px,
+               {real_sigma_mm, sim_sigma_mm, real_bias_mm, sim_bias_mm},
+               {"real: robust sigma", "sr300 model: robust sigma", "real: median", "sr300 model: median"},
+               "distance to the model's silhouette (px) " + last, "raw - rendered model (mm)",
+               sequence->name() + " held-out frames: residual spread and bias near the silhouette");
+    plotCurves(out_dir + "/silhouette_invalid.png", distance_px, {real_invalid, sim_invalid},
+               {"real", "sr300 model"}, "distance to the model's silhouette (px) " + last, "pixels without depth (%)",
+               sequence->name() + " held-out frames: invalid pixels inside the model's silhouette");
+    constexpr int histogram_bins = 100; // 1 mm bins over +-50 mm
+    std::vector<double> residual_mm;
+    for (int b = 0; b < histogram_bins; ++b)
+      residual_mm.push_back(-50.0 + 100.0 * (b + 0.5) / histogram_bins);
+    std::vector<double> real_histogram = real.residualHistogram(histogram_bins);
+    std::vector<double> sim_histogram = sim.residualHistogram(histogram_bins);
+    // Only the central +-15 mm: beyond it both are flat at zero.
+    const std::vector<double> x_central(residual_mm.begin() + 35, residual_mm.begin() + 65);
+    plotCurves(out_dir + "/residual_histogram.png", x_central,
+               {std::vector<double>(real_histogram.begin() + 35, real_histogram.begin() + 65),
+                std::vector<double>(sim_histogram.begin() + 35, sim_histogram.begin() + 65)},
+               {"real", "sr300 model"}, "raw - rendered model (mm, 1 mm bins)", "fraction of pixels",
+               sequence->name() + " held-out frames: residual distribution inside the model's silhouette");
+    std::printf("\nplots: %s/{silhouette_spread,silhouette_invalid,residual_histogram}.png\n", out_dir.c_str());
+
     std::printf("\nverdict on the held-out frames: %d of %d checks within tolerance (sigma 25 %%, invalid ratio 5 "
                 "points)\n",
                 verdict.passed, verdict.checks);

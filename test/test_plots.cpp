@@ -296,3 +296,15 @@ TEST_F(PlotsTest, WorksWithoutADisplay)
   // The Xvfb the plot started has been stopped again.
   EXPECT_EQ(std::getenv("DISPLAY"), nullptr);
 }
+
+TEST_F(PlotsTest, CurvesAgainstSharedXValuesAreDrawnAndBadXIsRefused)
+{
+  const std::string png = path("curves.png");
+  pcl::cad_tracking::plotCurves(png, {0.25, 0.3, 0.35}, {{1.0, 2.0, 1.5}, {0.5, 1.0}}, {"a", "b"}, "depth (m)",
+                                "sigma (mm)", "curves");
+  EXPECT_GT(std::filesystem::file_size(png), 1000u);
+  EXPECT_THROW(pcl::cad_tracking::plotCurves(path("bad.png"), {0.3, 0.2}, {{1.0, 2.0}}, {"a"}, "x", "y", "t"),
+               std::invalid_argument);
+  EXPECT_THROW(pcl::cad_tracking::plotCurves(path("bad.png"), {0.1}, {{1.0, 2.0}}, {"a"}, "x", "y", "t"),
+               std::invalid_argument);
+}

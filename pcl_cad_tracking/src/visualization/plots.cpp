@@ -449,10 +449,13 @@ plotHistogram(const std::string& png_path, const DifferenceHistogram& histogram,
   canvas.write(png_path);
 }
 
+namespace {
+
+/** plotSeries() and plotCurves(): every series against the shared `x` (each may be shorter), in the palette's order. */
 void
-plotSeries(const std::string& png_path, const std::vector<std::vector<double>>& series,
-           const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
-           const std::string& title, const PlotSize& size)
+plotLines(const std::string& png_path, const std::vector<double>* shared_x,
+          const std::vector<std::vector<double>>& series, const std::vector<std::string>& names,
+          const std::string& x_label, const std::string& y_label, const std::string& title, const PlotSize& size)
 {
   checkSize(png_path, size);
   if (series.empty())
@@ -466,6 +469,8 @@ plotSeries(const std::string& png_path, const std::vector<std::vector<double>>& 
   for (std::size_t i = 0; i < series.size(); ++i) {
     if (series[i].empty())
       throw std::invalid_argument(png_path + ": series '" + names[i] + "' is empty");
+    if (shared_x && series[i].size() > shared_x->size())
+      throw std::invalid_argument(png_path + ": series '" + names[i] + "' has more values than there are x values");
     longest = std::max(longest, series[i].size());
     const double series_min = finiteMin(series[i]);
     const double series_max = finiteMax(series[i]);
@@ -476,21 +481,56 @@ plotSeries(const std::string& png_path, const std::vector<std::vector<double>>& 
   }
   if (std::isnan(y_min) || std::isnan(y_max))
     throw std::invalid_argument(png_path + ": no finite value to plot");
+  if (shared_x) {
+    for (std::size_t i = 0; i < shared_x->size(); ++i)
+      if (!std::isfinite((*shared_x)[i]) || (i > 0 && !((*shared_x)[i] > (*shared_x)[i - 1])))
+        throw std::invalid_argument(png_path + ": x values must be finite and increasing");
+  }
   checkWritable(png_path);
 
   Canvas canvas(size);
   vtkChartXY* chart =
       canvas.addChart(0.0f, 0.0f, static_cast<float>(size.width_px), static_cast<float>(size.height_px));
   canvas.setTitle(chart, title);
-  for (std::size_t i = 0; i < series.size(); ++i)
-    addLine(chart, frameNumbers(series[i].size()), series[i], names[i], kPalette[i % kPalette.size()], 2.0f);
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    const std::vector<double> x = shared_x ? std::vector<double>(shared_x->begin(),
+                                                                 shared_x->begin() +
+                                                                     static_cast<std::ptrdiff_t>(series[i].size()))
+                                           : frameNumbers(series[i].size());
+    addLine(chart, x, series[i], names[i], kPalette[i % kPalette.size()], 2.0f);
+  }
 
   // Values that are all positive (times, errors) start the axis at zero, so that a ratio of heights reads right.
   const double bottom = y_min >= 0.0 ? 0.0 : y_min - 0.05 * (y_max - y_min);
   const double top = y_max > bottom ? y_max + 0.08 * (y_max - bottom) : bottom + 1.0;
   fixAxis(chart, vtkAxis::LEFT, bottom, top, y_label, 8);
-  fixAxis(chart, vtkAxis::BOTTOM, 0.0, std::max(1.0, static_cast<double>(longest - 1)), x_label, 10, true);
+  if (shared_x) {
+    const double left = shared_x->front(), right = (*shared_x)[longest - 1];
+    fixAxis(chart, vtkAxis::BOTTOM, left, right > left ? right : left + 1.0, x_label, 10);
+  } else {
+    fixAxis(chart, vtkAxis::BOTTOM, 0.0, std::max(1.0, static_cast<double>(longest - 1)), x_label, 10, true);
+  }
   canvas.write(png_path);
+}
+
+} // namespace
+
+void
+plotSeries(const std::string& png_path, const std::vector<std::vector<double>>& series,
+           const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
+           const std::string& title, const PlotSize& size)
+{
+  plotLines(png_path, nullptr, series, names, x_label, y_label, title, size);
+}
+
+void
+plotCurves(const std::string& png_path, const std::vector<double>& x, const std::vector<std::vector<double>>& series,
+           const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
+           const std::string& title, const PlotSize& size)
+{
+  if (x.empty())
+    throw std::invalid_argument(png_path + ": no x values");
+  plotLines(png_path, &x, series, names, x_label, y_label, title, size);
 }
 
 } // namespace cad_tracking
