@@ -48,6 +48,7 @@ struct Method
   std::string name;
   bool frame_to_frame = false;
   bool least_squares = false;
+  bool bilateral = false;
 };
 
 struct Row
@@ -103,10 +104,12 @@ main(int argc, char** argv)
       for (const std::string& name : splitCommas(sensors_text))
         sensors.push_back(parseDepthSensorPreset(name));
 
-    const std::vector<Method> methods = {
-        {"model-based (defaults, Tukey)", false, false},
-        {"model-based (-least_squares, the paper's)", false, true},
-        {"frame-to-frame baseline", true, false}};
+    // The paper's optional bilateral filter is its own row: KinectFusion, whose role the frame-to-frame baseline
+    // plays, always filters its input.
+    const std::vector<Method> methods = {{"model-based (defaults, Tukey)", false, false, false},
+                                         {"model-based (-least_squares, the paper's)", false, true, false},
+                                         {"model-based (defaults, -bilateral)", false, false, true},
+                                         {"frame-to-frame baseline (-bilateral)", true, false, true}};
     std::vector<Row> rows;
     for (const std::string& name : names)
       for (const DepthSensorPreset sensor : sensors) {
@@ -125,6 +128,7 @@ main(int argc, char** argv)
           TrackerOptions options;
           options.renderer_backend = DepthRendererBackend::SOFTWARE;
           options.tukey_weighting = !method.least_squares;
+          options.raw_filter.bilateral = method.bilateral;
           options.num_threads = threads;
           DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
           renderer.setModel(model);
@@ -168,12 +172,16 @@ main(int argc, char** argv)
     std::printf("\n| sequence | method | frames | failures | resets | position mean (std) mm | orientation mean (std) "
                 "deg | metric A coarse | metric B coarse | median ms/frame |\n");
     std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    for (const Row& row : rows)
-      std::printf("| %s | %s | %d | %d | %d | %.1f (%.1f) | %.2f (%.2f) | %.1f %% | %.1f %% | %.1f |\n",
+    for (const Row& row : rows) {
+      char time_text[32] = "-"; // no tracked frame, no time
+      if (std::isfinite(row.median_total_ms))
+        std::snprintf(time_text, sizeof(time_text), "%.1f", row.median_total_ms);
+      std::printf("| %s | %s | %d | %d | %d | %.1f (%.1f) | %.2f (%.2f) | %.1f %% | %.1f %% | %s |\n",
                   row.sequence.c_str(), row.method.c_str(), row.frames, row.failures, row.resets,
                   row.position_mm.mean_abs, row.position_mm.std_dev_abs, row.rotation_deg.mean_abs,
                   row.rotation_deg.std_dev_abs, 100.0 * row.metric_a_coarse, 100.0 * row.metric_b_coarse,
-                  row.median_total_ms);
+                  time_text);
+    }
     std::printf("\nplots: %s/errors_<sequence>.png\n", out_dir.c_str());
     return 0;
   } catch (const std::exception& error) {

@@ -36,6 +36,8 @@ printHelp(const char* program)
              "  -sensor NAMES       comma-separated sensors: ideal, kinect_v1, realsense_d435, sr300, or benchmark\n"
              "                      (default: kinect_v1,realsense_d435)\n"
              "  -frame_scale S      stretch (S > 1) or shorten (S < 1) every camera path in time (default 1)\n"
+             "  -distortion K1,K2,P1,P2,K3  lens distortion of the raw frames (OpenCV's order and direction), written\n"
+             "                      into depth_camera.yaml for pcl_cad_track -undistort (default: the preset's)\n"
              "  -renderer NAME      software (default, no X display) or vtk\n"
              "  -out DIR            output folder (default out/simulated)\n",
              program, names.c_str());
@@ -72,6 +74,10 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-renderer", renderer_name);
     pcl::console::parse_argument(argc, argv, "-out", out_dir);
     const DepthRendererBackend backend = parseDepthRendererBackend(renderer_name);
+    std::vector<double> distortion;
+    const bool distortion_given = pcl::console::parse_x_arguments(argc, argv, "-distortion", distortion) >= 0;
+    if (distortion_given && distortion.size() != 5)
+      throw std::invalid_argument("-distortion needs 5 comma-separated numbers k1,k2,p1,p2,k3");
 
     const std::vector<std::string> sequences =
         sequences_text == "all" ? benchmarkSequenceNames() : splitCommas(sequences_text);
@@ -86,6 +92,14 @@ main(int argc, char** argv)
     for (const std::string& sequence : sequences)
       for (const DepthSensorPreset sensor : sensors)
         specs.push_back(makeBenchmarkSequence(sequence, sensor, frame_scale));
+    if (distortion_given)
+      for (SimulatedSequenceSpec& spec : specs) {
+        spec.sensor.distortion.k1 = distortion[0];
+        spec.sensor.distortion.k2 = distortion[1];
+        spec.sensor.distortion.p1 = distortion[2];
+        spec.sensor.distortion.p2 = distortion[3];
+        spec.sensor.distortion.k3 = distortion[4];
+      }
 
     std::printf("%-24s %7s %9s %9s %10s %10s %9s %9s %8s %8s\n", "sequence", "frames", "speed m/s", "max m/s",
                 "ang deg/s", "max deg/s", "model cov", "min cov", "invalid", "seconds");

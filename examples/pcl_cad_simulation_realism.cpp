@@ -53,7 +53,7 @@ main(int argc, char** argv)
     const TriangleMesh model = loadCadModel(sequence->modelParts());
     DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
     sr300.distortion = sequence->intrinsics().distortion; // the sequence's lens, as its real frames have it
-    const std::vector<double> edges_m = {0.25, 0.30, 0.35, 0.40, 0.45, 0.50};
+    const std::vector<double> edges_m = {0.25, 0.30, 0.35, 0.40}; // castel spans 0.25-0.40 m
     const SensorRealismComparison comparison = compareSimulationWithSequence(
         *sequence, model, tableUnderModel(model, *sequence->initialCameraFromModel()), sr300, edges_m);
     const int tracked = comparison.tracked_frames;

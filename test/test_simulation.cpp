@@ -386,6 +386,30 @@ TEST(CameraTrajectories, PassThroughTheirKeyframesAndKeepTheMeanSpeed)
   EXPECT_THROW(CameraTrajectory({keys[0]}, Eigen::Vector3d::UnitZ()), std::invalid_argument);
 }
 
+TEST(CameraTrajectories, OrbitsKeepTheirRadiusAndApproachesReachTheirNearDistance)
+{
+  const Eigen::Vector3d centre(0.1, 0.2, 0.0), up = Eigen::Vector3d::UnitZ();
+  const CameraTrajectory orbit = makeOrbitTrajectory(centre, up, 0.6, 0.3, 0.0, 180.0, 0.3);
+  for (int k = 0; k <= 20; ++k) {
+    const Eigen::Vector3d p = orbit.cameraFromWorld(orbit.durationS() * k / 20).inverse().translation() - centre;
+    EXPECT_NEAR(p.z(), 0.3, 1e-9);
+    EXPECT_NEAR(std::hypot(p.x(), p.y()), 0.6, 0.003); // the spline between 15-degree keyframes bulges by < 3 mm
+  }
+  EXPECT_NEAR(orbit.durationS(), M_PI * 0.6 / 0.3, 0.02);
+  const CameraTrajectory sweep =
+      makeApproachRetreatTrajectory(centre, Eigen::Vector3d(0.0, -1.0, 0.5), up, 1.0, 0.3, 2, 0.25);
+  double nearest = 10.0, farthest = 0.0;
+  for (int k = 0; k <= 400; ++k) {
+    const double d = (sweep.cameraFromWorld(sweep.durationS() * k / 400).inverse().translation() - centre).norm();
+    nearest = std::min(nearest, d);
+    farthest = std::max(farthest, d);
+  }
+  EXPECT_NEAR(nearest, 0.3, 1e-3);
+  EXPECT_NEAR(farthest, 1.0, 1e-3);
+  EXPECT_THROW(makeApproachRetreatTrajectory(centre, Eigen::Vector3d::UnitY(), up, 0.3, 0.5, 1, 0.2),
+               std::invalid_argument);
+}
+
 TEST(MeshPrimitives, NewShapesHaveTheirDimensions)
 {
   Eigen::Vector3f lo, hi;

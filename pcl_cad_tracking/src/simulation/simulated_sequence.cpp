@@ -230,6 +230,47 @@ makeHandHeldTrajectory(const Eigen::Vector3d& target_world_m, const Eigen::Vecto
   return CameraTrajectory(retimeForMeanSpeed(keyframes, up_world, mean_speed_m_per_s), up_world, shake);
 }
 
+CameraTrajectory
+makeOrbitTrajectory(const Eigen::Vector3d& centre_world_m, const Eigen::Vector3d& up_world, double radius_m,
+                    double height_m, double start_deg, double sweep_deg, double speed_m_per_s, const CameraShake& shake)
+{
+  if (!(radius_m > 0.0) || !(sweep_deg > 0.0) || !(speed_m_per_s > 0.0))
+    throw std::invalid_argument("makeOrbitTrajectory: radius, sweep and speed must be positive");
+  const Eigen::Vector3d up = up_world.normalized();
+  const Eigen::Vector3d x = up.unitOrthogonal(), y = up.cross(x);
+  const int steps = std::max(2, static_cast<int>(std::ceil(sweep_deg / 15.0)));
+  std::vector<CameraKeyframe> keyframes;
+  for (int k = 0; k <= steps; ++k) {
+    const double angle = (start_deg + sweep_deg * k / steps) * pi / 180.0;
+    CameraKeyframe key;
+    key.time_s = k;
+    key.position_world_m = centre_world_m + radius_m * (std::cos(angle) * x + std::sin(angle) * y) + height_m * up;
+    key.look_at_world_m = centre_world_m;
+    keyframes.push_back(key);
+  }
+  return CameraTrajectory(retimeForMeanSpeed(keyframes, up, speed_m_per_s), up, shake);
+}
+
+CameraTrajectory
+makeApproachRetreatTrajectory(const Eigen::Vector3d& target_world_m, const Eigen::Vector3d& view_direction_world,
+                              const Eigen::Vector3d& up_world, double far_distance_m, double near_distance_m,
+                              int sweeps, double speed_m_per_s, const CameraShake& shake)
+{
+  if (!(near_distance_m > 0.0) || !(far_distance_m > near_distance_m) || sweeps < 1 || !(speed_m_per_s > 0.0))
+    throw std::invalid_argument("makeApproachRetreatTrajectory: need 0 < near < far, a sweep and a positive speed");
+  const Eigen::Vector3d direction = view_direction_world.normalized();
+  std::vector<CameraKeyframe> keyframes;
+  for (int k = 0; k <= 2 * sweeps; ++k) {
+    CameraKeyframe key;
+    key.time_s = k;
+    key.position_world_m = target_world_m + (k % 2 == 0 ? far_distance_m : near_distance_m) * direction;
+    key.look_at_world_m = target_world_m;
+    keyframes.push_back(key);
+  }
+  // Catmull-Rom through collinear keyframes stays on the line and stops at each turn, as a hand reversing does.
+  return CameraTrajectory(retimeForMeanSpeed(keyframes, up_world, speed_m_per_s), up_world, shake);
+}
+
 void
 renderScene(const SimulatedScene& scene, DepthRenderer& scene_renderer,
             std::vector<std::unique_ptr<DepthRenderer>>& occluder_renderers, const Eigen::Isometry3d& camera_from_world,

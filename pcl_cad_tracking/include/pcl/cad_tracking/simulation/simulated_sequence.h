@@ -104,6 +104,24 @@ CameraTrajectory makeHandHeldTrajectory(const Eigen::Vector3d& target_world_m,
                                         double mean_speed_m_per_s, std::uint64_t seed,
                                         const CameraShake& shake = CameraShake());
 
+/** \brief An orbit: the camera circles `centre_world_m` at `radius_m` and `height_m` above it (along up_world), from
+ * `start_deg` through `sweep_deg` (counter-clockwise seen from above), looking at the centre, at
+ * `speed_m_per_s` along the circle. One keyframe every 15 degrees.
+ * \throws std::invalid_argument for a non-positive radius, sweep or speed */
+CameraTrajectory makeOrbitTrajectory(const Eigen::Vector3d& centre_world_m, const Eigen::Vector3d& up_world,
+                                     double radius_m, double height_m, double start_deg, double sweep_deg,
+                                     double speed_m_per_s, const CameraShake& shake = CameraShake());
+
+/** \brief Approach and retreat: from `far_distance_m` along `view_direction_world` (from the target to the camera)
+ * straight in to `near_distance_m` and back out, `sweeps` times, looking at the target, at `speed_m_per_s`. With a
+ * near distance under the sensor's minimum range the frames lose their data, as a real sensor's do.
+ * \throws std::invalid_argument for distances not 0 < near < far, no sweep or a non-positive speed */
+CameraTrajectory makeApproachRetreatTrajectory(const Eigen::Vector3d& target_world_m,
+                                               const Eigen::Vector3d& view_direction_world,
+                                               const Eigen::Vector3d& up_world, double far_distance_m,
+                                               double near_distance_m, int sweeps, double speed_m_per_s,
+                                               const CameraShake& shake = CameraShake());
+
 /** \brief Re-times keyframes so that the path through them is travelled at `mean_speed_m_per_s` on average, keeping
  * the ratios between the intervals' speeds (their fast segments). */
 std::vector<CameraKeyframe> retimeForMeanSpeed(std::vector<CameraKeyframe> keyframes, const Eigen::Vector3d& up_world,
