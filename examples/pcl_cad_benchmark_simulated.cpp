@@ -31,18 +31,6 @@ using namespace pcl::cad_tracking;
 
 namespace {
 
-std::vector<std::string>
-splitCommas(const std::string& text)
-{
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ','))
-    if (!item.empty())
-      items.push_back(item);
-  return items;
-}
-
 struct Method
 {
   std::string name;
@@ -95,15 +83,7 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-frame_scale", frame_scale);
     pcl::console::parse_argument(argc, argv, "-threads", threads);
     boost::filesystem::create_directories(out_dir);
-    const std::vector<std::string> names =
-        sequences_text == "all" ? benchmarkSequenceNames() : splitCommas(sequences_text);
-    std::vector<DepthSensorPreset> sensors;
-    if (sensors_text == "benchmark")
-      sensors = benchmarkSensorPresets();
-    else
-      for (const std::string& name : splitCommas(sensors_text))
-        sensors.push_back(parseDepthSensorPreset(name));
-
+    const std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, frame_scale);
     // The paper's optional bilateral filter is its own row: KinectFusion, whose role the frame-to-frame baseline
     // plays, always filters its input.
     const std::vector<Method> methods = {{"model-based (defaults, Tukey)", false, false, false},
@@ -111,63 +91,61 @@ main(int argc, char** argv)
                                          {"model-based (defaults, -bilateral)", false, false, true},
                                          {"frame-to-frame baseline (-bilateral)", true, false, true}};
     std::vector<Row> rows;
-    for (const std::string& name : names)
-      for (const DepthSensorPreset sensor : sensors) {
-        const SimulatedSequenceSpec spec = makeBenchmarkSequence(name, sensor, frame_scale);
-        const std::string folder = data_dir + "/" + spec.name;
-        if (!boost::filesystem::exists(folder + "/depth.txt")) {
-          ProgressBar progress("simulating " + spec.name, spec.num_frames);
-          writeSimulatedSequence(spec, folder, DepthRendererBackend::SOFTWARE,
-                                 [&progress](int done) { progress.update(done); });
-          progress.finish();
-        }
-        const std::unique_ptr<DepthSequence> sequence = openDepthSequence(folder);
-        const TriangleMesh model = loadCadModel(sequence->modelParts());
-        std::vector<MethodErrorSeries> curves;
-        for (const Method& method : methods) {
-          TrackerOptions options;
-          options.renderer_backend = DepthRendererBackend::SOFTWARE;
-          options.tukey_weighting = !method.least_squares;
-          options.raw_filter.bilateral = method.bilateral;
-          options.num_threads = threads;
-          DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
-          renderer.setModel(model);
-          renderer.setIntrinsics(sequence->intrinsics());
-          std::unique_ptr<DepthTracker> tracker;
-          if (method.frame_to_frame)
-            tracker = std::make_unique<FrameToFrameTracker>(sequence->intrinsics(), options);
-          else
-            tracker = std::make_unique<CadModelTracker>(model, sequence->intrinsics(), options);
-          ProgressBar progress(spec.name + ": " + method.name, sequence->size());
-          TrackingEvaluationOptions evaluation_options;
-          evaluation_options.on_frame = [&progress](const FrameEvaluation& frame) { progress.update(frame.frame + 1); };
-          const TrackingEvaluation evaluation = evaluateTracking(*sequence, *tracker, renderer,
-                                                                 *sequence->initialCameraFromModel(), evaluation_options);
-          progress.finish();
-          Row row;
-          row.sequence = spec.name;
-          row.method = method.name;
-          row.frames = static_cast<int>(evaluation.frames.size());
-          row.failures = static_cast<int>(evaluation.failed_frames.size());
-          row.resets = static_cast<int>(evaluation.reset_frames.size());
-          row.position_mm = summarize(evaluation.camera_position_error_mm);
-          row.rotation_deg = summarize(evaluation.rotation_error_deg);
-          row.metric_a_coarse = evaluation.metric_a.coarse_outlier_ratio;
-          row.metric_b_coarse = evaluation.metric_b.coarse_outlier_ratio;
-          std::vector<double> totals;
-          for (const StageTimes& times : evaluation.tracked_frame_times)
-            totals.push_back(times.total_ms);
-          row.median_total_ms = median(totals);
-          rows.push_back(row);
-          MethodErrorSeries curve;
-          curve.name = method.name;
-          curve.error_mm = evaluation.camera_position_error_mm;
-          curve.reset_frames = evaluation.reset_frames;
-          curves.push_back(curve);
-        }
-        plotPositionErrorsByMethod(out_dir + "/errors_" + spec.name + ".png", curves,
-                                   spec.name + ": sensor position error ||c_g - c_e|| per frame, resets marked");
+    for (const SimulatedSequenceSpec& spec : specs) {
+      const std::string folder = data_dir + "/" + spec.name;
+      if (!boost::filesystem::exists(folder + "/depth.txt")) {
+        ProgressBar progress("simulating " + spec.name, spec.num_frames);
+        writeSimulatedSequence(spec, folder, DepthRendererBackend::SOFTWARE,
+                               [&progress](int done) { progress.update(done); });
+        progress.finish();
       }
+      const std::unique_ptr<DepthSequence> sequence = openDepthSequence(folder);
+      const TriangleMesh model = loadCadModel(sequence->modelParts());
+      std::vector<MethodErrorSeries> curves;
+      for (const Method& method : methods) {
+        TrackerOptions options;
+        options.renderer_backend = DepthRendererBackend::SOFTWARE;
+        options.tukey_weighting = !method.least_squares;
+        options.raw_filter.bilateral = method.bilateral;
+        options.num_threads = threads;
+        DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+        renderer.setModel(model);
+        renderer.setIntrinsics(sequence->intrinsics());
+        std::unique_ptr<DepthTracker> tracker;
+        if (method.frame_to_frame)
+          tracker = std::make_unique<FrameToFrameTracker>(sequence->intrinsics(), options);
+        else
+          tracker = std::make_unique<CadModelTracker>(model, sequence->intrinsics(), options);
+        ProgressBar progress(spec.name + ": " + method.name, sequence->size());
+        TrackingEvaluationOptions evaluation_options;
+        evaluation_options.on_frame = [&progress](const FrameEvaluation& frame) { progress.update(frame.frame + 1); };
+        const TrackingEvaluation evaluation =
+            evaluateTracking(*sequence, *tracker, renderer, *sequence->initialCameraFromModel(), evaluation_options);
+        progress.finish();
+        Row row;
+        row.sequence = spec.name;
+        row.method = method.name;
+        row.frames = static_cast<int>(evaluation.frames.size());
+        row.failures = static_cast<int>(evaluation.failed_frames.size());
+        row.resets = static_cast<int>(evaluation.reset_frames.size());
+        row.position_mm = summarize(evaluation.camera_position_error_mm);
+        row.rotation_deg = summarize(evaluation.rotation_error_deg);
+        row.metric_a_coarse = evaluation.metric_a.coarse_outlier_ratio;
+        row.metric_b_coarse = evaluation.metric_b.coarse_outlier_ratio;
+        std::vector<double> totals;
+        for (const StageTimes& times : evaluation.tracked_frame_times)
+          totals.push_back(times.total_ms);
+        row.median_total_ms = median(totals);
+        rows.push_back(row);
+        MethodErrorSeries curve;
+        curve.name = method.name;
+        curve.error_mm = evaluation.camera_position_error_mm;
+        curve.reset_frames = evaluation.reset_frames;
+        curves.push_back(curve);
+      }
+      plotPositionErrorsByMethod(out_dir + "/errors_" + spec.name + ".png", curves,
+                                 spec.name + ": sensor position error ||c_g - c_e|| per frame, resets marked");
+    }
 
     std::printf("\n| sequence | method | frames | failures | resets | position mean (std) mm | orientation mean (std) "
                 "deg | metric A coarse | metric B coarse | median ms/frame |\n");
@@ -179,8 +157,7 @@ main(int argc, char** argv)
       std::printf("| %s | %s | %d | %d | %d | %.1f (%.1f) | %.2f (%.2f) | %.1f %% | %.1f %% | %s |\n",
                   row.sequence.c_str(), row.method.c_str(), row.frames, row.failures, row.resets,
                   row.position_mm.mean_abs, row.position_mm.std_dev_abs, row.rotation_deg.mean_abs,
-                  row.rotation_deg.std_dev_abs, 100.0 * row.metric_a_coarse, 100.0 * row.metric_b_coarse,
-                  time_text);
+                  row.rotation_deg.std_dev_abs, 100.0 * row.metric_a_coarse, 100.0 * row.metric_b_coarse, time_text);
     }
     std::printf("\nplots: %s/errors_<sequence>.png\n", out_dir.c_str());
     return 0;

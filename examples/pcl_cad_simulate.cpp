@@ -2,9 +2,9 @@
 // exact ground truth) in the TUM RGB-D layout that pcl_cad_track reads.
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
-#include <pcl/cad_tracking/visualization/image_export.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/simulation/benchmark_sequences.h>
+#include <pcl/cad_tracking/visualization/image_export.h>
 
 #include <pcl/console/parse.h>
 #include <pcl/console/print.h>
@@ -43,18 +43,6 @@ printHelp(const char* program)
              program, names.c_str());
 }
 
-std::vector<std::string>
-splitCommas(const std::string& text)
-{
-  std::vector<std::string> items;
-  std::stringstream stream(text);
-  std::string item;
-  while (std::getline(stream, item, ','))
-    if (!item.empty())
-      items.push_back(item);
-  return items;
-}
-
 } // namespace
 
 int
@@ -79,19 +67,8 @@ main(int argc, char** argv)
     if (distortion_given && distortion.size() != 5)
       throw std::invalid_argument("-distortion needs 5 comma-separated numbers k1,k2,p1,p2,k3");
 
-    const std::vector<std::string> sequences =
-        sequences_text == "all" ? benchmarkSequenceNames() : splitCommas(sequences_text);
-    std::vector<DepthSensorPreset> sensors;
-    if (sensors_text == "benchmark")
-      sensors = benchmarkSensorPresets();
-    else
-      for (const std::string& name : splitCommas(sensors_text))
-        sensors.push_back(parseDepthSensorPreset(name));
     // Every name is checked before anything is written, so a typo does not leave half a benchmark behind.
-    std::vector<SimulatedSequenceSpec> specs;
-    for (const std::string& sequence : sequences)
-      for (const DepthSensorPreset sensor : sensors)
-        specs.push_back(makeBenchmarkSequence(sequence, sensor, frame_scale));
+    std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, frame_scale);
     if (distortion_given)
       for (SimulatedSequenceSpec& spec : specs) {
         spec.sensor.distortion.k1 = distortion[0];
@@ -107,8 +84,8 @@ main(int argc, char** argv)
     int total_frames = 0;
     for (const SimulatedSequenceSpec& spec : specs) {
       ProgressBar progress("simulating " + spec.name, spec.num_frames);
-      const SimulatedSequenceSummary summary = writeSimulatedSequence(
-          spec, out_dir + "/" + spec.name, backend, [&progress](int done) { progress.update(done); });
+      const SimulatedSequenceSummary summary = writeSimulatedSequence(spec, out_dir + "/" + spec.name, backend,
+                                                                      [&progress](int done) { progress.update(done); });
       progress.finish();
       // What a person looks at first: the first, middle and last raw frames in false colour.
       for (const int frame : {0, spec.num_frames / 2, spec.num_frames - 1}) {

@@ -52,7 +52,7 @@ main(int argc, char** argv)
     const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
     const TriangleMesh model = loadCadModel(sequence->modelParts());
     DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
-    sr300.distortion = sequence->intrinsics().distortion; // the sequence's lens, as its real frames have it
+    sr300.distortion = sequence->intrinsics().distortion;         // the sequence's lens, as its real frames have it
     const std::vector<double> edges_m = {0.25, 0.30, 0.35, 0.40}; // castel spans 0.25-0.40 m
     const SensorRealismComparison comparison = compareSimulationWithSequence(
         *sequence, model, tableUnderModel(model, *sequence->initialCameraFromModel()), sr300, edges_m);
@@ -120,8 +120,8 @@ main(int argc, char** argv)
                {"real: robust sigma", "sr300 model: robust sigma", "real: median", "sr300 model: median"},
                "distance to the model's silhouette (px) " + last, "raw - rendered model (mm)",
                sequence->name() + " held-out frames: residual spread and bias near the silhouette");
-    plotCurves(out_dir + "/silhouette_invalid.png", distance_px, {real_invalid, sim_invalid},
-               {"real", "sr300 model"}, "distance to the model's silhouette (px) " + last, "pixels without depth (%)",
+    plotCurves(out_dir + "/silhouette_invalid.png", distance_px, {real_invalid, sim_invalid}, {"real", "sr300 model"},
+               "distance to the model's silhouette (px) " + last, "pixels without depth (%)",
                sequence->name() + " held-out frames: invalid pixels inside the model's silhouette");
     constexpr int histogram_bins = 100; // 1 mm bins over +-50 mm
     std::vector<double> residual_mm;

@@ -207,8 +207,7 @@ TEST(DepthSensorPresets, SameSeedSameFrameBitForBitOtherSeedOtherFrame)
     const DepthFrame a = simulator.simulate(ideal, 42), b = simulator.simulate(ideal, 42);
     const DepthFrame c = simulator.simulate(ideal, 43);
     ASSERT_EQ(a.depth_m.size(), b.depth_m.size());
-    EXPECT_EQ(0, std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float)))
-        << toString(preset);
+    EXPECT_EQ(0, std::memcmp(a.depth_m.data(), b.depth_m.data(), a.depth_m.size() * sizeof(float))) << toString(preset);
     std::size_t differ = 0;
     for (std::size_t i = 0; i < a.depth_m.size(); ++i)
       differ += (a.depth_m[i] != c.depth_m[i] && !(std::isnan(a.depth_m[i]) && std::isnan(c.depth_m[i]))) ? 1 : 0;
@@ -272,8 +271,8 @@ TEST(DepthSensorPresets, NoDataNearerThanTheMinimumRangeNorFartherThanTheMaximum
 
 TEST(DepthSensorPresets, GrazingSurfacesLoseTheirData)
 {
-  // A plane tilted 75 degrees, 0.8 m ahead: across the image the viewing ray meets it at 45-90 degrees. Kinect loses nothing below
-  // 70 degrees, everything beyond 85, and in between a share rising linearly.
+  // A plane tilted 75 degrees, 0.8 m ahead: across the image the viewing ray meets it at 45-90 degrees. Kinect loses
+  // nothing below 70 degrees, everything beyond 85, and in between a share rising linearly.
   DepthSensorModel kinect = depthSensorModel(DepthSensorPreset::kinect_v1);
   kinect.lateral_sigma_px = 0.0; // the plane's far edge is a silhouette; keep it out of the count
   DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
@@ -438,7 +437,8 @@ TEST(MeshPrimitives, NewShapesHaveTheirDimensions)
 }
 
 class SimulatedSequenceTest : public pcl::cad_tracking::test::ScratchDirectoryTest
-{};
+{
+};
 
 TEST_F(SimulatedSequenceTest, TumOutputReadsBackWithTheExactGroundTruthModelAndIntrinsics)
 {
@@ -517,6 +517,14 @@ TEST(BenchmarkSequences, EveryNameBuildsForEveryBenchmarkSensorAndUnknownNamesAr
     }
   EXPECT_LT(frames, 2200); // small enough for CI
   EXPECT_THROW(makeBenchmarkSequence("seq9.9", DepthSensorPreset::kinect_v1), std::invalid_argument);
+  const std::vector<SimulatedSequenceSpec> chosen = makeBenchmarkSequences("cube,seq3.1", "ideal,sr300");
+  ASSERT_EQ(chosen.size(), 4u);
+  EXPECT_EQ(chosen[1].name, "cube_sr300");
+  EXPECT_EQ(chosen[2].name, "seq3.1_ideal");
+  EXPECT_EQ(makeBenchmarkSequences("all", "benchmark").size(), 18u);
+  EXPECT_THROW(makeBenchmarkSequences("seq1.1,seq1.4", "benchmark"), std::invalid_argument);
+  EXPECT_THROW(makeBenchmarkSequences("seq1.1", "kinect"), std::invalid_argument);
+  EXPECT_THROW(makeBenchmarkSequences("", "benchmark"), std::invalid_argument);
 }
 
 TEST(SensorRealismStatisticsTest, GroupsPixelsByDepthAndSilhouetteDistanceWithHandComputedValues)
@@ -601,8 +609,8 @@ TEST_F(SimulatedSequenceTest, AnIdealSensorSequenceIsTrackedExactly)
     const SequenceFrame frame = sequence->frame(i);
     const TrackingReport report = tracker.track(frame.depth);
     EXPECT_TRUE(report.tracked) << i << ": " << report.failure_reason;
-    worst_mm = std::max(worst_mm,
-                        computePoseError(*frame.ground_truth_camera_from_model, tracker.pose()).translation_m * 1e3);
+    worst_mm =
+        std::max(worst_mm, computePoseError(*frame.ground_truth_camera_from_model, tracker.pose()).translation_m * 1e3);
   }
   // TUM's 0.2 mm depth unit is the only error the chain adds; measured 0.0074 mm at worst over 132 frames.
   EXPECT_LT(worst_mm, 0.05);

@@ -91,9 +91,9 @@ SensorRealismStatistics::accumulate(const DepthFrame& rendered_model, const Dept
         continue;
       const float r = raw.at(u, v);
       const auto bin = std::upper_bound(edges_m_.begin(), edges_m_.end(), static_cast<double>(z)) - edges_m_.begin();
-      Pixels* depth_group =
-          bin >= 1 && bin < static_cast<std::ptrdiff_t>(edges_m_.size()) ? &by_depth_[static_cast<std::size_t>(bin - 1)]
-                                                                           : nullptr;
+      Pixels* depth_group = bin >= 1 && bin < static_cast<std::ptrdiff_t>(edges_m_.size())
+                                ? &by_depth_[static_cast<std::size_t>(bin - 1)]
+                                : nullptr;
       Pixels* groups[3] = {&all_, &by_distance_[static_cast<std::size_t>(distance[index(u, v)] - 1)], depth_group};
       ++frame_pixels;
       const bool valid = std::isfinite(r);

@@ -85,8 +85,8 @@ makePyramidMesh(double half_base_m, double height_m)
     throw std::invalid_argument("makePyramidMesh: base and height must be positive");
   TriangleMesh mesh;
   const float b = static_cast<float>(half_base_m);
-  mesh.vertices_model_m = {{-b, -b, 0.0f}, {b, -b, 0.0f}, {b, b, 0.0f}, {-b, b, 0.0f},
-                           {0.0f, 0.0f, static_cast<float>(height_m)}};
+  mesh.vertices_model_m = {
+      {-b, -b, 0.0f}, {b, -b, 0.0f}, {b, b, 0.0f}, {-b, b, 0.0f}, {0.0f, 0.0f, static_cast<float>(height_m)}};
   for (int side = 0; side < 4; ++side)
     mesh.triangles.emplace_back(side, (side + 1) % 4, 4);
   mesh.triangles.emplace_back(0, 2, 1);

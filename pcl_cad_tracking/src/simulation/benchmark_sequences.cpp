@@ -6,9 +6,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
 
 #ifndef PCL_CAD_TRACKING_BUILD_DATA_DIR
@@ -226,8 +227,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
                        "the target, then closer until the range is partially lost";
     spec.trajectory = paced({key(0.0, -0.75, 1.25, 0.0, 0.0, 0.0), key(0.2, -0.75, 1.2, 0.0, 0.0, 0.0),
                              key(-0.2, -0.75, 1.2, 0.0, 0.0, 0.0), key(0.15, -0.7, 1.1, 0.0, 0.0, 0.0),
-                             key(0.0, -0.45, 0.75, 0.0, 0.05, 0.0),
-                             key(0.05, -0.3, 0.5, 0.02, 0.1, 0.0)},
+                             key(0.0, -0.45, 0.75, 0.0, 0.05, 0.0), key(0.05, -0.3, 0.5, 0.02, 0.1, 0.0)},
                             0.4, 11);
   } else if (name == "seq1.2") {
     spec.scene = target1();
@@ -289,8 +289,8 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     spec.scene.occluders.push_back(hand);
     spec.description = "the Stanford bunny (15 cm) on a table with a mug, hand-held at 0.45-0.8 m, a box passing in "
                        "front between 1.2 s and 2.4 s";
-    spec.trajectory = makeHandHeldTrajectory(Eigen::Vector3d(0.0, 0.0, 0.07), Eigen::Vector3d(0.0, -1.0, 0.8),
-                                             up_world, 0.45, 0.8, 35.0, 0.02, 5, 0.25, 41);
+    spec.trajectory = makeHandHeldTrajectory(Eigen::Vector3d(0.0, 0.0, 0.07), Eigen::Vector3d(0.0, -1.0, 0.8), up_world,
+                                             0.45, 0.8, 35.0, 0.02, 5, 0.25, 41);
   } else if (name == "castle") {
     spec.scene.name = "castle";
     const CastleSimuDataset castle;
@@ -346,6 +346,39 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
   const std::vector<std::string> names = benchmarkSequenceNames();
   const std::uint64_t index = static_cast<std::uint64_t>(std::find(names.begin(), names.end(), name) - names.begin());
   return finish(spec, preset, frame_scale, up_world, 1 + index);
+}
+
+std::vector<SimulatedSequenceSpec>
+makeBenchmarkSequences(const std::string& sequences, const std::string& sensors, double frame_scale)
+{
+  auto split = [](const std::string& text) {
+    std::vector<std::string> items;
+    std::stringstream stream(text);
+    std::string item;
+    while (std::getline(stream, item, ','))
+      if (!item.empty())
+        items.push_back(item);
+    return items;
+  };
+  const std::vector<std::string> known = benchmarkSequenceNames();
+  const std::vector<std::string> names = sequences == "all" ? known : split(sequences);
+  for (const std::string& name : names)
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      makeBenchmarkSequence(name, DepthSensorPreset::ideal); // throws, naming the known sequences
+  std::vector<DepthSensorPreset> presets;
+  if (sensors == "benchmark")
+    presets = benchmarkSensorPresets();
+  else
+    for (const std::string& name : split(sensors))
+      presets.push_back(parseDepthSensorPreset(name));
+  if (names.empty() || presets.empty())
+    throw std::invalid_argument("makeBenchmarkSequences: no sequence or no sensor named ('" + sequences + "', '" +
+                                sensors + "')");
+  std::vector<SimulatedSequenceSpec> specs;
+  for (const std::string& name : names)
+    for (const DepthSensorPreset preset : presets)
+      specs.push_back(makeBenchmarkSequence(name, preset, frame_scale));
+  return specs;
 }
 
 } // namespace cad_tracking

@@ -19,7 +19,7 @@ enum class Draw : std::uint64_t {
   flying = 4,
   flying_weight = 5,
   hole = 6,
-  axial = 7, // and 8
+  axial = 7,    // and 8
   edge_band = 9 // and 10
 };
 
@@ -37,8 +37,8 @@ splitMix64(std::uint64_t x)
 double
 uniformDraw(std::uint64_t seed, std::size_t pixel, Draw draw)
 {
-  const std::uint64_t h = splitMix64(seed ^ splitMix64(static_cast<std::uint64_t>(pixel) * 16u +
-                                                       static_cast<std::uint64_t>(draw)));
+  const std::uint64_t h =
+      splitMix64(seed ^ splitMix64(static_cast<std::uint64_t>(pixel) * 16u + static_cast<std::uint64_t>(draw)));
   return static_cast<double>(h >> 11) * (1.0 / 9007199254740992.0);
 }
 
@@ -60,26 +60,25 @@ nonNegativeFinite(double value)
 void
 validateModel(const DepthSensorModel& m)
 {
-  const std::pair<const char*, double> values[] = {
-      {"min_depth_m", m.min_depth_m},
-      {"disparity_focal_px", m.disparity_focal_px},
-      {"disparity_step_px", m.disparity_step_px},
-      {"axial_sigma_constant_m", m.axial_sigma_constant_m},
-      {"axial_sigma_quadratic_per_m", m.axial_sigma_quadratic_per_m},
-      {"axial_sigma_origin_m", m.axial_sigma_origin_m},
-      {"axial_sigma_incidence_m", m.axial_sigma_incidence_m},
-      {"disparity_sigma_px", m.disparity_sigma_px},
-      {"lateral_sigma_px", m.lateral_sigma_px},
-      {"discontinuity_ratio", m.discontinuity_ratio},
-      {"flying_pixel_probability", m.flying_pixel_probability},
-      {"hole_fraction", m.hole_fraction},
-      {"hole_radius_px", m.hole_radius_px},
-      {"incidence_dropout_start_deg", m.incidence_dropout_start_deg},
-      {"max_incidence_deg", m.max_incidence_deg},
-      {"output_step_m", m.output_step_m},
-      {"edge_band_decay_px", m.edge_band_decay_px},
-      {"edge_band_bias_decay_px", m.edge_band_bias_decay_px},
-      {"edge_band_sigma_m", m.edge_band_sigma_m}};
+  const std::pair<const char*, double> values[] = {{"min_depth_m", m.min_depth_m},
+                                                   {"disparity_focal_px", m.disparity_focal_px},
+                                                   {"disparity_step_px", m.disparity_step_px},
+                                                   {"axial_sigma_constant_m", m.axial_sigma_constant_m},
+                                                   {"axial_sigma_quadratic_per_m", m.axial_sigma_quadratic_per_m},
+                                                   {"axial_sigma_origin_m", m.axial_sigma_origin_m},
+                                                   {"axial_sigma_incidence_m", m.axial_sigma_incidence_m},
+                                                   {"disparity_sigma_px", m.disparity_sigma_px},
+                                                   {"lateral_sigma_px", m.lateral_sigma_px},
+                                                   {"discontinuity_ratio", m.discontinuity_ratio},
+                                                   {"flying_pixel_probability", m.flying_pixel_probability},
+                                                   {"hole_fraction", m.hole_fraction},
+                                                   {"hole_radius_px", m.hole_radius_px},
+                                                   {"incidence_dropout_start_deg", m.incidence_dropout_start_deg},
+                                                   {"max_incidence_deg", m.max_incidence_deg},
+                                                   {"output_step_m", m.output_step_m},
+                                                   {"edge_band_decay_px", m.edge_band_decay_px},
+                                                   {"edge_band_bias_decay_px", m.edge_band_bias_decay_px},
+                                                   {"edge_band_sigma_m", m.edge_band_sigma_m}};
   for (const auto& [name, value] : values)
     if (!nonNegativeFinite(value))
       throw std::invalid_argument("DepthSensorModel '" + m.name + "': " + name + " must be finite and >= 0, not " +
@@ -322,8 +321,8 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     scene_m = ideal_depth.depth_m;
   else
     for (std::size_t i = 0; i < n; ++i)
-      scene_m[i] = lens_source_index_[i] >= 0 ? ideal_depth.depth_m[static_cast<std::size_t>(lens_source_index_[i])]
-                                              : nan;
+      scene_m[i] =
+          lens_source_index_[i] >= 0 ? ideal_depth.depth_m[static_cast<std::size_t>(lens_source_index_[i])] : nan;
 
   // 2. What the sensor can triangulate at all: range, occlusion shadows, grazing incidence. Decided on the scene's
   // geometry, so that a surface out of range still casts its shadow.
@@ -351,8 +350,7 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
       const Eigen::Vector3d normal = (px1 - px0).cross(py1 - py0);
       const double norm = normal.norm() * p.norm();
       if (norm > 0.0)
-        incidence_rad[index(u, v)] =
-            static_cast<float>(std::acos(std::min(1.0, std::abs(normal.dot(p)) / norm)));
+        incidence_rad[index(u, v)] = static_cast<float>(std::acos(std::min(1.0, std::abs(normal.dot(p)) / norm)));
     }
 
   std::vector<float> seen_m(n);
@@ -363,9 +361,8 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     bool lost = !std::isfinite(z) || z < m.min_depth_m || z > m.max_depth_m;
     const double theta = incidence_rad[i];
     if (!lost && theta > incidence_start_rad) {
-      const double p_lost = theta >= incidence_max_rad
-                                ? 1.0
-                                : (theta - incidence_start_rad) / (incidence_max_rad - incidence_start_rad);
+      const double p_lost =
+          theta >= incidence_max_rad ? 1.0 : (theta - incidence_start_rad) / (incidence_max_rad - incidence_start_rad);
       lost = uniformDraw(seed, i, Draw::incidence) < p_lost;
     }
     seen_m[i] = lost ? nan : z;
@@ -536,8 +533,7 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
   // backward sweep), then bias and noise fading with it.
   std::vector<float> edge_offset_m;
   if (m.edge_band_decay_px > 0.0) {
-    const int far =
-        static_cast<int>(std::ceil(5.0 * std::max(m.edge_band_decay_px, m.edge_band_bias_decay_px))) + 1;
+    const int far = static_cast<int>(std::ceil(5.0 * std::max(m.edge_band_decay_px, m.edge_band_bias_decay_px))) + 1;
     std::vector<int> distance(n, far);
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {

@@ -55,7 +55,7 @@ lookRotation(const Eigen::Vector3d& forward_world, const Eigen::Vector3d& up_wor
 {
   const Eigen::Vector3d z = forward_world.normalized();
   const Eigen::Vector3d x = z.cross(up_world).normalized(); // camera x: right in the image
-  const Eigen::Vector3d y = z.cross(x);                      // camera y: down in the image
+  const Eigen::Vector3d y = z.cross(x);                     // camera y: down in the image
   Eigen::Matrix3d rotation;
   rotation.col(0) = x;
   rotation.col(1) = y;
@@ -214,16 +214,14 @@ makeHandHeldTrajectory(const Eigen::Vector3d& target_world_m, const Eigen::Vecto
     const double cos_theta = 1.0 - uniform(state) * (1.0 - cos_max); // uniform over the cap's area
     const double sin_theta = std::sqrt(std::max(0.0, 1.0 - cos_theta * cos_theta));
     const double phi = 2.0 * pi * uniform(state);
-    const Eigen::Vector3d direction =
-        cos_theta * axis + sin_theta * (std::cos(phi) * side + std::sin(phi) * side2);
+    const Eigen::Vector3d direction = cos_theta * axis + sin_theta * (std::cos(phi) * side + std::sin(phi) * side2);
     const double distance = min_distance_m + uniform(state) * (max_distance_m - min_distance_m);
     CameraKeyframe key;
     key.time_s = k;
     key.position_world_m = target_world_m + distance * direction;
     key.look_at_world_m =
-        target_world_m +
-        look_at_jitter_m * Eigen::Vector3d(2.0 * uniform(state) - 1.0, 2.0 * uniform(state) - 1.0,
-                                           2.0 * uniform(state) - 1.0);
+        target_world_m + look_at_jitter_m * Eigen::Vector3d(2.0 * uniform(state) - 1.0, 2.0 * uniform(state) - 1.0,
+                                                            2.0 * uniform(state) - 1.0);
     key.roll_deg = 10.0 * (2.0 * uniform(state) - 1.0);
     keyframes.push_back(key);
   }
@@ -406,16 +404,16 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
         << spec.scene.model.numTriangles() << " triangles, unmodelled " << spec.scene.unmodelled.numTriangles()
         << " triangles, " << spec.scene.occluders.size() << " moving occluder(s)\n"
         << "frames " << spec.num_frames << " at " << spec.frame_rate_hz << " Hz, seed " << spec.seed << "\n"
-        << "sensor " << m.name << ": range " << m.min_depth_m << "-" << m.max_depth_m << " m, baseline "
-        << m.baseline_m << " m, disparity focal " << m.disparity_focal_px << " px, disparity step "
-        << m.disparity_step_px << " px, axial sigma " << m.axial_sigma_constant_m << " + "
-        << m.axial_sigma_quadratic_per_m << " (z - " << m.axial_sigma_origin_m << ")^2 m, disparity sigma "
-        << m.disparity_sigma_px << " px, lateral sigma " << m.lateral_sigma_px << " px, edge fattening "
-        << m.edge_fattening_px << " px, shadows " << (m.occlusion_shadows ? "on" : "off") << ", flying pixels "
-        << m.flying_pixel_probability << ", holes " << m.hole_fraction << ", incidence dropout "
-        << m.incidence_dropout_start_deg << "-" << m.max_incidence_deg << " deg, output step " << m.output_step_m
-        << " m, distortion k1 " << m.distortion.k1 << " k2 " << m.distortion.k2 << " p1 " << m.distortion.p1 << " p2 "
-        << m.distortion.p2 << " k3 " << m.distortion.k3 << "\n"
+        << "sensor " << m.name << ": range " << m.min_depth_m << "-" << m.max_depth_m << " m, baseline " << m.baseline_m
+        << " m, disparity focal " << m.disparity_focal_px << " px, disparity step " << m.disparity_step_px
+        << " px, axial sigma " << m.axial_sigma_constant_m << " + " << m.axial_sigma_quadratic_per_m << " (z - "
+        << m.axial_sigma_origin_m << ")^2 m, disparity sigma " << m.disparity_sigma_px << " px, lateral sigma "
+        << m.lateral_sigma_px << " px, edge fattening " << m.edge_fattening_px << " px, shadows "
+        << (m.occlusion_shadows ? "on" : "off") << ", flying pixels " << m.flying_pixel_probability << ", holes "
+        << m.hole_fraction << ", incidence dropout " << m.incidence_dropout_start_deg << "-" << m.max_incidence_deg
+        << " deg, output step " << m.output_step_m << " m, distortion k1 " << m.distortion.k1 << " k2 "
+        << m.distortion.k2 << " p1 " << m.distortion.p1 << " p2 " << m.distortion.p2 << " k3 " << m.distortion.k3
+        << "\n"
         << "camera speed mean " << summary.mean_speed_m_per_s << " m/s (max " << summary.max_speed_m_per_s
         << "), angular mean " << summary.mean_angular_speed_deg_per_s << " deg/s (max "
         << summary.max_angular_speed_deg_per_s << ")\n";

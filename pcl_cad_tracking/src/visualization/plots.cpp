@@ -493,10 +493,10 @@ plotLines(const std::string& png_path, const std::vector<double>* shared_x,
       canvas.addChart(0.0f, 0.0f, static_cast<float>(size.width_px), static_cast<float>(size.height_px));
   canvas.setTitle(chart, title);
   for (std::size_t i = 0; i < series.size(); ++i) {
-    const std::vector<double> x = shared_x ? std::vector<double>(shared_x->begin(),
-                                                                 shared_x->begin() +
-                                                                     static_cast<std::ptrdiff_t>(series[i].size()))
-                                           : frameNumbers(series[i].size());
+    const std::vector<double> x =
+        shared_x
+            ? std::vector<double>(shared_x->begin(), shared_x->begin() + static_cast<std::ptrdiff_t>(series[i].size()))
+            : frameNumbers(series[i].size());
     addLine(chart, x, series[i], names[i], kPalette[i % kPalette.size()], 2.0f);
   }
 

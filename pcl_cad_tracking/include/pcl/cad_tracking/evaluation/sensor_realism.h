@@ -35,13 +35,13 @@ public:
   /** \brief Summary of one group of pixels (a depth bin or a silhouette distance). */
   struct Group
   {
-    std::size_t pixels = 0;          ///< model pixels in the group
-    std::size_t invalid = 0;         ///< of which the raw frame has no depth
-    std::size_t coarse = 0;          ///< of which the residual exceeds the coarse limit
-    double invalid_ratio = 0.0;      ///< invalid / pixels
-    double median_m = 0.0;           ///< median signed residual of the non-coarse pairs
-    double robust_sigma_m = 0.0;     ///< 1.4826 x median absolute deviation of the non-coarse pairs
-    double p90_abs_m = 0.0;          ///< 90th percentile of |residual| of the non-coarse pairs
+    std::size_t pixels = 0;      ///< model pixels in the group
+    std::size_t invalid = 0;     ///< of which the raw frame has no depth
+    std::size_t coarse = 0;      ///< of which the residual exceeds the coarse limit
+    double invalid_ratio = 0.0;  ///< invalid / pixels
+    double median_m = 0.0;       ///< median signed residual of the non-coarse pairs
+    double robust_sigma_m = 0.0; ///< 1.4826 x median absolute deviation of the non-coarse pairs
+    double p90_abs_m = 0.0;      ///< 90th percentile of |residual| of the non-coarse pairs
   };
 
   std::size_t frames() const

@@ -40,5 +40,12 @@ std::string defaultBunnyModelPath();
 SimulatedSequenceSpec makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset,
                                             double frame_scale = 1.0);
 
+/** \brief The specs a command line names: `sequences` is "all" or comma-separated names of
+ * benchmarkSequenceNames(), `sensors` is "benchmark" (benchmarkSensorPresets()) or comma-separated preset names; every
+ * sequence with every sensor, sequences outermost. Every name is checked before any spec is built.
+ * \throws std::invalid_argument naming an unknown sequence or sensor, or an empty list */
+std::vector<SimulatedSequenceSpec> makeBenchmarkSequences(const std::string& sequences, const std::string& sensors,
+                                                          double frame_scale = 1.0);
+
 } // namespace cad_tracking
 } // namespace pcl

@@ -42,7 +42,7 @@ struct DepthSensorModel
    * intrinsics from the caller, so this is only a default for tools. */
   CameraIntrinsics intrinsics;
 
-  double min_depth_m = 0.0;                                       ///< nearer surfaces give no data
+  double min_depth_m = 0.0;                                     ///< nearer surfaces give no data
   double max_depth_m = std::numeric_limits<double>::infinity(); ///< farther surfaces give no data
 
   /** Baseline between the sensor's camera and its projector (structured light) or second camera (stereo), metres,
@@ -57,7 +57,7 @@ struct DepthSensorModel
   /** Axial noise in the form of Nguyen, Izadi & Lovell 2012: sigma_z(z) = a + b (z - z0)^2 metres, for the total
    * noise including quantization (the simulator adds only the Gaussian part that quantization does not already give).
    * All zero: off. */
-  double axial_sigma_constant_m = 0.0;     ///< a
+  double axial_sigma_constant_m = 0.0;      ///< a
   double axial_sigma_quadratic_per_m = 0.0; ///< b, in 1 / m (sigma in metres for z in metres)
   double axial_sigma_origin_m = 0.0;        ///< z0
   /** Nguyen et al.'s incidence term, added to sigma_z: c / sqrt(z) * theta^2 / (pi/2 - theta)^2 metres, theta the
@@ -86,9 +86,10 @@ struct DepthSensorModel
   double flying_pixel_probability = 0.0;
   /** Edge band: depth near a step of the scene is biased and noisier, fading with the distance d (pixels, 1 at the
    * step): an extra Gaussian sigma edge_band_sigma_m exp(-(d - 1) / edge_band_decay_px) and a bias
-   * edge_band_bias_m exp(-(d - 1) / edge_band_bias_decay_px) (negative: nearer). It stands for the smoothing a sensor's depth pipeline applies across edges
-   * (the SR300's is wide, castel shows 3.7 mm of spread and -2.3 mm of bias at the silhouette); drawn independently
-   * per pixel, so it matches the spread's statistics, not its spatial smoothness. decay 0 = off. */
+   * edge_band_bias_m exp(-(d - 1) / edge_band_bias_decay_px) (negative: nearer). It stands for the smoothing a sensor's
+   * depth pipeline applies across edges (the SR300's is wide, castel shows 3.7 mm of spread and -2.3 mm of bias at the
+   * silhouette); drawn independently per pixel, so it matches the spread's statistics, not its spatial smoothness.
+   * decay 0 = off. */
   double edge_band_decay_px = 0.0;
   double edge_band_bias_decay_px = 1.0;
   double edge_band_bias_m = 0.0;

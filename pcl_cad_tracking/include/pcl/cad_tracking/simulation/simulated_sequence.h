@@ -58,7 +58,7 @@ struct CameraKeyframe
  * around `frequency_hz`, phases from the seed), so it is smooth and deterministic. */
 struct CameraShake
 {
-  double position_amplitude_m = 0.0;  ///< per axis
+  double position_amplitude_m = 0.0;   ///< per axis
   double rotation_amplitude_deg = 0.0; ///< per camera axis
   double frequency_hz = 1.5;
   std::uint64_t seed = 1;

@@ -84,9 +84,10 @@ void plotSeries(const std::string& png_path, const std::vector<std::vector<doubl
  * \throws std::invalid_argument naming the file as plotSeries() does, and when x is empty, not finite and increasing,
  * or shorter than a series
  * \throws std::runtime_error naming the file if it cannot be written */
-void plotCurves(const std::string& png_path, const std::vector<double>& x, const std::vector<std::vector<double>>& series,
-                const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
-                const std::string& title, const PlotSize& size = {});
+void plotCurves(const std::string& png_path, const std::vector<double>& x,
+                const std::vector<std::vector<double>>& series, const std::vector<std::string>& names,
+                const std::string& x_label, const std::string& y_label, const std::string& title,
+                const PlotSize& size = {});
 
 } // namespace cad_tracking
 } // namespace pcl
