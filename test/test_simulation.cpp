@@ -615,3 +615,43 @@ TEST_F(SimulatedSequenceTest, AnIdealSensorSequenceIsTrackedExactly)
   // TUM's 0.2 mm depth unit is the only error the chain adds; measured 0.0074 mm at worst over 132 frames.
   EXPECT_LT(worst_mm, 0.05);
 }
+
+TEST_F(SimulatedSequenceTest, OnKinectNoiseTheTrackerNeedsTheFilterAndNeverReportsAWrongPoseAsTracked)
+{
+  // Target 1's Sequence 1.1 through the Kinect model, first 30 frames: the first paper's setting. Measured (docs/
+  // ACCURACY.md, all 132 frames): without the bilateral filter every frame is flagged (the raw normals fail the 20 deg
+  // gate), with it every frame tracks at 0.5 mm mean. Either way no frame may be reported tracked while off.
+  SimulatedSequenceSpec spec = makeBenchmarkSequence("seq1.1", DepthSensorPreset::kinect_v1);
+  spec.num_frames = 30;
+  writeSimulatedSequence(spec, path("kinect"));
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(path("kinect"));
+  const TriangleMesh model = loadCadModel(sequence->modelParts());
+  for (const bool bilateral : {false, true}) {
+    TrackerOptions options;
+    options.renderer_backend = DepthRendererBackend::SOFTWARE;
+    options.raw_filter.bilateral = bilateral;
+    CadModelTracker tracker(model, sequence->intrinsics(), options);
+    tracker.reset(*sequence->initialCameraFromModel());
+    int tracked = 0;
+    double sum_mm = 0.0;
+    for (int i = 0; i < sequence->size(); ++i) {
+      const SequenceFrame frame = sequence->frame(i);
+      const TrackingReport report = tracker.track(frame.depth);
+      const double error_mm =
+          computePoseError(*frame.ground_truth_camera_from_model, tracker.pose()).translation_m * 1e3;
+      if (report.tracked) {
+        ++tracked;
+        sum_mm += error_mm;
+        EXPECT_LT(error_mm, 5.0) << "frame " << i << " reported tracked while off (bilateral " << bilateral << ")";
+      } else {
+        EXPECT_FALSE(report.failure_reason.empty());
+      }
+    }
+    if (bilateral) {
+      EXPECT_EQ(tracked, 30);
+      EXPECT_LT(sum_mm / std::max(tracked, 1), 2.0);
+    } else {
+      EXPECT_LT(tracked, 5) << "the raw normals' gate failure the robustness issue is about; update when it is fixed";
+    }
+  }
+}
