@@ -169,7 +169,9 @@ TEST(DepthSensorPresets, RealSenseAxialNoiseIsQuadraticInDepth)
 
 TEST(DepthSensorPresets, Sr300AxialNoiseFollowsItsFormula)
 {
-  const DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
+  DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
+  EXPECT_FALSE(sr300.distortion.isZero()); // castel's lens, which this pixel-by-pixel comparison must leave out
+  sr300.distortion = BrownConradyDistortion();
   const DepthSensorSimulator simulator(sr300, sr300.intrinsics);
   DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
   for (const double z : {0.3, 0.5, 0.9}) {

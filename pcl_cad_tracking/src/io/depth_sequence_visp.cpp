@@ -83,9 +83,10 @@ constexpr double kCastelFyPx = 476.0535889;
 constexpr double kCastelCxPx = 311.4845581;
 constexpr double kCastelCyPx = 246.2832184;
 
-/** librealsense's coeffs[0..4] = k1, k2, p1, p2, k3, in RS2_DISTORTION_INVERSE_BROWN_CONRADY's direction. */
+} // namespace
+
 SensorDistortion
-castelSensorDistortion()
+vispCastelSensorDistortion()
 {
   SensorDistortion distortion;
   distortion.coefficients.k1 = 0.165056542;
@@ -96,6 +97,8 @@ castelSensorDistortion()
   distortion.direction = DistortionDirection::distorted_to_undistorted;
   return distortion;
 }
+
+namespace {
 
 Eigen::Isometry3d
 castelInitialDepthCameraFromModel()
@@ -122,7 +125,7 @@ public:
   explicit CastelSequence(const std::string& root)
       : root_(root)
       , frame_folder_(root + "/castel")
-      , distortion_(castelSensorDistortion())
+      , distortion_(vispCastelSensorDistortion())
   {
     namespace fs = std::filesystem;
     std::error_code error;

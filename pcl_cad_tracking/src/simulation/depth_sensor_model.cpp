@@ -1,4 +1,4 @@
-#include <pcl/cad_tracking/io/depth_sequence.h> // invertBrownConrady
+#include <pcl/cad_tracking/io/depth_sequence.h> // invertBrownConrady, the castel SR300's lens
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 
 #include <algorithm>
@@ -255,6 +255,7 @@ depthSensorModel(DepthSensorPreset preset)
     m.edge_band_sigma_m = 0.0032;
     m.hole_fraction = 0.09;
     m.hole_radius_px = 4.0;
+    m.distortion = fitForwardBrownConrady(vispCastelSensorDistortion(), k).forward;
     break;
   }
   return m;

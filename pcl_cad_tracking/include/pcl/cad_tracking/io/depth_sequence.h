@@ -184,6 +184,11 @@ std::unique_ptr<DepthSequence> openCastleSimuSequence(const std::string& root = 
 /** \brief /usr/share/visp-images-data/ViSP-images/mbt-depth/castel */
 std::string vispCastelDefaultRoot();
 
+/** \brief The castel SR300's depth-stream distortion exactly as librealsense states it (coeffs k1, k2, p1, p2, k3 =
+ * 0.165056542, -0.0508309528, 0.00435937941, 0.00541406544, 0.250085592, inverse Brown-Conrady), from ViSP's example
+ * for the sequence; the `sr300` sensor preset uses its forward fit. */
+SensorDistortion vispCastelSensorDistortion();
+
 /** \brief ViSP's `mbt-depth/castel`: 30 real Intel SR300 depth frames (`castel/depth_image_%04d.bin`, 640x480,
  * 0.000124986647 m per unit) of the castle model `chateau.cao` (floor, tower, front door and slope), no ground
  * truth. See datasets/README.md for where each number comes from.
