@@ -5,6 +5,8 @@
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
+#include "../common/chebyshev_distance.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -52,9 +54,11 @@ SensorRealismStatistics::accumulate(const DepthFrame& rendered_model, const Dept
     throw std::invalid_argument("SensorRealismStatistics::accumulate: frames differ in size");
   const int w = raw.width, h = raw.height;
   auto index = [w](int u, int v) { return static_cast<std::size_t>(v) * static_cast<std::size_t>(w) + u; };
-  // Distance to the silhouette: rings peeled from the boundary pixels inwards, up to max + 1.
+  // Distance to the silhouette, up to max + 1, from the model's boundary pixels (on the model, next to a pixel off it,
+  // across a depth step, or on the image border). An inner pixel's nearest boundary pixel is reached without leaving
+  // the model, so the plain image distance is the distance within the model.
   const int deep = max_distance_px_ + 1;
-  std::vector<int> distance(rendered_model.depth_m.size(), 0);
+  std::vector<int> distance(rendered_model.depth_m.size(), deep);
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const float z = rendered_model.at(u, v);
@@ -66,21 +70,10 @@ SensorRealismStatistics::accumulate(const DepthFrame& rendered_model, const Dept
           const float zq = rendered_model.at(u + du, v + dv);
           boundary = !std::isfinite(zq) || std::abs(zq - z) > 0.05f * std::min(z, zq);
         }
-      distance[index(u, v)] = boundary ? 1 : deep;
+      if (boundary)
+        distance[index(u, v)] = 1;
     }
-  for (int ring = 2; ring <= max_distance_px_; ++ring)
-    for (int v = 1; v < h - 1; ++v)
-      for (int u = 1; u < w - 1; ++u) {
-        int& d = distance[index(u, v)];
-        if (d != deep)
-          continue;
-        for (int dv = -1; dv <= 1 && d == deep; ++dv)
-          for (int du = -1; du <= 1; ++du)
-            if (distance[index(u + du, v + dv)] == ring - 1) {
-              d = ring;
-              break;
-            }
-      }
+  detail::chebyshevDistanceFromSeeds(distance, w, h);
 
   std::size_t frame_pixels = 0, frame_invalid = 0;
   std::vector<float> frame_residuals;

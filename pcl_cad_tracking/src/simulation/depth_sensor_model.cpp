@@ -1,6 +1,8 @@
 #include <pcl/cad_tracking/io/depth_sequence.h> // invertBrownConrady, the castel SR300's lens
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 
+#include "../common/chebyshev_distance.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -328,7 +330,9 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
   // 2. What the sensor can triangulate at all: range, occlusion shadows, grazing incidence. Decided on the scene's
   // geometry, so that a surface out of range still casts its shadow.
   std::vector<float> incidence_rad(n, 0.0f);
-  for (int v = 1; v < h - 1; ++v)
+  // Normals cost an acos per pixel; only the dropout ramp and Nguyen's incidence term read them.
+  const bool needs_incidence = m.incidence_dropout_start_deg < 90.0 || m.axial_sigma_incidence_m > 0.0;
+  for (int v = 1; needs_incidence && v < h - 1; ++v)
     for (int u = 1; u < w - 1; ++u) {
       const float z = scene_m[index(u, v)];
       if (!std::isfinite(z))
@@ -378,41 +382,67 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     // Surfaces nearer than 5 cm are skipped, so no column shifts by more than |f b| / 0.05 m.
     const int offset = static_cast<int>(std::ceil(std::abs(fb) / 0.05)) + 2;
     const int columns = w + 2 * offset;
-    {
-      std::vector<float> nearest_m(static_cast<std::size_t>(columns));
-      for (int v = 0; v < h; ++v) {
-        std::fill(nearest_m.begin(), nearest_m.end(), std::numeric_limits<float>::infinity());
-        auto column = [&](int u, float z) { return u - fb / z + offset; };
-        for (int u = 0; u < w; ++u) {
-          const float z = scene_m[index(u, v)];
-          if (!std::isfinite(z) || z < 0.05f)
-            continue;
-          const double c0 = column(u, z);
-          double c1 = c0;
-          float z1 = z;
-          if (u + 1 < w && continuous(z, scene_m[index(u + 1, v)], ratio)) {
-            z1 = scene_m[index(u + 1, v)];
-            c1 = column(u + 1, z1);
-          }
-          const double lo = std::min(c0, c1), hi = std::max(c0, c1);
-          const int k_begin = std::max(0, static_cast<int>(std::ceil(lo - 0.5)));
-          const int k_end = std::min(columns - 1, static_cast<int>(std::floor(hi + 0.5)));
-          for (int k = k_begin; k <= k_end; ++k)
-            nearest_m[static_cast<std::size_t>(k)] = std::min(nearest_m[static_cast<std::size_t>(k)], std::min(z, z1));
+    std::vector<float> nearest_m(static_cast<std::size_t>(columns));
+    for (int v = 0; v < h; ++v) {
+      std::fill(nearest_m.begin(), nearest_m.end(), std::numeric_limits<float>::infinity());
+      auto column = [&](int u, float z) { return u - fb / z + offset; };
+      for (int u = 0; u < w; ++u) {
+        const float z = scene_m[index(u, v)];
+        if (!std::isfinite(z) || z < 0.05f)
+          continue;
+        const double c0 = column(u, z);
+        double c1 = c0;
+        float z1 = z;
+        if (u + 1 < w && continuous(z, scene_m[index(u + 1, v)], ratio)) {
+          z1 = scene_m[index(u + 1, v)];
+          c1 = column(u + 1, z1);
         }
-        for (int u = 0; u < w; ++u) {
-          const std::size_t i = index(u, v);
-          const float z = scene_m[i];
-          if (!std::isfinite(seen_m[i]))
-            continue;
-          const long k = std::lround(column(u, z));
-          if (k < 0 || k >= columns)
-            continue;
-          if (z > nearest_m[static_cast<std::size_t>(k)] * (1.0 + ratio))
-            seen_m[i] = nan;
-        }
+        const double lo = std::min(c0, c1), hi = std::max(c0, c1);
+        const int k_begin = std::max(0, static_cast<int>(std::ceil(lo - 0.5)));
+        const int k_end = std::min(columns - 1, static_cast<int>(std::floor(hi + 0.5)));
+        for (int k = k_begin; k <= k_end; ++k)
+          nearest_m[static_cast<std::size_t>(k)] = std::min(nearest_m[static_cast<std::size_t>(k)], std::min(z, z1));
+      }
+      for (int u = 0; u < w; ++u) {
+        const std::size_t i = index(u, v);
+        const float z = scene_m[i];
+        if (!std::isfinite(seen_m[i]))
+          continue;
+        const long k = std::lround(column(u, z));
+        if (k < 0 || k >= columns)
+          continue;
+        if (z > nearest_m[static_cast<std::size_t>(k)] * (1.0 + ratio))
+          seen_m[i] = nan;
       }
     }
+  }
+
+  // The scene's own depth steps, once for the two effects that start at them: edge fattening (from their near
+  // side) and the edge band (from both sides). A pixel the sensor lost (shadow, incidence) is no step of the scene.
+  constexpr unsigned char at_step = 1, near_side_of_step = 2;
+  std::vector<unsigned char> scene_steps;
+  if (m.edge_fattening_px > 0 || m.edge_band_decay_px > 0.0) {
+    scene_steps.assign(n, 0);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const float z = scene_m[index(u, v)];
+        if (!std::isfinite(z))
+          continue;
+        const int neighbours[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+        unsigned char flags = 0;
+        for (const auto& d : neighbours) {
+          const int qu = u + d[0], qv = v + d[1];
+          if (qu < 0 || qv < 0 || qu >= w || qv >= h)
+            continue;
+          const float zq = scene_m[index(qu, qv)];
+          if (continuous(z, zq, ratio))
+            continue;
+          flags |= at_step;
+          if (!std::isfinite(zq) || zq > z)
+            flags |= near_side_of_step;
+        }
+        scene_steps[index(u, v)] = flags;
+      }
   }
 
   // 3. Matching. Edge fattening: a window that straddles an edge matches the nearer surface's pattern. Only the near
@@ -422,24 +452,9 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     const int r = m.edge_fattening_px;
     const float inf = std::numeric_limits<float>::infinity();
     std::vector<float> near_side_m(n, inf), row_min(n, inf);
-    for (int v = 0; v < h; ++v)
-      for (int u = 0; u < w; ++u) {
-        // Steps of the scene itself: a pixel the sensor lost (shadow, incidence) is not an edge to straddle.
-        const float z = scene_m[index(u, v)];
-        if (!std::isfinite(z) || !std::isfinite(seen_m[index(u, v)]))
-          continue;
-        const int neighbours[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
-        for (const auto& d : neighbours) {
-          const int qu = u + d[0], qv = v + d[1];
-          if (qu < 0 || qv < 0 || qu >= w || qv >= h)
-            continue;
-          const float zq = scene_m[index(qu, qv)];
-          if (!std::isfinite(zq) || zq > z * (1.0 + ratio)) {
-            near_side_m[index(u, v)] = z;
-            break;
-          }
-        }
-      }
+    for (std::size_t i = 0; i < n; ++i)
+      if ((scene_steps[i] & near_side_of_step) && std::isfinite(seen_m[i]))
+        near_side_m[i] = seen_m[i];
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         float z_min = inf;
@@ -461,8 +476,9 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
 
   // Pixels within two of a discontinuity (a depth step, or data next to no data): where lateral noise and flying
   // pixels act.
-  std::vector<unsigned char> near_edge(n, 0);
-  for (int v = 0; v < h; ++v)
+  const bool edge_effects = m.lateral_sigma_px > 0.0 || m.flying_pixel_probability > 0.0;
+  std::vector<unsigned char> near_edge(edge_effects ? n : 0, 0);
+  for (int v = 0; edge_effects && v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const float z = matched_m[index(u, v)];
       const bool step_right = u + 1 < w && (std::isfinite(z) || std::isfinite(matched_m[index(u + 1, v)])) &&
@@ -480,7 +496,7 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
     }
 
   std::vector<float> out_m = matched_m;
-  if (m.lateral_sigma_px > 0.0 || m.flying_pixel_probability > 0.0) {
+  if (edge_effects) {
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         const std::size_t i = index(u, v);
@@ -530,50 +546,16 @@ DepthSensorSimulator::simulate(const DepthFrame& ideal_depth, std::uint64_t seed
       }
   }
 
-  // The edge band: the distance of every pixel to the nearest step of the scene (Chebyshev, by a forward and a
-  // backward sweep), then bias and noise fading with it.
+  // The edge band: the distance of every pixel to the nearest step of the scene, then bias and noise fading with
+  // it.
   std::vector<float> edge_offset_m;
   if (m.edge_band_decay_px > 0.0) {
     const int far = static_cast<int>(std::ceil(5.0 * std::max(m.edge_band_decay_px, m.edge_band_bias_decay_px))) + 1;
     std::vector<int> distance(n, far);
-    for (int v = 0; v < h; ++v)
-      for (int u = 0; u < w; ++u) {
-        const float z = scene_m[index(u, v)];
-        if (!std::isfinite(z))
-          continue;
-        const bool step = (u + 1 < w && !continuous(z, scene_m[index(u + 1, v)], ratio)) ||
-                          (u > 0 && !continuous(z, scene_m[index(u - 1, v)], ratio)) ||
-                          (v + 1 < h && !continuous(z, scene_m[index(u, v + 1)], ratio)) ||
-                          (v > 0 && !continuous(z, scene_m[index(u, v - 1)], ratio));
-        if (step)
-          distance[index(u, v)] = 1;
-      }
-    for (int v = 0; v < h; ++v)
-      for (int u = 0; u < w; ++u) {
-        int& d = distance[index(u, v)];
-        if (u > 0)
-          d = std::min(d, distance[index(u - 1, v)] + 1);
-        if (v > 0) {
-          d = std::min(d, distance[index(u, v - 1)] + 1);
-          if (u > 0)
-            d = std::min(d, distance[index(u - 1, v - 1)] + 1);
-          if (u + 1 < w)
-            d = std::min(d, distance[index(u + 1, v - 1)] + 1);
-        }
-      }
-    for (int v = h - 1; v >= 0; --v)
-      for (int u = w - 1; u >= 0; --u) {
-        int& d = distance[index(u, v)];
-        if (u + 1 < w)
-          d = std::min(d, distance[index(u + 1, v)] + 1);
-        if (v + 1 < h) {
-          d = std::min(d, distance[index(u, v + 1)] + 1);
-          if (u + 1 < w)
-            d = std::min(d, distance[index(u + 1, v + 1)] + 1);
-          if (u > 0)
-            d = std::min(d, distance[index(u - 1, v + 1)] + 1);
-        }
-      }
+    for (std::size_t i = 0; i < n; ++i)
+      if (scene_steps[i] & at_step)
+        distance[i] = 1;
+    detail::chebyshevDistanceFromSeeds(distance, w, h);
     edge_offset_m.assign(n, 0.0f);
     for (std::size_t i = 0; i < n; ++i) {
       if (distance[i] >= far)
