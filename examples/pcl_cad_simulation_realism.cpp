@@ -7,6 +7,7 @@
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
+#include <pcl/cad_tracking/simulation/simulated_sequence.h>
 #include <pcl/cad_tracking/visualization/plots.h>
 
 #include <pcl/console/parse.h>
@@ -55,7 +56,8 @@ main(int argc, char** argv)
     sr300.distortion = sequence->intrinsics().distortion;         // the sequence's lens, as its real frames have it
     const std::vector<double> edges_m = {0.25, 0.30, 0.35, 0.40}; // castel spans 0.25-0.40 m
     const SensorRealismComparison comparison = compareSimulationWithSequence(
-        *sequence, model, tableUnderModel(model, *sequence->initialCameraFromModel()), sr300, edges_m);
+        *sequence, model, tableUnderModel(model, modelAxisNearestImageUp(*sequence->initialCameraFromModel()), 0.5),
+        sr300, edges_m);
     const int tracked = comparison.tracked_frames;
     std::printf("pcl_cad_simulation_realism: %s, %d frames (%d tracked), sr300 model against the real frames, inside "
                 "the model's silhouette at the tracked poses\n",

@@ -577,7 +577,8 @@ TEST(SensorRealismOnCastel, Sr300ModelMatchesTheRealFramesItWasNotFittedOn)
   DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
   sr300.distortion = castel->intrinsics().distortion;
   const SensorRealismComparison comparison = compareSimulationWithSequence(
-      *castel, model, tableUnderModel(model, *castel->initialCameraFromModel()), sr300, {0.25, 0.30, 0.35});
+      *castel, model, tableUnderModel(model, modelAxisNearestImageUp(*castel->initialCameraFromModel()), 0.5), sr300,
+      {0.25, 0.30, 0.35});
   EXPECT_EQ(comparison.tracked_frames, 30);
   const auto real = comparison.real[1].bySilhouetteDistance(), sim = comparison.simulated[1].bySilhouetteDistance();
   for (const std::size_t ring : {std::size_t{0}, std::size_t{1}, std::size_t{2}, real.size() - 1}) {

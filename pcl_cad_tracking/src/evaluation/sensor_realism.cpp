@@ -1,6 +1,5 @@
 #include <pcl/cad_tracking/evaluation/sensor_realism.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
-#include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
@@ -176,33 +175,6 @@ SensorRealismStatistics::residualHistogram(int bins) const
     for (double& value : histogram)
       value /= static_cast<double>(all_.residuals_m.size());
   return histogram;
-}
-
-TriangleMesh
-tableUnderModel(const TriangleMesh& model, const Eigen::Isometry3d& camera_from_model)
-{
-  if (model.empty())
-    throw std::invalid_argument("tableUnderModel: empty model");
-  const Eigen::Vector3d image_up_model = -camera_from_model.linear().transpose().col(1);
-  Eigen::Index axis = 0;
-  image_up_model.cwiseAbs().maxCoeff(&axis);
-  Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  up[axis] = image_up_model[axis] > 0.0 ? 1.0 : -1.0;
-  double lowest = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3f& v : model.vertices_model_m) {
-    lowest = std::min(lowest, v.cast<double>().dot(up));
-    centre += v.cast<double>() / static_cast<double>(model.vertices_model_m.size());
-  }
-  Eigen::Isometry3d model_from_table = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d x = up.unitOrthogonal();
-  model_from_table.linear().col(0) = x;
-  model_from_table.linear().col(1) = up.cross(x);
-  model_from_table.linear().col(2) = up;
-  model_from_table.translation() = centre + (lowest - 0.001 - centre.dot(up)) * up;
-  TriangleMesh table;
-  table.append(makePlaneMesh(0.5, 0.5, 2), model_from_table);
-  return table;
 }
 
 SensorRealismComparison

@@ -71,23 +71,17 @@ key(double x, double y, double z, double look_x, double look_y, double look_z, d
   return k;
 }
 
-/** Keyframes one second apart, except where `slow` says an interval takes that many seconds (a slower segment; the
- * others are then the fast ones), re-timed to the mean speed, with a hand-held tremor. */
+/** Keyframes one second apart, except where `interval_s` says an interval takes that many seconds (a slower
+ * segment; the others are then the fast ones), re-timed to the mean speed. finish() adds the hand-held tremor. */
 CameraTrajectory
-paced(std::vector<CameraKeyframe> keys, double mean_speed_m_per_s, std::uint64_t seed,
-      const std::vector<double>& interval_s = {})
+paced(std::vector<CameraKeyframe> keys, double mean_speed_m_per_s, const std::vector<double>& interval_s = {})
 {
   double t = 0.0;
   for (std::size_t k = 0; k < keys.size(); ++k) {
     keys[k].time_s = t;
     t += k < interval_s.size() ? interval_s[k] : 1.0;
   }
-  CameraShake shake;
-  shake.position_amplitude_m = 0.003;
-  shake.rotation_amplitude_deg = 0.3;
-  shake.frequency_hz = 1.5;
-  shake.seed = seed;
-  return CameraTrajectory(retimeForMeanSpeed(keys, up_world, mean_speed_m_per_s), up_world, shake);
+  return CameraTrajectory(retimeForMeanSpeed(keys, up_world, mean_speed_m_per_s), up_world);
 }
 
 SimulatedScene
@@ -228,7 +222,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     spec.trajectory = paced({key(0.0, -0.75, 1.25, 0.0, 0.0, 0.0), key(0.2, -0.75, 1.2, 0.0, 0.0, 0.0),
                              key(-0.2, -0.75, 1.2, 0.0, 0.0, 0.0), key(0.15, -0.7, 1.1, 0.0, 0.0, 0.0),
                              key(0.0, -0.45, 0.75, 0.0, 0.05, 0.0), key(0.05, -0.3, 0.5, 0.02, 0.1, 0.0)},
-                            0.4, 11);
+                            0.4);
   } else if (name == "seq1.2") {
     spec.scene = target1();
     spec.description = "Target 1, Sequence 1.2: starts on the right with half of the target in view, moves closer "
@@ -236,7 +230,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     spec.trajectory = paced({key(0.55, -0.6, 0.9, 0.55, 0.05, 0.0), key(0.45, -0.35, 0.55, 0.45, 0.15, 0.0),
                              key(0.35, -0.45, 0.75, 0.3, 0.1, 0.0), key(-0.1, -0.5, 0.8, -0.1, 0.1, 0.0),
                              key(0.3, -0.5, 0.8, 0.3, 0.1, 0.0)},
-                            0.4, 12);
+                            0.4);
   } else if (name == "seq1.3") {
     spec.scene = target1();
     spec.description = "Target 1, Sequence 1.3: starts on the left with half of the target in view, moves closer and "
@@ -244,14 +238,14 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     spec.trajectory = paced({key(-0.55, -0.6, 0.9, -0.55, 0.05, 0.0), key(-0.4, -0.4, 0.6, -0.35, 0.1, 0.0),
                              key(-0.4, -0.4, 0.6, -0.1, 0.15, 0.0), key(-0.4, -0.4, 0.6, -0.6, 0.1, 0.0),
                              key(-0.35, -0.3, 0.45, -0.3, 0.1, 0.0), key(-0.35, -0.55, 0.85, -0.3, 0.1, 0.0)},
-                            0.35, 13, {1.0, 0.6, 0.6, 1.0, 1.0, 1.0});
+                            0.35, {1.0, 0.6, 0.6, 1.0, 1.0, 1.0});
   } else if (name == "seq2.1") {
     spec.scene = target2();
     spec.description = "Target 2, Sequence 2.1: dashboard completely in view, closer to its left side, then around "
                        "the gear stick to its right side; no notable roll or pitch";
     spec.trajectory = paced({key(0.0, -1.1, 0.3, 0.0, 0.1, 0.05), key(-0.3, -0.75, 0.25, -0.35, 0.1, 0.08),
                              key(-0.05, -0.85, 0.2, 0.0, 0.0, 0.0), key(0.35, -0.8, 0.22, 0.35, 0.1, 0.05)},
-                            0.35, 21);
+                            0.35);
   } else if (name == "seq2.2") {
     spec.scene = target2();
     spec.description = "Target 2, Sequence 2.2: starts close on the right side, moves around the gear stick so that "
@@ -259,14 +253,14 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
                        "view";
     spec.trajectory = paced({key(0.4, -0.65, 0.25, 0.45, 0.1, 0.1), key(0.05, -0.75, 0.15, 0.0, 0.0, -0.05),
                              key(0.4, -0.65, 0.25, 0.45, 0.1, 0.1), key(0.15, -1.15, 0.32, 0.0, 0.1, 0.05)},
-                            0.4, 22);
+                            0.4);
   } else if (name == "seq3.1") {
     spec.scene = target3();
     spec.description = "Target 3, Sequence 3.1: the curved wall completely in view, from the right to the left at "
                        "constant distance, no notable roll or pitch";
     spec.trajectory = paced({key(0.3, -0.95, 0.3, 0.0, 0.0, 0.25), key(0.0, -1.0, 0.3, 0.0, 0.0, 0.25),
                              key(-0.3, -0.95, 0.3, 0.0, 0.0, 0.25)},
-                            0.25, 31);
+                            0.25);
   } else if (name == "bunny") {
     spec.scene.name = "bunny";
     Eigen::Isometry3d model_from_bunny = Eigen::Isometry3d::Identity();
@@ -298,27 +292,12 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     Eigen::Vector3f min_m, max_m;
     spec.scene.model.bounds(min_m, max_m);
     const Eigen::Vector3d centre = (0.5 * (min_m + max_m)).cast<double>();
-    // Castle-simu's first view gives the side the castle is seen from and its up: the model axis nearest to the
-    // image's up (minus the camera's y), which is the model's +y.
+    // Castle-simu's first view gives the side the castle is seen from and its up, the model's +y. The model's own
+    // floor is its base: a table extends it.
     const Eigen::Isometry3d model_from_camera = castle.depthCameraFromModel(0).inverse();
-    Eigen::Vector3d castle_up = Eigen::Vector3d::Zero();
-    Eigen::Index up_axis = 0;
-    (-model_from_camera.linear().col(1)).cwiseAbs().maxCoeff(&up_axis);
-    castle_up[up_axis] = -model_from_camera.linear().col(1)[up_axis] > 0.0 ? 1.0 : -1.0;
+    const Eigen::Vector3d castle_up = modelAxisNearestImageUp(castle.depthCameraFromModel(0));
     const Eigen::Vector3d view = (model_from_camera.translation() - centre).normalized();
-    // A table under the castle: the model's own floor is its base, so extend it by a plane 1 mm below the lowest
-    // point along the up direction.
-    Eigen::Isometry3d table_pose = Eigen::Isometry3d::Identity();
-    const Eigen::Vector3d z = castle_up.normalized();
-    const Eigen::Vector3d x = z.unitOrthogonal(), y = z.cross(x);
-    table_pose.linear().col(0) = x;
-    table_pose.linear().col(1) = y;
-    table_pose.linear().col(2) = z;
-    double lowest = std::numeric_limits<double>::infinity();
-    for (const Eigen::Vector3f& v : spec.scene.model.vertices_model_m)
-      lowest = std::min(lowest, v.cast<double>().dot(z));
-    table_pose.translation() = centre + (lowest - 0.001 - centre.dot(z)) * z;
-    spec.scene.unmodelled.append(makePlaneMesh(0.6, 0.6, 2), table_pose);
+    spec.scene.unmodelled = tableUnderModel(spec.scene.model, castle_up, 0.6);
     spec.description = "ViSP's Castle-simu model (chateau.cao and cube.cao) on a table, hand-held at 0.5-0.75 m";
     spec.trajectory = makeHandHeldTrajectory(centre, view, castle_up, 0.5, 0.75, 30.0, 0.02, 4, 0.3, 51);
     return finish(spec, preset, frame_scale, castle_up, 8);
@@ -336,7 +315,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     // Azimuth 0 looks square on at the -y face: with the top, two faces. +-45 deg looks over a corner: three.
     spec.trajectory = paced({around(40.0, 35.0, 0.5), around(0.0, 30.0, 0.48), around(0.0, 25.0, 0.55),
                              around(-45.0, 35.0, 0.5), around(-90.0, 28.0, 0.47), around(-50.0, 40.0, 0.55)},
-                            0.3, 61);
+                            0.3);
   } else {
     std::string names;
     for (const std::string& known : benchmarkSequenceNames())

@@ -5,6 +5,7 @@
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/simulation/simulated_sequence.h>
 
 #include <algorithm>
@@ -14,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -90,6 +92,39 @@ SimulatedScene::staticGeometry() const
   TriangleMesh geometry = real_object.empty() ? model : real_object;
   geometry.append(unmodelled);
   return geometry;
+}
+
+Eigen::Vector3d
+modelAxisNearestImageUp(const Eigen::Isometry3d& camera_from_model)
+{
+  const Eigen::Vector3d image_up_model = -camera_from_model.linear().transpose().col(1);
+  Eigen::Index axis = 0;
+  image_up_model.cwiseAbs().maxCoeff(&axis);
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  up[axis] = image_up_model[axis] > 0.0 ? 1.0 : -1.0;
+  return up;
+}
+
+TriangleMesh
+tableUnderModel(const TriangleMesh& model, const Eigen::Vector3d& up_model, double half_size_m)
+{
+  Eigen::Vector3f min_m, max_m;
+  if (!model.bounds(min_m, max_m) || !(half_size_m > 0.0) || !(up_model.norm() > 0.0))
+    throw std::invalid_argument("tableUnderModel: needs a model, a direction and a positive size");
+  const Eigen::Vector3d up = up_model.normalized();
+  const Eigen::Vector3d centre = (0.5 * (min_m + max_m)).cast<double>();
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3f& v : model.vertices_model_m)
+    lowest = std::min(lowest, v.cast<double>().dot(up));
+  Eigen::Isometry3d model_from_table = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d x = up.unitOrthogonal();
+  model_from_table.linear().col(0) = x;
+  model_from_table.linear().col(1) = up.cross(x);
+  model_from_table.linear().col(2) = up;
+  model_from_table.translation() = centre + (lowest - 0.001 - centre.dot(up)) * up;
+  TriangleMesh table;
+  table.append(makePlaneMesh(half_size_m, half_size_m, 2), model_from_table);
+  return table;
 }
 
 CameraTrajectory::CameraTrajectory(std::vector<CameraKeyframe> keyframes, const Eigen::Vector3d& up_world,

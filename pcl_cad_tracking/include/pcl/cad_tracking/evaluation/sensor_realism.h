@@ -111,9 +111,5 @@ SensorRealismComparison compareSimulationWithSequence(const DepthSequence& seque
                                                       const TriangleMesh& unmodelled, const DepthSensorModel& sensor,
                                                       const std::vector<double>& depth_bin_edges_m);
 
-/** \brief A table 1 mm under the model's lowest point, perpendicular to the model axis nearest to the image's up at
- * `camera_from_model` (the up of a model standing on a table seen by a camera held upright), 1 x 1 m. */
-TriangleMesh tableUnderModel(const TriangleMesh& model, const Eigen::Isometry3d& camera_from_model);
-
 } // namespace cad_tracking
 } // namespace pcl

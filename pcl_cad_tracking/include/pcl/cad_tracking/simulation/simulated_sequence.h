@@ -44,6 +44,15 @@ struct SimulatedScene
   TriangleMesh staticGeometry() const;
 };
 
+/** \brief The model axis (+-x, +-y or +-z) nearest to the image's up direction (minus the camera's y) at
+ * `camera_from_model`: the up of a model standing on a table, seen by a camera held upright. */
+Eigen::Vector3d modelAxisNearestImageUp(const Eigen::Isometry3d& camera_from_model);
+
+/** \brief A square table of half side `half_size_m`, perpendicular to `up_model` 1 mm below the model's lowest point
+ * along it, centred under the centre of the model's bounding box: geometry a scene has and a CAD model lacks.
+ * \throws std::invalid_argument for an empty model or a non-positive size */
+TriangleMesh tableUnderModel(const TriangleMesh& model, const Eigen::Vector3d& up_model, double half_size_m);
+
 /** \brief A pose the camera passes through at `time_s`: at `position_world_m`, looking at `look_at_world_m`, rolled
  * by `roll_deg` about its optical axis. */
 struct CameraKeyframe
