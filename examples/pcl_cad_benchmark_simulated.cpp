@@ -3,6 +3,8 @@
 // least squares, and the frame-to-frame baseline (the paper's KinectFusion role), each evaluated as pcl_cad_track
 // evaluates (resets beyond 20 cm / 10 deg, metrics A and B). Prints a Markdown table and writes one Figure-5-style
 // plot per sequence. Sequences missing under -data are simulated first (pcl_cad_simulate's layout).
+#include "benchmark_support.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
@@ -19,7 +21,6 @@
 
 #include <boost/filesystem.hpp>
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -28,6 +29,7 @@
 #include <vector>
 
 using namespace pcl::cad_tracking;
+using pcl::cad_tracking::benchmark::percentile;
 
 namespace {
 
@@ -47,15 +49,6 @@ struct Row
   double metric_a_coarse = 0.0, metric_b_coarse = 0.0;
   double median_total_ms = 0.0;
 };
-
-double
-median(std::vector<double> values)
-{
-  if (values.empty())
-    return std::nan("");
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
 
 } // namespace
 
@@ -135,7 +128,7 @@ main(int argc, char** argv)
         std::vector<double> totals;
         for (const StageTimes& times : evaluation.tracked_frame_times)
           totals.push_back(times.total_ms);
-        row.median_total_ms = median(totals);
+        row.median_total_ms = percentile(totals, 0.5);
         rows.push_back(row);
         MethodErrorSeries curve;
         curve.name = method.name;
