@@ -214,12 +214,11 @@ TEST_F(CastleSimuEvaluation, OnNoisyDepthTheBaselineDriftsAndTheModelBasedTracke
   EXPECT_LT(baseline_position.max_abs, 3.0) << "drift, not a loss";
 }
 
-TEST_F(CastleSimuEvaluation, OnExactDepthTheBaselineDriftsLessThanTheIncompleteModelIsBiased)
+TEST_F(CastleSimuEvaluation, OnExactDepthTheBaselineStaysAsCloseAsTheIncompleteModelIsBiased)
 {
   // Castle-simu is rendered depth without noise: aligning a frame to the previous one is then almost exact, and the
-  // baseline's camera position error grows by about a micrometre per frame, while the model-based tracker carries
-  // the bias of a model that lacks a fifth of the scene (0.03 mm mean; docs/ACCURACY.md). The drift is still there:
-  // the baseline's error grows with the frame number.
+  // baseline stays within a tenth of a millimetre, as close as the model-based tracker, which carries the bias of a
+  // model that lacks a fifth of the scene (0.03 mm mean; docs/ACCURACY.md).
   const Eigen::Isometry3d start = *sequence_->initialCameraFromModel();
   const TrackingEvaluation model = evaluate(*sequence_, "model", start);
   const TrackingEvaluation baseline = evaluate(*sequence_, "frame_to_frame", start);
@@ -237,7 +236,10 @@ TEST_F(CastleSimuEvaluation, OnExactDepthTheBaselineDriftsLessThanTheIncompleteM
     first_mm += position_mm[1 + k] / 5.0;
     last_mm += position_mm[35 + k] / 5.0;
   }
-  EXPECT_GT(last_mm, 3.0 * first_mm) << "drift: frames 35-39 against frames 1-5";
+  // Without noise there is too little to drift on: measured 0.056 mm over frames 1-5 and 0.040 mm over 35-39 (with
+  // the coarse levels' association windows and least squares; before them 0.01 and 0.05 mm). The drift the baseline
+  // shows on Kinect noise is the test above.
+  EXPECT_LT(first_mm, 0.1);
   EXPECT_LT(last_mm, 0.1);
 }
 

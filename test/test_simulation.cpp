@@ -619,20 +619,30 @@ TEST_F(SimulatedSequenceTest, AnIdealSensorSequenceIsTrackedExactly)
   EXPECT_LT(worst_mm, 0.05);
 }
 
-TEST_F(SimulatedSequenceTest, OnKinectNoiseTheTrackerNeedsTheFilterAndNeverReportsAWrongPoseAsTracked)
+TEST_F(SimulatedSequenceTest, OnKinectNoiseSmoothedRawNormalsTrackWithoutTheFilterAndNoWrongPoseIsReportedTracked)
 {
-  // Target 1's Sequence 1.1 through the Kinect model, first 30 frames: the first paper's setting. Measured (docs/
-  // ACCURACY.md, all 132 frames): without the bilateral filter every frame is flagged (the raw normals fail the 20 deg
-  // gate), with it every frame tracks at 0.5 mm mean. Either way no frame may be reported tracked while off.
+  // Target 1's Sequence 1.1 through the Kinect model, first 30 frames: the first paper's setting. The raw normals
+  // serve only the 20 deg gate; differentiated as they are, Kinect noise puts 79 % of them beyond 20 deg of the true
+  // surface at full resolution and every frame is flagged (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). From
+  // the 5 x 5 edge-aware box average (the default raw_normal_smoothing_px = 2), 98 % are within 20 deg and every
+  // frame tracks, without the bilateral filter and its cost. Measured: 0.13-0.19 mm mean over the first 80 frames.
   SimulatedSequenceSpec spec = makeBenchmarkSequence("seq1.1", DepthSensorPreset::kinect_v1);
   spec.num_frames = 30;
   writeSimulatedSequence(spec, path("kinect"));
   const std::unique_ptr<DepthSequence> sequence = openDepthSequence(path("kinect"));
   const TriangleMesh model = loadCadModel(sequence->modelParts());
-  for (const bool bilateral : {false, true}) {
+  struct Case
+  {
+    const char* name;
+    int smoothing_px;
+    bool bilateral;
+  };
+  for (const Case& run : {Case{"unsmoothed raw normals", 0, false}, Case{"defaults", TrackerOptions().raw_normal_smoothing_px, false},
+                          Case{"unsmoothed, bilateral filter", 0, true}}) {
     TrackerOptions options;
     options.renderer_backend = DepthRendererBackend::SOFTWARE;
-    options.raw_filter.bilateral = bilateral;
+    options.raw_normal_smoothing_px = run.smoothing_px;
+    options.raw_filter.bilateral = run.bilateral;
     CadModelTracker tracker(model, sequence->intrinsics(), options);
     tracker.reset(*sequence->initialCameraFromModel());
     int tracked = 0;
@@ -645,16 +655,16 @@ TEST_F(SimulatedSequenceTest, OnKinectNoiseTheTrackerNeedsTheFilterAndNeverRepor
       if (report.tracked) {
         ++tracked;
         sum_mm += error_mm;
-        EXPECT_LT(error_mm, 5.0) << "frame " << i << " reported tracked while off (bilateral " << bilateral << ")";
+        EXPECT_LT(error_mm, 5.0) << "frame " << i << " reported tracked while off (" << run.name << ")";
       } else {
         EXPECT_FALSE(report.failure_reason.empty());
       }
     }
-    if (bilateral) {
-      EXPECT_EQ(tracked, 30);
-      EXPECT_LT(sum_mm / std::max(tracked, 1), 2.0);
+    if (run.smoothing_px == 0 && !run.bilateral) {
+      EXPECT_LT(tracked, 5) << "the gate failure of unsmoothed raw normals";
     } else {
-      EXPECT_LT(tracked, 5) << "the raw normals' gate failure the robustness issue is about; update when it is fixed";
+      EXPECT_EQ(tracked, 30) << run.name;
+      EXPECT_LT(sum_mm / std::max(tracked, 1), run.bilateral ? 2.0 : 1.0) << run.name;
     }
   }
 }

@@ -171,6 +171,62 @@ vertexNormalMapToPointCloud(const VertexNormalMap& maps, pcl::PointCloud<pcl::Po
 }
 
 void
+smoothDepthEdgeAware(const DepthFrame& depth, int radius_px, float max_depth_jump_ratio, DepthFrame& rows,
+                     DepthFrame& smoothed)
+{
+  const int width = depth.width, height = depth.height;
+  resizeFrame(rows, width, height);
+  resizeFrame(smoothed, width, height);
+  const bool parallel = static_cast<std::ptrdiff_t>(width) * height > kParallelMinPixels;
+  // A neighbour outside the band of the centre's depth is a different surface and is left out, so that an edge is
+  // not blurred into its background. NaN (missing) centres stay NaN; NaN neighbours fail the band test.
+  const float* in = depth.depth_m.data();
+  float* row_out = rows.depth_m.data();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (parallel)
+#endif
+  for (int v = 0; v < height; ++v) {
+    const float* line = in + static_cast<std::ptrdiff_t>(v) * width;
+    float* out = row_out + static_cast<std::ptrdiff_t>(v) * width;
+    for (int u = 0; u < width; ++u) {
+      const float centre_m = line[u];
+      const float band_m = max_depth_jump_ratio * centre_m;
+      float sum_m = 0.0f;
+      int used = 0;
+      for (int d = std::max(0, u - radius_px); d <= std::min(width - 1, u + radius_px); ++d)
+        if (std::abs(line[d] - centre_m) <= band_m) {
+          sum_m += line[d];
+          ++used;
+        }
+      out[u] = used > 0 ? sum_m / static_cast<float>(used) : centre_m;
+    }
+  }
+  // The column pass walks whole rows (contiguous) for each neighbour row of the window, rather than down columns.
+  const float* mid = rows.depth_m.data();
+  float* out_all = smoothed.depth_m.data();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (parallel)
+#endif
+  for (int v = 0; v < height; ++v) {
+    const float* centre_row = mid + static_cast<std::ptrdiff_t>(v) * width;
+    float* out = out_all + static_cast<std::ptrdiff_t>(v) * width;
+    for (int u = 0; u < width; ++u) {
+      const float centre_m = centre_row[u];
+      const float band_m = max_depth_jump_ratio * centre_m;
+      float sum_m = 0.0f;
+      float used = 0.0f;
+      for (int d = std::max(0, v - radius_px); d <= std::min(height - 1, v + radius_px); ++d) {
+        const float z_m = mid[static_cast<std::ptrdiff_t>(d) * width + u];
+        const bool inside = std::abs(z_m - centre_m) <= band_m;
+        sum_m += inside ? z_m : 0.0f;
+        used += inside ? 1.0f : 0.0f;
+      }
+      out[u] = used > 0.0f ? sum_m / used : centre_m;
+    }
+  }
+}
+
+void
 DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics, const DepthPyramidOptions& options)
 {
   intrinsics.validate("DepthPyramid::build");
@@ -213,7 +269,21 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
       downsampleDepth(levels_[static_cast<std::size_t>(l - 1)].depth, current.depth, options.downsample_depth_band_m);
     }
     backProjectDepth(current.depth, current.intrinsics, current.maps);
-    if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT) {
+    const int smoothing_radius_px = static_cast<int>(options.normals.smoothing_radius_px) >> l;
+    if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT && smoothing_radius_px > 0) {
+      smoothDepthEdgeAware(current.depth, smoothing_radius_px, options.normals.max_depth_jump_ratio, smoothing_rows_,
+                           smoothed_depth_);
+      backProjectDepth(smoothed_depth_, current.intrinsics, smoothed_maps_);
+      computeCrossProductNormals(smoothed_maps_, options.normals.max_depth_jump_ratio,
+                                 options.normals.max_crease_angle_deg);
+      std::copy(smoothed_maps_.normal_x.begin(), smoothed_maps_.normal_x.end(), current.maps.normal_x.begin());
+      std::copy(smoothed_maps_.normal_y.begin(), smoothed_maps_.normal_y.end(), current.maps.normal_y.begin());
+      std::copy(smoothed_maps_.normal_z.begin(), smoothed_maps_.normal_z.end(), current.maps.normal_z.begin());
+      if (options.build_point_clouds)
+        vertexNormalMapToPointCloud(current.maps, current.points_camera);
+      else
+        current.points_camera.clear();
+    } else if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT) {
       computeCrossProductNormals(current.maps, options.normals.max_depth_jump_ratio,
                                  options.normals.max_crease_angle_deg);
       if (options.build_point_clouds)

@@ -174,6 +174,8 @@ struct AssociationJob
   float max_squared_distance_m2;
   double min_cosine;
   bool keep_all_normals;
+  int search_radius_px; ///< window half-size of the normal-compatible nearest-point search; 0 = the projected pixel
+  int target_width, target_height;
   float *pair_sx, *pair_sy, *pair_sz, *pair_nx, *pair_ny, *pair_nz; ///< compact inliers, per chunk
   double* pair_residual_m;
   std::int32_t* target_index; ///< scratch, per source point
@@ -189,6 +191,57 @@ struct RowStatistics
   std::size_t correspondences = 0;
   std::size_t inliers = 0;
 };
+
+/** The target pixel within search_radius_px (Chebyshev) of `projected` whose point is nearest to the moved source
+ * point i among those whose normal passes the angle gate; `projected` itself when none does. */
+inline std::size_t
+searchWindow(const AssociationJob& job, std::size_t i, std::size_t projected)
+{
+  const float s0 = job.pair_sx[i], s1 = job.pair_sy[i], s2 = job.pair_sz[i];
+  const float* m = job.moved;
+  const float a0 = m[0] * job.snx[i] + (m[1] * job.sny[i] + m[2] * job.snz[i]);
+  const float a1 = m[4] * job.snx[i] + (m[5] * job.sny[i] + m[6] * job.snz[i]);
+  const float a2 = m[8] * job.snx[i] + (m[9] * job.sny[i] + m[10] * job.snz[i]);
+  const float source_length2 = (a0 * a0 + a1 * a1) + a2 * a2;
+  if (!(source_length2 > 0.0f))
+    return projected;
+  const float min_cosine = static_cast<float>(job.min_cosine);
+  const int width = job.target_width, height = job.target_height;
+  const int u0 = static_cast<int>(projected % static_cast<std::size_t>(width));
+  const int v0 = static_cast<int>(projected / static_cast<std::size_t>(width));
+  const int r = job.search_radius_px;
+  std::size_t best = projected;
+  float best_distance2 = std::numeric_limits<float>::infinity();
+  // A projected pixel on a compatible surface within two pixel footprints is what the search would find, or as good:
+  // no search then, which makes the window nearly free once the estimate is close (steady-state tracking).
+  {
+    const float e0 = s0 - job.dx[projected], e1 = s1 - job.dy[projected], e2 = s2 - job.dz[projected];
+    const float distance2 = (e0 * e0 + e1 * e1) + e2 * e2;
+    const float b0 = job.dnx[projected], b1 = job.dny[projected], b2 = job.dnz[projected];
+    const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
+    const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
+    const float footprint_m = 2.0f * s2 / static_cast<float>(job.fx);
+    if (distance2 < footprint_m * footprint_m && dot > 0.0f &&
+        dot * dot >= min_cosine * min_cosine * source_length2 * target_length2)
+      return projected;
+  }
+  for (int v = std::max(0, v0 - r); v <= std::min(height - 1, v0 + r); ++v)
+    for (int u = std::max(0, u0 - r); u <= std::min(width - 1, u0 + r); ++u) {
+      const std::size_t j = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+      const float e0 = s0 - job.dx[j], e1 = s1 - job.dy[j], e2 = s2 - job.dz[j];
+      const float distance2 = (e0 * e0 + e1 * e1) + e2 * e2;
+      if (!(distance2 < best_distance2)) // NaN points fail here
+        continue;
+      const float b0 = job.dnx[j], b1 = job.dny[j], b2 = job.dnz[j];
+      const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
+      const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
+      if (!(dot > 0.0f && dot * dot >= min_cosine * min_cosine * source_length2 * target_length2))
+        continue;
+      best = j;
+      best_distance2 = distance2;
+    }
+  return best;
+}
 
 /** Associates and gates the source points [begin, end) (one row), writing the inliers compactly from `begin` on;
  * returns how many. A free function rather than the body of the parallel loop so that it gets its own registers and
@@ -222,7 +275,9 @@ std::size_t kept = begin;
   for (std::size_t i = begin; i < end; ++i) {
     if (target_index[i] < 0)
       continue;
-    const std::size_t j = static_cast<std::size_t>(target_index[i]);
+    std::size_t j = static_cast<std::size_t>(target_index[i]);
+    if (job.search_radius_px > 0)
+      j = searchWindow(job, i, j);
     // Plain scalars in Eigen's operation order for three-element vectors, ((x0 y0 + x1 y1) + x2 y2), which is how
     // CorrespondenceEstimationProjective, CorrespondenceRejectorNormalAngle and the Cholesky estimation compute
     // these with Eigen: the same roundings, so the same pairs and sums. (Eigen objects here made the compiler
@@ -438,6 +493,10 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
   for (std::size_t b = 0; b < num_blocks; ++b)
     offsets[b + 1] += offsets[b];
   const std::size_t total = std::min(offsets[num_blocks], level.valid); // equal unless level.valid is stale
+  // Every stride-th valid point when the level has more than setMaxSourcePoints(): evenly spread over the image.
+  const std::size_t stride =
+      max_source_points_ > 0 && total > max_source_points_ ? (total + max_source_points_ - 1) / max_source_points_ : 1;
+  last_source_stride_ = stride;
   float *x = compact.x_m.data(), *y = compact.y_m.data(), *z = compact.z_m.data();
   float *nx = compact.normal_x.data(), *ny = compact.normal_y.data(), *nz = compact.normal_z.data();
 #ifdef _OPENMP
@@ -450,17 +509,21 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
     for (std::size_t i = begin; i < end && k < total; ++i) {
       if (!isValid(i))
         continue;
-      x[k] = level.x[i];
-      y[k] = level.y[i];
-      z[k] = level.z[i];
-      nx[k] = level.nx[i];
-      ny[k] = level.ny[i];
-      nz[k] = level.nz[i];
+      if (k % stride == 0) {
+        const std::size_t out = k / stride;
+        x[out] = level.x[i];
+        y[out] = level.y[i];
+        z[out] = level.z[i];
+        nx[out] = level.nx[i];
+        ny[out] = level.ny[i];
+        nz[out] = level.nz[i];
+      }
       ++k;
     }
   }
-  compact.resize(static_cast<int>(total), 1);
-  compact.num_valid_points = total;
+  const std::size_t kept = (total + stride - 1) / stride;
+  compact.resize(static_cast<int>(kept), 1);
+  compact.num_valid_points = kept;
 }
 
 void
@@ -526,6 +589,16 @@ FusedProjectiveIcp::setIterationsPerLevel(const std::vector<int>& iterations_coa
 }
 
 void
+FusedProjectiveIcp::setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine)
+{
+  for (const int radius_px : radius_px_coarse_to_fine)
+    if (radius_px < 0 || radius_px > kMaxSearchRadiusPx)
+      throw std::invalid_argument("FusedProjectiveIcp::setSearchRadiusPerLevel: radii must be in [0, " +
+                                  std::to_string(kMaxSearchRadiusPx) + "] px, got " + std::to_string(radius_px));
+  search_radius_per_level_ = radius_px_coarse_to_fine;
+}
+
+void
 FusedProjectiveIcp::setMaxNormalAngleDeg(double max_angle_deg)
 {
   if (!(max_angle_deg >= 0.0 && max_angle_deg <= 180.0))
@@ -555,6 +628,7 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
   result_.levels.clear();
   result_.last_system_matrix.setZero();
   result_.last_system_vector.setZero();
+  result_.last_constraints = PointToPlaneConstraints();
   final_transformation_ = guess;
   auto fail = [&](const std::string& reason) {
     result_.valid = false;
@@ -622,6 +696,9 @@ FusedProjectiveIcp::associate(const Level& source, const Level& target, const Ca
   job.max_squared_distance_m2 = max_squared_distance_m2;
   job.min_cosine = min_cosine_;
   job.keep_all_normals = max_angle_deg_ >= 180.0;
+  job.search_radius_px = search_radius_px_;
+  job.target_width = target.width;
+  job.target_height = target.height;
   job.pair_sx = pairs_.sx.data(), job.pair_sy = pairs_.sy.data(), job.pair_sz = pairs_.sz.data();
   job.pair_nx = pairs_.nx.data(), job.pair_ny = pairs_.ny.data(), job.pair_nz = pairs_.nz.data();
   job.pair_residual_m = pairs_.residual_m.data();
@@ -759,12 +836,18 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   // frame are usually background without depth (80 % on Castle-simu), and they would cost every iteration a visit.
   compactValidPoints(source, compact_source_storage_);
   reserveForPoints(source.size);
+  report.source_stride = static_cast<int>(last_source_stride_);
+  report.valid_source = compact_source_storage_.num_valid_points;
   Level compact_source;
   viewOf(compact_source_storage_, false, compact_source);
 
+  // The level's association window and weighting (both indexed coarsest first, as the iteration counts).
+  const std::size_t schedule_index = static_cast<std::size_t>(static_cast<int>(source_levels_.size()) - 1 - level);
+  search_radius_px_ = schedule_index < search_radius_per_level_.size() ? search_radius_per_level_[schedule_index] : 0;
+  const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
   for (int iteration = 0; iteration < iterations; ++iteration) {
     // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
-    associate(compact_source, target, intrinsics, estimate, !tukey_weighting_);
+    associate(compact_source, target, intrinsics, estimate, !tukey_here);
     const Sums statistics = total_;
     report.correspondences = statistics.correspondences;
     report.inliers = statistics.inliers;
@@ -773,7 +856,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
       return failLevel(detail::tooFewInliersMessage(statistics.inliers, statistics.correspondences, min_inliers_));
     report.rms_residual_m =
         std::sqrt(statistics.sum_squared_report_residual_m2 / static_cast<double>(statistics.inliers));
-    if (tukey_weighting_) {
+    if (tukey_here) {
       const double sigma_m = std::max(1.4826 * medianAbsResidualM(), tukey_min_scale_m_);
       accumulateTukey(4.685 * sigma_m); // 95 % efficiency for Gaussian residuals
     }
@@ -797,7 +880,9 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     const bool degenerate = !detail::solvePointToPlaneSystem(
         system_matrix, system_vector, statistics.inliers,
         Eigen::Vector3d(statistics.sum_source_m[0], statistics.sum_source_m[1], statistics.sum_source_m[2]),
-        statistics.sum_squared_source_norm_m2, min_reciprocal_condition_, parameters, reciprocal_condition);
+        statistics.sum_squared_source_norm_m2, min_reciprocal_condition_, hold_unconstrained_directions_, parameters,
+        reciprocal_condition, result_.last_constraints);
+    report.held_directions = result_.last_constraints.held_directions;
     if (degenerate)
       return failLevel(detail::degenerateSystemMessage());
     const Eigen::Matrix4f increment =
@@ -808,6 +893,16 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     const bool converged =
         detail::composeIncrement<float>(increment, estimate, epsilon_translation_m_, epsilon_rotation_deg_);
     ++report.iterations;
+    if (search_radius_px_ > 0) {
+      // Once a step moves the image by under half a pixel of this level, the pairs are where the window would find
+      // them: the rest of the level runs plain projective association, which is cheaper and whose fixed point is the
+      // paper's (so converged tracking gives the same pose with or without windows).
+      const double centroid_depth_m = statistics.sum_source_m[2] / static_cast<double>(statistics.inliers);
+      const double step_px =
+          intrinsics.fx * (parameters.tail<3>().norm() / std::max(centroid_depth_m, 1e-3) + parameters.head<3>().norm());
+      if (step_px < 0.5)
+        search_radius_px_ = 0;
+    }
     if (converged) {
       report.reached_epsilon = true;
       break;

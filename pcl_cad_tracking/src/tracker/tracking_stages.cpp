@@ -36,6 +36,7 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   intrinsics_ = intrinsics;
   raw_pyramid_options_.num_levels = static_cast<int>(options.iterations_per_level.size());
   rendered_pyramid_options_.num_levels = raw_pyramid_options_.num_levels;
+  raw_pyramid_options_.normals.smoothing_radius_px = options.raw_normal_smoothing_px;
   if (raw_pyramid_options_.num_levels < 1)
     throw std::invalid_argument(std::string(who) + ": iterations_per_level must list at least one level");
   icp_.setIterationsPerLevel(options.iterations_per_level);
@@ -43,10 +44,19 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   icp_.setMaxNormalAngleDeg(options.max_angle_deg);
   icp_.setTargetIntrinsics(intrinsics);
   icp_.setUseFusedPath(options.use_fused_path);
-  if (options.tukey_weighting) {
+  icp_.setTukeyMaxLevel(options.tukey_max_level);
+  // The modular path has no window search: use_fused_path = false runs the paper's plain projective association.
+  if (options.use_fused_path) {
+    icp_.setSearchRadiusPerLevel(options.search_radius_px_per_level);
+    icp_.setMaxSourcePoints(options.max_source_points);
+  }
+  {
     auto estimation =
         std::make_shared<TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal, float>>();
-    estimation->setTukeyWeighting(true, options.tukey_min_scale_m);
+    if (options.tukey_weighting)
+      estimation->setTukeyWeighting(true, options.tukey_min_scale_m);
+    estimation->setMinimumReciprocalConditionNumber(options.min_constrained_eigenvalue_ratio);
+    estimation->setHoldUnconstrainedDirections(options.hold_unconstrained_directions);
     icp_.setTransformationEstimation(estimation);
   }
   if (options.median_rejection_factor > 0.0) {
@@ -72,6 +82,7 @@ TrackingStages::startReport(const Eigen::Isometry3d& camera_from_model, Tracking
   report.icp.levels.clear();
   report.icp.last_system_matrix.setZero();
   report.icp.last_system_vector.setZero();
+  report.icp.last_constraints = PointToPlaneConstraints();
   report.times = StageTimes();
 }
 
@@ -121,7 +132,10 @@ double
 TrackingStages::finestTargetInlierRatio(const ProjectiveIcpResult& icp)
 {
   const ProjectiveIcpLevelReport* finest = icp.levels.empty() ? nullptr : &icp.levels.back();
-  return finest && finest->valid_target > 0 ? static_cast<double>(finest->inliers) / finest->valid_target : 0.0;
+  // Inliers of a subsampled source stand for source_stride points each.
+  return finest && finest->valid_target > 0
+             ? static_cast<double>(finest->inliers) * finest->source_stride / finest->valid_target
+             : 0.0;
 }
 
 std::string

@@ -114,7 +114,16 @@ private:
   std::vector<DepthPyramidLevel> levels_; // may hold more than num_levels_ entries, kept for reuse
   int num_levels_ = 0;
   OrganizedNormalEstimation normal_estimation_;
+  DepthFrame smoothing_rows_;      ///< NormalEstimationOptions::smoothing_radius_px: the row pass
+  DepthFrame smoothed_depth_;      ///< and the column pass
+  VertexNormalMap smoothed_maps_;  ///< the smoothed depth's points and normals
 };
+
+/** \brief The edge-aware box average of NormalEstimationOptions::smoothing_radius_px: `smoothed` is `depth` averaged
+ * over (2 radius_px + 1) pixels along rows into `rows`, then along columns; a neighbour counts only when its depth is
+ * within max_depth_jump_ratio of the centre's. NaN stays NaN. Buffers are resized only when their size differs. */
+void smoothDepthEdgeAware(const DepthFrame& depth, int radius_px, float max_depth_jump_ratio, DepthFrame& rows,
+                          DepthFrame& smoothed);
 
 /** \brief Halves a depth frame with the depth-banded 2x2 average of DepthPyramidOptions::downsample_depth_band_m.
  * \param[in] fine depth in metres, NaN where missing

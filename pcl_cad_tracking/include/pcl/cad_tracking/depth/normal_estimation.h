@@ -65,6 +65,14 @@ struct NormalEstimationOptions
    * DepthPyramidOptions::forRenderedDepth() turns it on at 20 deg, the paper's normal-rejection angle. */
   float max_crease_angle_deg = 180.0f;
 
+  /** \brief CROSS_PRODUCT on raw depth: before differencing, each pixel's depth is averaged over the (2r + 1)^2 box
+   * around it (two separable passes; a neighbour counts only when its depth is within max_depth_jump_ratio of the
+   * pixel's, so silhouettes stay sharp), r = this / 2^level rounded down, so that the box covers about the same patch of
+   * surface at every pyramid level. The normals come from the smoothed depth; the points keep the raw depth. 0 (the
+   * default) differentiates the depth as it is, which suits rendered depth. See DepthPyramidOptions::forRawDepth()
+   * for the value used on sensor depth and its measurement. */
+  int smoothing_radius_px = 0;
+
   /** \brief Integral-image methods: side of the averaging window at full resolution, in pixels. At pyramid level l the
    * window is this divided by 2^l (at least 3), so that it covers the same patch of surface at every level. PCL also
    * leaves a border of this many pixels without normals and shrinks the window near depth changes. */

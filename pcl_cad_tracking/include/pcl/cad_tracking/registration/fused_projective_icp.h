@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace pcl {
@@ -135,6 +136,13 @@ public:
    * \throws std::invalid_argument outside [0, 1] */
   void setMinimumReciprocalConditionNumber(double min_reciprocal_condition);
 
+  /** \brief Solve in the constrained subspace instead of failing on unconstrained directions, as
+   * TransformationEstimationPointToPlaneCholesky::setHoldUnconstrainedDirections() (off by default). */
+  void setHoldUnconstrainedDirections(bool hold)
+  {
+    hold_unconstrained_directions_ = hold;
+  }
+
   /** \brief Tukey's biweight on the point-to-plane residuals (off by default), as
    * TransformationEstimationPointToPlaneCholesky::setTukeyWeighting(): scale = max(1.4826 median |r|, min_scale_m)
    * metres, weight (1 - u^2)^2 for u = r / (4.685 scale) inside the bound, 0 outside. Costs a second pass. */
@@ -142,6 +150,36 @@ public:
   {
     tukey_weighting_ = enabled;
     tukey_min_scale_m_ = min_scale_m;
+  }
+
+  /** \brief At most this many source points per level (0, the default: all): a level with more valid points uses
+   * every k-th of them, k = ceil(valid / max), which spreads them evenly over the image. A full-resolution frame of
+   * an object that fills the view has 250000 points, and four iterations over all of them cost 20 ms on two cores;
+   * the pose they determine hardly changes with a quarter of them. The level report's source_stride says k. */
+  void setMaxSourcePoints(std::size_t max_points)
+  {
+    max_source_points_ = max_points;
+  }
+
+  /** \brief Largest window half-size setSearchRadiusPerLevel() takes, pixels. */
+  static constexpr int kMaxSearchRadiusPx = 16;
+
+  /** \brief Association window per pyramid level, coarsest first (default: none, the paper's projective association).
+   * With radius r > 0 at a level, a source point is paired not with the target pixel it projects to but with the
+   * nearest target point (Euclidean, after the move) within r pixels (Chebyshev) of that pixel whose normal passes the
+   * angle gate; the projected pixel when none does. Far from the solution a point projects onto another surface of the
+   * model, its pair is gated away, and the directions only such surfaces constrain are lost (docs/ACCURACY.md, the
+   * 34 mm case); the window finds the surface it belongs to. Costs (2r + 1)^2 candidate tests per point, so it suits
+   * the coarse levels. A list shorter than the pyramid leaves the remaining (finer) levels at 0.
+   * \throws std::invalid_argument for a radius outside [0, kMaxSearchRadiusPx] */
+  void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine);
+
+  /** \brief Tukey's weighting (setTukeyWeighting) applies at the levels 0 .. max_level only; coarser levels solve
+   * plain least squares (default: every level). Far from the solution the median residual is dominated by pairs that
+   * are still wrong, and the biweight then discards the few right ones that would pull the estimate in. */
+  void setTukeyMaxLevel(int max_level)
+  {
+    tukey_max_level_ = max_level;
   }
 
   /** \brief Runs the coarse-to-fine ICP from `guess` (maps source points into the target frame).
@@ -238,6 +276,12 @@ private:
   double epsilon_rotation_deg_ = 1e-5;
   std::size_t min_inliers_ = 30;
   double min_reciprocal_condition_ = 1e-6;
+  bool hold_unconstrained_directions_ = false;
+  std::vector<int> search_radius_per_level_;
+  int search_radius_px_ = 0; ///< the level being aligned
+  std::size_t max_source_points_ = 0;
+  std::size_t last_source_stride_ = 1;
+  int tukey_max_level_ = std::numeric_limits<int>::max();
   bool tukey_weighting_ = false;
   double tukey_min_scale_m_ = 1e-4;
 

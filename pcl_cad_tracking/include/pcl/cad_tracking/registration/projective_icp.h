@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <limits>
 #include <vector>
 
 namespace pcl {
@@ -76,6 +77,28 @@ public:
   const std::vector<int>& getIterationsPerLevel() const
   {
     return iterations_per_level_;
+  }
+
+  /** \brief The fused path's association windows per level (FusedProjectiveIcp::setSearchRadiusPerLevel()); default
+   * none. The modular path has no window search: with a non-zero radius, a run that cannot take the fused path fails
+   * with a message saying so rather than silently associating differently. */
+  void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine)
+  {
+    search_radius_per_level_ = radius_px_coarse_to_fine;
+  }
+
+  /** \brief The fused path's cap on source points per level (FusedProjectiveIcp::setMaxSourcePoints()); 0 = all,
+   * the default. The modular path always uses every point. */
+  void setMaxSourcePoints(std::size_t max_points)
+  {
+    max_source_points_ = max_points;
+  }
+
+  /** \brief Tukey's weighting only at levels 0 .. max_level (FusedProjectiveIcp::setTukeyMaxLevel()), on both paths:
+   * the modular path switches the Cholesky estimation's weighting per level. Default: every level. */
+  void setTukeyMaxLevel(int max_level)
+  {
+    tukey_max_level_ = max_level;
   }
 
   /** \brief Distance of the default distance rejector, metres (default 0.05): pairs farther apart are rejected. */
@@ -168,6 +191,9 @@ private:
   bool has_intrinsics_ = false;
   Eigen::Matrix4f camera_from_target_ = Eigen::Matrix4f::Identity();
   std::vector<int> iterations_per_level_ = {10, 5, 4};
+  std::vector<int> search_radius_per_level_;
+  std::size_t max_source_points_ = 0;
+  int tukey_max_level_ = std::numeric_limits<int>::max();
   double max_distance_m_ = 0.05;
   double max_angle_deg_ = 20.0;
   double epsilon_translation_m_ = 1e-6;

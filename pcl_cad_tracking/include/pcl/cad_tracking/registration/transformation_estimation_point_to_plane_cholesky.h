@@ -1,5 +1,7 @@
 #pragma once
 
+#include <pcl/cad_tracking/registration/projective_icp_result.h>
+
 #include <pcl/cloud_iterator.h>
 #include <pcl/memory.h>
 #include <pcl/registration/transformation_estimation.h>
@@ -118,6 +120,26 @@ public:
     return min_reciprocal_condition_;
   }
 
+  /** \brief Instead of flagging a system with unconstrained directions (eigenvalue below the minimum reciprocal
+   * condition number times the largest) degenerate, solve in the constrained subspace and leave the unconstrained
+   * directions at zero increment (detail::solvePointToPlaneSystem(); getLastConstraints() says which). Off by default,
+   * PCL's all-or-nothing behaviour; the tracker turns it on. */
+  void setHoldUnconstrainedDirections(bool hold)
+  {
+    hold_unconstrained_directions_ = hold;
+  }
+
+  bool getHoldUnconstrainedDirections() const
+  {
+    return hold_unconstrained_directions_;
+  }
+
+  /** \brief The eigen-decomposition of the last call's dimensionless system and its held directions. */
+  const PointToPlaneConstraints& getLastConstraints() const
+  {
+    return last_constraints_;
+  }
+
   /** \brief A of the last call: the full symmetric 6x6 sum of a_i a_i^T (rotation rows in m^2 and m, translation
    * rows unitless); zero before the first call. */
   const Matrix6d& getLastSystemMatrix() const
@@ -203,6 +225,7 @@ private:
   double tukey_min_scale_m_ = 1e-4;
   mutable std::vector<double> robust_residuals_m_; // reused between calls
   double min_reciprocal_condition_ = 1e-6;
+  bool hold_unconstrained_directions_ = false;
 
   mutable Matrix6d last_system_matrix_ = Matrix6d::Zero();
   mutable Vector6d last_system_vector_ = Vector6d::Zero();
@@ -211,6 +234,7 @@ private:
   mutable double last_reciprocal_condition_ = 0.0;
   mutable double last_rms_residual_m_ = 0.0;
   mutable std::size_t last_number_of_pairs_ = 0;
+  mutable PointToPlaneConstraints last_constraints_;
 };
 
 } // namespace cad_tracking

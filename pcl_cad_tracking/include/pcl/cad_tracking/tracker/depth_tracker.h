@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -29,10 +30,31 @@ struct TrackerOptions
   /** Floor of Tukey's residual scale, metres: below it exact data would down-weight the millimetre residuals of the
    * first iterations. 0.1 mm measured best on Castle-simu (1 mm: 0.54 mm mean error; 0.01 mm: 0.075 mm). */
   double tukey_min_scale_m = 1e-4;
+  /** Tukey's weighting applies at pyramid levels 0 .. tukey_max_level only (0: full resolution only); coarser levels
+   * solve least squares. TUKEY_LEVEL_DOC */
+  int tukey_max_level = 1;
+  /** Association window per pyramid level, coarsest first (FusedProjectiveIcp::setSearchRadiusPerLevel()): each raw
+   * point pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the
+   * angle gate. WINDOW_DOC */
+  std::vector<int> search_radius_px_per_level = {8, 2, 0};
+  /** At most this many raw points per pyramid level enter ICP (FusedProjectiveIcp::setMaxSourcePoints(); every k-th
+   * valid point beyond it; 0 = all). MAX_POINTS_DOC */
+  std::size_t max_source_points = 65536;
+  /** A direction of the 6x6 step whose eigenvalue in the dimensionless system (PointToPlaneConstraints) is below this
+   * fraction of the largest counts as unconstrained by the visible geometry: a cube showing two faces leaves the
+   * translation along their edge, a plane three directions. MEASURED_RATIO_DOC */
+  double min_constrained_eigenvalue_ratio = 1e-6;
+  /** Unconstrained directions are held at zero increment while the others are updated (the frame is tracked and the
+   * report's icp.last_constraints says what was held); false flags such a frame as degenerate and drops it. */
+  bool hold_unconstrained_directions = true;
   /** Lets ProjectiveIcp run its fused path (same result, several times faster); false forces the modular PCL
    * path, for comparisons. */
   bool use_fused_path = true;
   RawDepthFilterOptions raw_filter; ///< optional bilateral filter and lens undistortion, both off
+  /** The raw frame's normals come from its depth box-averaged over (2r + 1)^2 pixels, r = this / 2^level rounded down
+   * (NormalEstimationOptions::smoothing_radius_px; the points keep the raw depth). They serve only the normal gate,
+   * whose 20 degrees sensor noise otherwise exceeds at nearly every pixel. RAW_SMOOTHING_DOC */
+  int raw_normal_smoothing_px = 2;
   /** Adds PCL's CorrespondenceRejectorMedianDistance after the paper's two rejectors: pairs farther apart than this
    * many times the median pair distance are dropped. 0 = off (the paper's pipeline). */
   double median_rejection_factor = 0.0;

@@ -144,6 +144,10 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeTransformation(PointClou
       detail::checkIcpInputs(has_intrinsics_, source_levels_.size(), target_levels_.size(), iterations.size());
   if (!input_problem.empty())
     return fail(input_problem);
+  for (const int radius_px : search_radius_per_level_)
+    if (radius_px != 0)
+      return fail("association windows (setSearchRadiusPerLevel) need the fused path, which this configuration "
+                  "cannot take (see fusedPathApplies())");
 
   Matrix4 estimate = guess;
   const int num_levels = static_cast<int>(source_levels_.size());
@@ -201,7 +205,11 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::configureFused()
     fused_->setIncrementEpsilons(epsilon_translation_m_, epsilon_rotation_deg_);
     fused_->setMinInliers(min_inliers_);
     fused_->setMinimumReciprocalConditionNumber(cholesky.getMinimumReciprocalConditionNumber());
+    fused_->setHoldUnconstrainedDirections(cholesky.getHoldUnconstrainedDirections());
     fused_->setTukeyWeighting(cholesky.getTukeyWeighting(), cholesky.getTukeyMinScaleM());
+    fused_->setTukeyMaxLevel(tukey_max_level_);
+    fused_->setSearchRadiusPerLevel(search_radius_per_level_);
+    fused_->setMaxSourcePoints(max_source_points_);
   }
 }
 
@@ -312,6 +320,24 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
 
   auto* cholesky = dynamic_cast<TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>*>(
       transformation_estimation_.get());
+  // Tukey's weighting per level (setTukeyMaxLevel): switched on the estimation for this level, restored after it.
+  struct TukeyScope
+  {
+    TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>* estimation = nullptr;
+    bool enabled = false;
+    double min_scale_m = 0.0;
+    ~TukeyScope()
+    {
+      if (estimation != nullptr)
+        estimation->setTukeyWeighting(enabled, min_scale_m);
+    }
+  } tukey_scope;
+  if (cholesky != nullptr && cholesky->getTukeyWeighting() && level > tukey_max_level_) {
+    tukey_scope.estimation = cholesky;
+    tukey_scope.enabled = true;
+    tukey_scope.min_scale_m = cholesky->getTukeyMinScaleM();
+    cholesky->setTukeyWeighting(false, tukey_scope.min_scale_m);
+  }
   typename PointCloudSource::Ptr source_transformed(new PointCloudSource);
   pcl::Correspondences pairs;
   for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -340,6 +366,8 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
     if (cholesky != nullptr) {
       result_.last_system_matrix = cholesky->getLastSystemMatrix();
       result_.last_system_vector = cholesky->getLastSystemVector();
+      result_.last_constraints = cholesky->getLastConstraints();
+      report.held_directions = result_.last_constraints.held_directions;
       if (cholesky->lastSystemWasDegenerate())
         return failLevel(detail::degenerateSystemMessage());
     }

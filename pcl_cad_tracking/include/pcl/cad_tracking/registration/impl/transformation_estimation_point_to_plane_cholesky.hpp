@@ -21,28 +21,37 @@ namespace cad_tracking {
 
 namespace detail {
 
-/** \brief Solves the point-to-plane normal equations A x = b (x = (rx, ry, rz, tx, ty, tz)) by LDLT when they are
- * well conditioned; shared by TransformationEstimationPointToPlaneCholesky and FusedProjectiveIcp.
+/** \brief Solves the point-to-plane normal equations A x = b (x = (rx, ry, rz, tx, ty, tz)); shared by
+ * TransformationEstimationPointToPlaneCholesky and FusedProjectiveIcp.
  *
  * The conditioning is that of the same system with the rotation taken about the source centroid c (x = P x',
  * P = [I 0; [c]x I], i.e. rows [(s - c) x n, n]) and the rotation columns scaled by the RMS distance L of the points
  * from c: then both diagonal blocks of M = D P^T A P D / N have traces <= 1, and lambda_min(M) / lambda_max(M) does
  * not depend on the frame, the scene's size or its distance. A itself couples a rotation about the far-away camera
  * with the translation, so its own eigenvalues would call a box at 1 m ill-conditioned.
+ *
+ * Every eigenvalue of M below min_reciprocal_condition * lambda_max(M) marks a direction the pairs do not constrain.
+ * Without `hold_unconstrained` any such direction makes the system degenerate (false). With it, the step is the
+ * minimum-norm solution in M's coordinates restricted to the constrained eigenvectors, y = sum_i v_i (v_i . g') /
+ * lambda_i, and the held directions move by nothing; the system is degenerate only when no direction is constrained.
+ * When nothing is held the solution is LDLT's on A either way, so a well-conditioned step is the same bit for bit.
  * \param[in] number_of_pairs N; six unknowns need six (the conditioning test would catch fewer too, this states it)
  * \param[in] sum_source_m, sum_squared_source_norm_m2 sums of the pairs' source points and of their squared norms
  * \param[out] reciprocal_condition lambda_min / lambda_max of M (0 when it could not be computed)
+ * \param[out] constraints M's eigen-decomposition, c, L and the number of held directions (0 unless held)
  * \return false for a degenerate or non-finite system (parameters then unspecified) */
 inline bool
 solvePointToPlaneSystem(const Eigen::Matrix<double, 6, 6>& system_matrix,
                         const Eigen::Matrix<double, 6, 1>& system_vector, std::size_t number_of_pairs,
                         const Eigen::Vector3d& sum_source_m, double sum_squared_source_norm_m2,
-                        double min_reciprocal_condition, Eigen::Matrix<double, 6, 1>& parameters,
-                        double& reciprocal_condition)
+                        double min_reciprocal_condition, bool hold_unconstrained,
+                        Eigen::Matrix<double, 6, 1>& parameters, double& reciprocal_condition,
+                        PointToPlaneConstraints& constraints)
 {
   using Matrix6d = Eigen::Matrix<double, 6, 6>;
   using Vector6d = Eigen::Matrix<double, 6, 1>;
   reciprocal_condition = 0.0;
+  constraints = PointToPlaneConstraints();
   if (number_of_pairs < 6 || !system_matrix.allFinite() || !system_vector.allFinite())
     return false;
   const double count = static_cast<double>(number_of_pairs);
@@ -57,16 +66,36 @@ solvePointToPlaneSystem(const Eigen::Matrix<double, 6, 6>& system_matrix,
   scale << Eigen::Vector3d::Constant(1.0 / std::sqrt(spread_m2)), Eigen::Vector3d::Ones();
   const Matrix6d normalized_matrix =
       scale.asDiagonal() * (about_centroid.transpose() * system_matrix * about_centroid) * scale.asDiagonal() / count;
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen_solver(normalized_matrix, Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen_solver(normalized_matrix, Eigen::ComputeEigenvectors);
   if (eigen_solver.info() != Eigen::Success)
     return false;
   const Vector6d& eigenvalues = eigen_solver.eigenvalues(); // ascending
+  constraints.eigenvalues = eigenvalues;
+  constraints.directions = eigen_solver.eigenvectors();
+  constraints.centroid_m = centroid_m;
+  constraints.radius_m = std::sqrt(spread_m2);
   reciprocal_condition = eigenvalues(5) > 0.0 ? std::max(0.0, eigenvalues(0)) / eigenvalues(5) : 0.0;
-  if (!(reciprocal_condition >= min_reciprocal_condition) || reciprocal_condition == 0.0)
+  if (reciprocal_condition >= min_reciprocal_condition && reciprocal_condition > 0.0) {
+    const Eigen::LDLT<Matrix6d> ldlt(system_matrix);
+    parameters = ldlt.solve(system_vector);
+    return ldlt.info() == Eigen::Success && parameters.allFinite();
+  }
+  if (!hold_unconstrained || !(eigenvalues(5) > 0.0))
     return false;
-  const Eigen::LDLT<Matrix6d> ldlt(system_matrix);
-  parameters = ldlt.solve(system_vector);
-  return ldlt.info() == Eigen::Success && parameters.allFinite();
+  int held = 0;
+  while (held < 6 && !(eigenvalues(held) >= min_reciprocal_condition * eigenvalues(5) && eigenvalues(held) > 0.0))
+    ++held;
+  constraints.held_directions = held;
+  if (held >= 6)
+    return false;
+  const Vector6d gradient = scale.asDiagonal() * (about_centroid.transpose() * system_vector) / count;
+  Vector6d normalized_step = Vector6d::Zero();
+  for (int i = held; i < 6; ++i) {
+    const Vector6d direction = eigen_solver.eigenvectors().col(i);
+    normalized_step += direction * (direction.dot(gradient) / eigenvalues(i));
+  }
+  parameters = about_centroid * (scale.asDiagonal() * normalized_step);
+  return parameters.allFinite();
 }
 
 } // namespace detail
@@ -176,6 +205,7 @@ TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>::
   last_reciprocal_condition_ = 0.0;
   last_rms_residual_m_ = 0.0;
   last_number_of_pairs_ = 0;
+  last_constraints_ = PointToPlaneConstraints();
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -249,8 +279,9 @@ TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>::
 
   Vector6d parameters;
   if (!detail::solvePointToPlaneSystem(system_matrix, system_vector, number_of_pairs, sum_source_m,
-                                       sum_squared_source_norm_m2, min_reciprocal_condition_, parameters,
-                                       last_reciprocal_condition_))
+                                       sum_squared_source_norm_m2, min_reciprocal_condition_,
+                                       hold_unconstrained_directions_, parameters, last_reciprocal_condition_,
+                                       last_constraints_))
     return;
   last_parameters_ = parameters;
   last_degenerate_ = false;
