@@ -2,12 +2,15 @@
 // tracker starts from that pose displaced at random by a given translation and rotation (the inter-frame motion it
 // must absorb) and gets one raw frame. Success: the estimate ends within 2 mm and 0.5 degrees of the truth. Counted
 // apart: frames the method flags (not tracked) and false successes (reported tracked while off), the worst outcome.
-// Methods: the tracker with its defaults, with -least_squares, with -bilateral, and stock PCL as a PCL user would
+// Methods: the tracker with its defaults, with -least_squares, as it was before the robustness issue
+// (benchmark::configureBeforeRobustness), and stock PCL as a PCL user would
 // set it up (IterativeClosestPointWithNormals with kd-tree pairs, and with PCL's organized projection; both with
 // PCL's distance and surface-normal rejectors at 50 mm and 20 degrees).
 // GCC 12 reports -Warray-bounds inside Eigen's SSE loads when it inlines PCL's ICP templates (the false positive
 // pcl_cad_benchmark_tracking.cpp also silences); our own code is checked with it everywhere else.
 #pragma GCC diagnostic ignored "-Warray-bounds"
+#include "benchmark_support.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -88,7 +91,7 @@ struct Method
   std::string name;
   int kind = 0; // 0: the tracker; 1: stock kd-tree ICP; 2: stock organized projection
   bool least_squares = false;
-  bool bilateral = false;
+  bool before_robustness = false;
 };
 
 /** Level `level` of a pyramid as a PCL cloud; organized (NaN kept) or the valid points only. */
@@ -137,9 +140,9 @@ main(int argc, char** argv)
     const std::vector<BasinScene> scenes = {castleSimuScene(), simulatedScene("seq1.1", DepthSensorPreset::kinect_v1),
                                             simulatedScene("bunny", DepthSensorPreset::realsense_d435)};
     const std::vector<std::pair<double, double>> magnitudes = {{5, 2}, {10, 2}, {20, 5}, {30, 5}, {50, 10}};
-    const std::vector<Method> methods = {{"ours, defaults (Tukey)", 0, false, false},
+    const std::vector<Method> methods = {{"ours, defaults", 0, false, false},
                                          {"ours, -least_squares", 0, true, false},
-                                         {"ours, -bilateral", 0, false, true},
+                                         {"ours before the robustness issue", 0, false, true},
                                          {"stock PCL ICPWithNormals + rejectors", 1, false, false},
                                          {"stock PCL organized projection + rejectors", 2, false, false}};
 
@@ -156,7 +159,8 @@ main(int argc, char** argv)
         TrackerOptions options;
         options.renderer_backend = DepthRendererBackend::SOFTWARE;
         options.tukey_weighting = !method.least_squares;
-        options.raw_filter.bilateral = method.bilateral;
+        if (method.before_robustness)
+          benchmark::configureBeforeRobustness(options);
         CadModelTracker tracker(scene.model, scene.intrinsics, options);
         DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
         renderer.setModel(scene.model);

@@ -23,6 +23,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -37,8 +38,7 @@ struct Method
 {
   std::string name;
   bool frame_to_frame = false;
-  bool least_squares = false;
-  bool bilateral = false;
+  std::function<void(TrackerOptions&)> configure; ///< changes to the defaults
 };
 
 struct Row
@@ -48,6 +48,10 @@ struct Row
   ErrorStatistics position_mm, rotation_deg;
   double metric_a_coarse = 0.0, metric_b_coarse = 0.0;
   double median_total_ms = 0.0;
+  int held_frames = 0;                   ///< tracked frames with at least one held direction
+  double constrained_error_mean_mm = NAN; ///< over the held frames: error in the constrained directions
+  double held_error_mean_mm = NAN;        ///< over the held frames: error along the held ones
+  int false_tracked = 0; ///< reported tracked while over 5 mm / 1 deg off in the directions the frame constrained
 };
 
 } // namespace
@@ -79,10 +83,20 @@ main(int argc, char** argv)
     const std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, frame_scale);
     // The paper's optional bilateral filter is its own row: KinectFusion, whose role the frame-to-frame baseline
     // plays, always filters its input.
-    const std::vector<Method> methods = {{"model-based (defaults, Tukey)", false, false, false},
-                                         {"model-based (-least_squares, the paper's)", false, true, false},
-                                         {"model-based (defaults, -bilateral)", false, false, true},
-                                         {"frame-to-frame baseline (-bilateral)", true, false, true}};
+    // The defaults, the paper's least squares, each robustness measure of docs/ACCURACY.md switched off in turn, and
+    // the frame-to-frame baseline (the paper's KinectFusion role).
+    const std::vector<Method> methods = {
+        {"model-based (defaults)", false, [](TrackerOptions&) {}},
+        {"model-based (-least_squares)", false, [](TrackerOptions& o) { o.tukey_weighting = false; }},
+        {"model-based before the robustness issue", false, benchmark::configureBeforeRobustness},
+        {"defaults without raw-normal smoothing", false, [](TrackerOptions& o) { o.raw_normal_smoothing_px = 0; }},
+        {"defaults without association windows", false,
+         [](TrackerOptions& o) { o.search_radius_px_per_level.assign(o.iterations_per_level.size(), 0); }},
+        {"defaults, degenerate frames dropped (no hold)", false,
+         [](TrackerOptions& o) { o.hold_unconstrained_directions = false; }},
+        {"defaults without the free-space test", false,
+         [](TrackerOptions& o) { o.max_free_space_violation_ratio = 1.0; }},
+        {"frame-to-frame baseline (defaults)", true, [](TrackerOptions&) {}}};
     std::vector<Row> rows;
     for (const SimulatedSequenceSpec& spec : specs) {
       const std::string folder = data_dir + "/" + spec.name;
@@ -98,9 +112,8 @@ main(int argc, char** argv)
       for (const Method& method : methods) {
         TrackerOptions options;
         options.renderer_backend = DepthRendererBackend::SOFTWARE;
-        options.tukey_weighting = !method.least_squares;
-        options.raw_filter.bilateral = method.bilateral;
         options.num_threads = threads;
+        method.configure(options);
         DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
         renderer.setModel(model);
         renderer.setIntrinsics(sequence->intrinsics());
@@ -129,6 +142,24 @@ main(int argc, char** argv)
         for (const StageTimes& times : evaluation.tracked_frame_times)
           totals.push_back(times.total_ms);
         row.median_total_ms = percentile(totals, 0.5);
+        double constrained_sum_mm = 0.0, held_sum_mm = 0.0;
+        for (const FrameEvaluation& frame : evaluation.frames) {
+          if (!frame.tracked() || !frame.error)
+            continue;
+          const bool off = frame.error->translation_m > 0.005 || frame.error->rotation_deg > 1.0;
+          if (frame.held_directions > 0 && std::isfinite(frame.constrained_error_mm)) {
+            ++row.held_frames;
+            constrained_sum_mm += frame.constrained_error_mm;
+            held_sum_mm += frame.held_error_mm;
+            row.false_tracked += frame.constrained_error_mm > 5.0 ? 1 : 0;
+          } else {
+            row.false_tracked += off ? 1 : 0;
+          }
+        }
+        if (row.held_frames > 0) {
+          row.constrained_error_mean_mm = constrained_sum_mm / row.held_frames;
+          row.held_error_mean_mm = held_sum_mm / row.held_frames;
+        }
         rows.push_back(row);
         MethodErrorSeries curve;
         curve.name = method.name;
@@ -141,16 +172,22 @@ main(int argc, char** argv)
     }
 
     std::printf("\n| sequence | method | frames | failures | resets | position mean (std) mm | orientation mean (std) "
-                "deg | metric A coarse | metric B coarse | median ms/frame |\n");
-    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+                "deg | metric A coarse | metric B coarse | median ms/frame | held frames | constrained / held error "
+                "mm | tracked while off |\n");
+    std::printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const Row& row : rows) {
       char time_text[32] = "-"; // no tracked frame, no time
       if (std::isfinite(row.median_total_ms))
         std::snprintf(time_text, sizeof(time_text), "%.1f", row.median_total_ms);
-      std::printf("| %s | %s | %d | %d | %d | %.1f (%.1f) | %.2f (%.2f) | %.1f %% | %.1f %% | %s |\n",
+      char held_text[48] = "-";
+      if (row.held_frames > 0)
+        std::snprintf(held_text, sizeof(held_text), "%.1f / %.1f", row.constrained_error_mean_mm,
+                      row.held_error_mean_mm);
+      std::printf("| %s | %s | %d | %d | %d | %.1f (%.1f) | %.2f (%.2f) | %.1f %% | %.1f %% | %s | %d | %s | %d |\n",
                   row.sequence.c_str(), row.method.c_str(), row.frames, row.failures, row.resets,
                   row.position_mm.mean_abs, row.position_mm.std_dev_abs, row.rotation_deg.mean_abs,
-                  row.rotation_deg.std_dev_abs, 100.0 * row.metric_a_coarse, 100.0 * row.metric_b_coarse, time_text);
+                  row.rotation_deg.std_dev_abs, 100.0 * row.metric_a_coarse, 100.0 * row.metric_b_coarse, time_text,
+                  row.held_frames, held_text, row.false_tracked);
     }
     std::printf("\nplots: %s/errors_<sequence>.png\n", out_dir.c_str());
     return 0;

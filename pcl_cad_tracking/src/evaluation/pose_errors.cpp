@@ -55,6 +55,27 @@ computePoseError(const Eigen::Isometry3d& ground_truth_camera_from_model,
   return error;
 }
 
+ConstrainedPoseError
+splitPoseError(const Eigen::Isometry3d& ground_truth_camera_from_model,
+               const Eigen::Isometry3d& estimated_camera_from_model, const PointToPlaneConstraints& constraints)
+{
+  const Eigen::Isometry3d error = ground_truth_camera_from_model * estimated_camera_from_model.inverse();
+  const Eigen::AngleAxisd angle_axis(error.linear());
+  const Eigen::Vector3d rotation = angle_axis.angle() * angle_axis.axis();
+  Eigen::Matrix<double, 6, 1> y;
+  y << constraints.radius_m * rotation, error.translation() + rotation.cross(constraints.centroid_m);
+  ConstrainedPoseError split;
+  split.held_directions = std::max(0, std::min(6, constraints.held_directions));
+  Eigen::Matrix<double, 6, 1> held = Eigen::Matrix<double, 6, 1>::Zero();
+  for (int i = 0; i < split.held_directions; ++i) {
+    const Eigen::Matrix<double, 6, 1> direction = constraints.directions.col(i);
+    held += direction * direction.dot(y);
+  }
+  split.held_m = held.norm();
+  split.constrained_m = (y - held).norm();
+  return split;
+}
+
 ErrorStatistics
 summarize(const std::vector<double>& values)
 {

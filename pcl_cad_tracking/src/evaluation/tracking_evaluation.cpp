@@ -39,9 +39,11 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       record.times = report.times;
       if (!report.icp.levels.empty())
         record.finest_level = report.icp.levels.back();
+      record.held_directions = report.icp.last_constraints.held_directions;
     } catch (const InputError& error) {
       // An unreadable frame is one failed frame, not the end of the run.
       record.failure = error.what();
+      report.icp.last_constraints = PointToPlaneConstraints(); // no step on this frame
       frame = SequenceFrame();
       frame.index = i;
     }
@@ -68,6 +70,12 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       record.ground_truth_camera_from_model = truth;
       const PoseError error = computePoseError(truth, record.estimated_camera_from_model);
       record.error = error;
+      if (report.icp.last_constraints.radius_m > 0.0) {
+        const ConstrainedPoseError split =
+            splitPoseError(truth, record.estimated_camera_from_model, report.icp.last_constraints);
+        record.constrained_error_mm = split.constrained_m * 1e3;
+        record.held_error_mm = split.held_m * 1e3;
+      }
       if (record.tracked()) {
         evaluation.tracked_estimates.push_back(record.estimated_camera_from_model);
         evaluation.tracked_ground_truths.push_back(truth);

@@ -116,6 +116,20 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   if (model_inlier_ratio < stages.options().min_model_inlier_ratio)
     return fail(stages.lowInlierRatioMessage(model_inlier_ratio, "the model's visible surface"));
 
+  // Not with held directions: the pose then drifts along them by design (nothing in view measures them), and the
+  // silhouette's drift would flag every such frame of a two-face cube.
+  if (stages.options().max_free_space_violation_ratio < 1.0 && report.icp.last_constraints.held_directions == 0) {
+    stage = detail::TrackingClock::now();
+    report.free_space_violation_ratio = detail::TrackingStages::freeSpaceViolationRatio(
+        impl_->raw_pyramid, impl_->rendered_pyramid, previous_camera_from_current,
+        stages.options().free_space_check_level, stages.options().free_space_tolerance_m);
+    report.times.pose_update_ms += detail::millisecondsSince(stage);
+    if (report.free_space_violation_ratio > stages.options().max_free_space_violation_ratio)
+      return fail("converged, but " + std::to_string(static_cast<int>(100.0 * report.free_space_violation_ratio)) +
+                  " % of the raw points on the model lie behind its surface (maximum " +
+                  std::to_string(static_cast<int>(100.0 * stages.options().max_free_space_violation_ratio)) +
+                  " %): a wrong pose");
+  }
   impl_->camera_from_model =
       detail::TrackingStages::composeIncrement(previous_camera_from_current, impl_->camera_from_model);
   report.camera_from_model = impl_->camera_from_model;

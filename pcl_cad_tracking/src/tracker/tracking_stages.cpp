@@ -4,6 +4,8 @@
 
 #include <pcl/registration/correspondence_rejection_median_distance.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -76,6 +78,7 @@ TrackingStages::startReport(const Eigen::Isometry3d& camera_from_model, Tracking
 {
   report.tracked = false;
   report.failure_reason.clear();
+  report.free_space_violation_ratio = 0.0;
   report.camera_from_model = camera_from_model;
   report.icp.valid = false;
   report.icp.failure_reason.clear();
@@ -126,6 +129,50 @@ TrackingStages::align(const DepthPyramid& source, const DepthPyramid& target, Tr
   Eigen::Isometry3d target_camera_from_source_camera;
   target_camera_from_source_camera.matrix() = icp_.getFinalTransformation().cast<double>();
   return target_camera_from_source_camera;
+}
+
+double
+TrackingStages::freeSpaceViolationRatio(const DepthPyramid& source, const DepthPyramid& target,
+                                        const Eigen::Isometry3d& target_camera_from_source_camera, int level,
+                                        double tolerance_m)
+{
+  level = std::min(level, std::min(source.numLevels(), target.numLevels()) - 1);
+  const DepthPyramidLevel& raw = source.level(level);
+  const DepthPyramidLevel& rendered = target.level(level);
+  const CameraIntrinsics& k = rendered.intrinsics;
+  const Eigen::Matrix3f rotation = target_camera_from_source_camera.linear().cast<float>();
+  const Eigen::Vector3f translation = target_camera_from_source_camera.translation().cast<float>();
+  const VertexNormalMap& points = raw.maps;
+  const VertexNormalMap& model = rendered.maps;
+  const std::ptrdiff_t size = static_cast<std::ptrdiff_t>(points.size());
+  const int width = model.width, height = model.height;
+  long agreeing = 0, behind = 0;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) reduction(+ : agreeing, behind)
+#endif
+  for (std::ptrdiff_t i = 0; i < size; ++i) {
+    const Eigen::Vector3f p(points.x_m[i], points.y_m[i], points.z_m[i]);
+    if (!p.allFinite())
+      continue;
+    const Eigen::Vector3f q = rotation * p + translation;
+    if (!(q.z() > 0.0f))
+      continue;
+    const int u = static_cast<int>(std::floor(k.fx * q.x() / q.z() + k.cx + 0.5));
+    const int v = static_cast<int>(std::floor(k.fy * q.y() / q.z() + k.cy + 0.5));
+    if (u < 0 || v < 0 || u >= width || v >= height)
+      continue;
+    const std::size_t j = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+    if (!std::isfinite(model.normal_z[j]))
+      continue; // background, or a depth edge of the model
+    // Along the ray: the rendered point's depth scaled to this ray is close enough at these tolerances.
+    const float tolerance = static_cast<float>(tolerance_m) + 0.01f * model.z_m[j];
+    const float difference_m = q.z() - model.z_m[j];
+    if (difference_m > tolerance)
+      ++behind;
+    else if (difference_m >= -tolerance)
+      ++agreeing;
+  }
+  return agreeing + behind > 0 ? static_cast<double>(behind) / static_cast<double>(agreeing + behind) : 0.0;
 }
 
 double

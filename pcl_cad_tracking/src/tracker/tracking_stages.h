@@ -106,6 +106,18 @@ public:
    * when report.icp.valid. */
   Eigen::Isometry3d align(const DepthPyramid& source, const DepthPyramid& target, TrackingReport& report);
 
+  /** The free-space test of a converged pose. Every raw point of pyramid level `level`, moved by
+   * `target_camera_from_source_camera`, is projected into the rendered level; where it lands on the model (a
+   * rendered pixel with a normal, which excludes the pixels along depth edges) it either agrees with the rendered
+   * depth within `tolerance_m` (plus 1 % of the depth), lies in front of it (an occluder: says nothing), or lies
+   * behind it: the camera sees through where the model should be, which a right pose cannot explain. Returns the
+   * behind-points as a fraction of agreeing plus behind ones (0 when there are none). A pose slid along a
+   * surface that the normal gate left unconstrained, such as the 34 mm Castle-simu case (docs/ACCURACY.md), moves the
+   * silhouette off the object and shows here, where the point-to-plane residuals of the paired points do not. */
+  static double freeSpaceViolationRatio(const DepthPyramid& source, const DepthPyramid& target,
+                                        const Eigen::Isometry3d& target_camera_from_source_camera, int level,
+                                        double tolerance_m);
+
   /** The finest level's inliers as a fraction of the target's valid points (0 without levels). */
   static double finestTargetInlierRatio(const ProjectiveIcpResult& icp);
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <pcl/cad_tracking/registration/projective_icp_result.h>
+
 #include <Eigen/Geometry>
 
 #include <cstddef>
@@ -34,6 +36,24 @@ struct PoseError
  * (orthonormal, det +1) as an Isometry3d holds them. */
 PoseError computePoseError(const Eigen::Isometry3d& ground_truth_camera_from_model,
                            const Eigen::Isometry3d& estimated_camera_from_model);
+
+/** \brief A pose error split into what the frame's geometry constrained and what the tracker held
+ * (PointToPlaneConstraints), both as displacement norms in the constraints' coordinates y = (L w, t + w x c): the
+ * error motion G E^-1 (estimated camera frame to true camera frame), rotation w about the centroid c measured as arc
+ * length at L. A held direction's error is drift the data cannot see; the constrained part is what the tracker
+ * answers for. */
+struct ConstrainedPoseError
+{
+  int held_directions = 0;
+  double constrained_m = 0.0; ///< |y - V_h V_h^T y|, metres
+  double held_m = 0.0;        ///< |V_h V_h^T y|, metres (0 without held directions)
+};
+
+/** \brief Splits the error of `estimated_camera_from_model` along the held directions of `constraints` (from the
+ * frame's TrackingReport::icp.last_constraints, whose frame is the estimated camera's up to the last increment). */
+ConstrainedPoseError splitPoseError(const Eigen::Isometry3d& ground_truth_camera_from_model,
+                                    const Eigen::Isometry3d& estimated_camera_from_model,
+                                    const PointToPlaneConstraints& constraints);
 
 /** \brief Per-sequence statistics of one error series, as in Korkalo & Kahn's Tables 2-3 ("mean of absolute
  * differences" with its standard deviation as the jitter). Every statistic is of the absolute values, so signed

@@ -42,6 +42,11 @@ struct FrameEvaluation
   /** The finest ICP level's report (inliers, inlier ratio, RMS residual); zeros when ICP did not run on the frame. */
   ProjectiveIcpLevelReport finest_level;
   StageTimes times; ///< the tracker's stage times; zeros when the frame could not be read
+  /** Directions the last ICP step held (TrackingReport::icp.last_constraints) and, with ground truth, the error split
+   * along them (splitPoseError(), millimetres; NaN without ground truth or without a step). */
+  int held_directions = 0;
+  double constrained_error_mm = std::numeric_limits<double>::quiet_NaN();
+  double held_error_mm = std::numeric_limits<double>::quiet_NaN();
 
   /** \brief The tracker used this frame (no failure). */
   bool tracked() const

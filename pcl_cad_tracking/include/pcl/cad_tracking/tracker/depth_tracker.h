@@ -64,6 +64,14 @@ struct TrackerOptions
    * the model does not have. FrameToFrameTracker applies it to its reference, the previous frame's points. 0 disables
    * the test. */
   double min_model_inlier_ratio = 0.3;
+  /** CadModelTracker's free-space test of a converged pose: the frame is flagged when more than this fraction of the
+   * raw points that land on the rendered model lie behind its surface by more than free_space_tolerance_m + 1 % of
+   * the depth (the camera sees through where the model would be: a right pose cannot explain that, an occluder in
+   * front can). Skipped for frames with held directions (the pose drifts along those by design). 1 disables it.
+   * FREE_SPACE_DOC */
+  double max_free_space_violation_ratio = 0.15;
+  double free_space_tolerance_m = 0.02; ///< see max_free_space_violation_ratio, metres
+  int free_space_check_level = 1;       ///< pyramid level the free-space test runs on
   /** Threads for the per-pixel stages (pyramids, normals, fused ICP, the software renderer) through OpenMP; 0 =
    * OpenMP's default (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each
    * frame. On a machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices
@@ -93,7 +101,10 @@ struct TrackingReport
   bool tracked = false;                                                ///< the pose was updated from this frame
   std::string failure_reason;                                          ///< why not, when tracked is false
   Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity(); ///< the pose after this frame
-  ProjectiveIcpResult icp; ///< iterations, inliers, residual per level, last 6x6 system
+  ProjectiveIcpResult icp; ///< iterations, inliers, residual per level, last 6x6 system and its held directions
+  /** CadModelTracker: the free-space test's fraction of raw points behind the model at the converged pose (see
+   * TrackerOptions::max_free_space_violation_ratio); 0 when it did not run. */
+  double free_space_violation_ratio = 0.0;
   StageTimes times;
 };
 
