@@ -74,9 +74,9 @@ main(int argc, char** argv)
     const std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, 1.0);
     const std::vector<Method> methods = {{"cross product", false, 0},
                                          {"bilateral + cross product", true, 0},
-                                         {"smoothed r = 1", false, 1},
                                          {"smoothed r = 2", false, 2},
-                                         {"smoothed r = 4", false, 4}};
+                                         {"smoothed r = 4", false, 4},
+                                         {"smoothed r = 8", false, 8}};
     const int num_levels = 3;
     std::map<std::string, std::vector<Accumulator>> by_sensor; // sensor -> per method
     int total_frames = 0;

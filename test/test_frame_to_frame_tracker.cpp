@@ -230,15 +230,16 @@ TEST_F(CastleSimuEvaluation, OnExactDepthTheBaselineStaysAsCloseAsTheIncompleteM
   const std::vector<double>& position_mm = baseline.camera_position_error_mm;
   ASSERT_EQ(position_mm.size(), 40u);
   EXPECT_EQ(position_mm[0], 0.0) << "frame 0 is the reference, at the initial pose";
-  EXPECT_LT(position_mm[1], 0.02);
+  EXPECT_LT(position_mm[1], 0.05) << "measured 0.038 mm: the reference's smoothed raw normals, not exact ones";
   double first_mm = 0.0, last_mm = 0.0;
   for (int k = 0; k < 5; ++k) {
     first_mm += position_mm[1 + k] / 5.0;
     last_mm += position_mm[35 + k] / 5.0;
   }
-  // Without noise there is too little to drift on: measured 0.056 mm over frames 1-5 and 0.040 mm over 35-39 (with
-  // the coarse levels' association windows and least squares; before them 0.01 and 0.05 mm). The drift the baseline
-  // shows on Kinect noise is the test above.
+  // Without noise there is too little to drift on: measured 0.05-0.07 mm over frames 1-5 and over 35-39 (with the
+  // coarse levels' association windows and least squares and the smoothed raw normals, which are the baseline's
+  // point-to-plane normals; before them 0.01 and 0.05 mm). The drift the baseline shows on Kinect noise is the test
+  // above.
   EXPECT_LT(first_mm, 0.1);
   EXPECT_LT(last_mm, 0.1);
 }
@@ -289,7 +290,8 @@ TEST_F(CastleSimuEvaluation, BaselineReferenceAfterResetAndAfterAFailedFrame)
   const SequenceFrame frame_4 = sequence_->frame(4);
   tracker.track(frame_4.depth, report);
   EXPECT_TRUE(report.tracked) << report.failure_reason;
-  EXPECT_LT(computePoseError(*frame_4.ground_truth_camera_from_model, tracker.pose()).camera_position_m, 2e-5);
+  // One exact frame pair: 23 micrometres (measured; the reference's normals are the raw frame's, smoothed).
+  EXPECT_LT(computePoseError(*frame_4.ground_truth_camera_from_model, tracker.pose()).camera_position_m, 5e-5);
 }
 
 TEST_F(CastleSimuEvaluation, BaselineFusedAndModularPathsAgree)

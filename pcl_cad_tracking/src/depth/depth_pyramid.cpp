@@ -170,6 +170,19 @@ vertexNormalMapToPointCloud(const VertexNormalMap& maps, pcl::PointCloud<pcl::Po
   }
 }
 
+namespace {
+
+/** The box radius of NormalEstimationOptions::smoothing_radius_px at level `l`: r / 2^l, and at least 1 on level 1
+ * when full resolution takes its normals from there. */
+int
+smoothingRadiusAtLevel(int radius_px, int l, bool parent_normals)
+{
+  const int radius = radius_px >> l;
+  return (parent_normals && l == 1) ? std::max(1, radius) : radius;
+}
+
+} // namespace
+
 void
 smoothDepthEdgeAware(const DepthFrame& depth, int radius_px, float max_depth_jump_ratio, DepthFrame& rows,
                      DepthFrame& smoothed)
@@ -178,52 +191,54 @@ smoothDepthEdgeAware(const DepthFrame& depth, int radius_px, float max_depth_jum
   resizeFrame(rows, width, height);
   resizeFrame(smoothed, width, height);
   const bool parallel = static_cast<std::ptrdiff_t>(width) * height > kParallelMinPixels;
-  // A neighbour outside the band of the centre's depth is a different surface and is left out, so that an edge is
-  // not blurred into its background. NaN (missing) centres stay NaN; NaN neighbours fail the band test.
-  const float* in = depth.depth_m.data();
-  float* row_out = rows.depth_m.data();
+  // Both passes sum, for a block of pixels at once, one neighbour offset after the other (the offset loop outside, the
+  // pixel loop inside, so that the inner loop vectorizes). A neighbour outside the band of the centre's depth is a
+  // different surface and is left out, so that an edge is not blurred into its background; NaN neighbours fail the
+  // band test, and a NaN (missing) centre stays NaN.
+  constexpr int kBlock = 64;
+  const auto pass = [&](const float* in, float* out, bool along_rows) {
 #ifdef _OPENMP
 #pragma omp parallel for schedule(static) if (parallel)
 #endif
-  for (int v = 0; v < height; ++v) {
-    const float* line = in + static_cast<std::ptrdiff_t>(v) * width;
-    float* out = row_out + static_cast<std::ptrdiff_t>(v) * width;
-    for (int u = 0; u < width; ++u) {
-      const float centre_m = line[u];
-      const float band_m = max_depth_jump_ratio * centre_m;
-      float sum_m = 0.0f;
-      int used = 0;
-      for (int d = std::max(0, u - radius_px); d <= std::min(width - 1, u + radius_px); ++d)
-        if (std::abs(line[d] - centre_m) <= band_m) {
-          sum_m += line[d];
-          ++used;
+    for (int v = 0; v < height; ++v) {
+      const float* centre = in + static_cast<std::ptrdiff_t>(v) * width;
+      float* line_out = out + static_cast<std::ptrdiff_t>(v) * width;
+      for (int u0 = 0; u0 < width; u0 += kBlock) {
+        const int count = std::min(kBlock, width - u0);
+        float sum_m[kBlock], used[kBlock], band_m[kBlock];
+        for (int k = 0; k < count; ++k) {
+          sum_m[k] = 0.0f;
+          used[k] = 0.0f;
+          band_m[k] = max_depth_jump_ratio * centre[u0 + k];
         }
-      out[u] = used > 0 ? sum_m / static_cast<float>(used) : centre_m;
-    }
-  }
-  // The column pass walks whole rows (contiguous) for each neighbour row of the window, rather than down columns.
-  const float* mid = rows.depth_m.data();
-  float* out_all = smoothed.depth_m.data();
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static) if (parallel)
-#endif
-  for (int v = 0; v < height; ++v) {
-    const float* centre_row = mid + static_cast<std::ptrdiff_t>(v) * width;
-    float* out = out_all + static_cast<std::ptrdiff_t>(v) * width;
-    for (int u = 0; u < width; ++u) {
-      const float centre_m = centre_row[u];
-      const float band_m = max_depth_jump_ratio * centre_m;
-      float sum_m = 0.0f;
-      float used = 0.0f;
-      for (int d = std::max(0, v - radius_px); d <= std::min(height - 1, v + radius_px); ++d) {
-        const float z_m = mid[static_cast<std::ptrdiff_t>(d) * width + u];
-        const bool inside = std::abs(z_m - centre_m) <= band_m;
-        sum_m += inside ? z_m : 0.0f;
-        used += inside ? 1.0f : 0.0f;
+        for (int d = -radius_px; d <= radius_px; ++d) {
+          if (along_rows) {
+            // Neighbours along the row; taps beyond the image's ends are skipped (the box is cut there).
+            const int first = std::max(0, -(u0 + d)), last = std::min(count, width - (u0 + d));
+            const float* neighbour = centre + u0 + d;
+            for (int k = first; k < last; ++k) {
+              const bool inside = std::abs(neighbour[k] - centre[u0 + k]) <= band_m[k];
+              sum_m[k] += inside ? neighbour[k] : 0.0f;
+              used[k] += inside ? 1.0f : 0.0f;
+            }
+          } else {
+            if (v + d < 0 || v + d >= height)
+              continue;
+            const float* neighbour = in + static_cast<std::ptrdiff_t>(v + d) * width + u0;
+            for (int k = 0; k < count; ++k) {
+              const bool inside = std::abs(neighbour[k] - centre[u0 + k]) <= band_m[k];
+              sum_m[k] += inside ? neighbour[k] : 0.0f;
+              used[k] += inside ? 1.0f : 0.0f;
+            }
+          }
+        }
+        for (int k = 0; k < count; ++k)
+          line_out[u0 + k] = used[k] > 0.0f ? sum_m[k] / used[k] : centre[u0 + k];
       }
-      out[u] = used > 0.0f ? sum_m / used : centre_m;
     }
-  }
+  };
+  pass(depth.depth_m.data(), rows.depth_m.data(), true);
+  pass(rows.depth_m.data(), smoothed.depth_m.data(), false);
 }
 
 void
@@ -251,6 +266,9 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
     levels_.resize(static_cast<std::size_t>(options.num_levels));
   num_levels_ = options.num_levels;
 
+  // Smoothed raw normals: full resolution takes level 1's (see NormalEstimationOptions::smoothing_radius_px).
+  const bool parent_normals = options.normals.method == NormalEstimationMethod::CROSS_PRODUCT &&
+                              options.normals.smoothing_radius_px > 0 && num_levels_ > 1;
   for (int l = 0; l < num_levels_; ++l) {
     DepthPyramidLevel& current = levels_[static_cast<std::size_t>(l)];
     current.intrinsics = intrinsics.scaledToLevel(l);
@@ -269,7 +287,9 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
       downsampleDepth(levels_[static_cast<std::size_t>(l - 1)].depth, current.depth, options.downsample_depth_band_m);
     }
     backProjectDepth(current.depth, current.intrinsics, current.maps);
-    const int smoothing_radius_px = static_cast<int>(options.normals.smoothing_radius_px) >> l;
+    if (l == 0 && parent_normals)
+      continue; // from level 1's, below
+    const int smoothing_radius_px = smoothingRadiusAtLevel(options.normals.smoothing_radius_px, l, parent_normals);
     if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT && smoothing_radius_px > 0) {
       smoothDepthEdgeAware(current.depth, smoothing_radius_px, options.normals.max_depth_jump_ratio, smoothing_rows_,
                            smoothed_depth_);
@@ -301,6 +321,34 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
         current.maps.normal_z[i] = point.normal_z;
       }
     }
+  }
+  if (parent_normals) {
+    // Each full-resolution pixel takes the normal of the level-1 pixel whose 2x2 block holds it (NaN where that has
+    // none, or where the pixel itself has no point; the odd last column or row has no parent).
+    DepthPyramidLevel& fine = levels_[0];
+    const VertexNormalMap& coarse = levels_[1].maps;
+    VertexNormalMap& maps = fine.maps;
+    const int width = maps.width, height = maps.height;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (static_cast<std::ptrdiff_t>(width) * height > kParallelMinPixels)
+#endif
+    for (int v = 0; v < height; ++v)
+      for (int u = 0; u < width; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+        const int pu = u / 2, pv = v / 2;
+        const bool has_parent = pu < coarse.width && pv < coarse.height && std::isfinite(maps.z_m[i]);
+        const std::size_t j = has_parent ? static_cast<std::size_t>(pv) * static_cast<std::size_t>(coarse.width) +
+                                               static_cast<std::size_t>(pu)
+                                         : 0;
+        const float nan = std::numeric_limits<float>::quiet_NaN();
+        maps.normal_x[i] = has_parent ? coarse.normal_x[j] : nan;
+        maps.normal_y[i] = has_parent ? coarse.normal_y[j] : nan;
+        maps.normal_z[i] = has_parent ? coarse.normal_z[j] : nan;
+      }
+    if (options.build_point_clouds)
+      vertexNormalMapToPointCloud(maps, fine.points_camera);
+    else
+      fine.points_camera.clear();
   }
 }
 

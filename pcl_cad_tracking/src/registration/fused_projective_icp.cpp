@@ -225,22 +225,31 @@ searchWindow(const AssociationJob& job, std::size_t i, std::size_t projected)
         dot * dot >= min_cosine * min_cosine * source_length2 * target_length2)
       return projected;
   }
-  for (int v = std::max(0, v0 - r); v <= std::min(height - 1, v0 + r); ++v)
-    for (int u = std::max(0, u0 - r); u <= std::min(width - 1, u0 + r); ++u) {
-      const std::size_t j = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
-      const float e0 = s0 - job.dx[j], e1 = s1 - job.dy[j], e2 = s2 - job.dz[j];
-      const float distance2 = (e0 * e0 + e1 * e1) + e2 * e2;
-      if (!(distance2 < best_distance2)) // NaN points fail here
-        continue;
-      const float b0 = job.dnx[j], b1 = job.dny[j], b2 = job.dnz[j];
-      const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
-      const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
-      if (!(dot > 0.0f && dot * dot >= min_cosine * min_cosine * source_length2 * target_length2))
-        continue;
-      best = j;
-      best_distance2 = distance2;
-    }
-  return best;
+  // Windows of radius 1, 2, 4, ... r: a point outside a window of radius rho is at least rho pixel footprints away
+  // sideways, so once the best candidate is nearer than that the search can stop (re-scanning the inner pixels of the
+  // next window costs a third more than rings would, and keeps the loop simple).
+  const float pixel_m = s2 / static_cast<float>(job.fx);
+  for (int rho = 1;; rho = std::min(2 * rho, r)) {
+    for (int v = std::max(0, v0 - rho); v <= std::min(height - 1, v0 + rho); ++v)
+      for (int u = std::max(0, u0 - rho); u <= std::min(width - 1, u0 + rho); ++u) {
+        const std::size_t j =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+        const float e0 = s0 - job.dx[j], e1 = s1 - job.dy[j], e2 = s2 - job.dz[j];
+        const float distance2 = (e0 * e0 + e1 * e1) + e2 * e2;
+        if (!(distance2 < best_distance2)) // NaN points fail here
+          continue;
+        const float b0 = job.dnx[j], b1 = job.dny[j], b2 = job.dnz[j];
+        const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
+        const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
+        if (!(dot > 0.0f && dot * dot >= min_cosine * min_cosine * source_length2 * target_length2))
+          continue;
+        best = j;
+        best_distance2 = distance2;
+      }
+    const float reach_m = static_cast<float>(rho) * pixel_m;
+    if (rho >= r || best_distance2 < reach_m * reach_m)
+      return best;
+  }
 }
 
 /** Associates and gates the source points [begin, end) (one row), writing the inliers compactly from `begin` on;

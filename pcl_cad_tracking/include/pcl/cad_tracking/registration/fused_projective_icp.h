@@ -34,6 +34,10 @@ class DepthPyramid;
  * which the per-pair terms are summed differs (per chunk of source points, then chunks in order), so the systems agree
  * to rounding and the results do not depend on the number of threads.
  *
+ * Beyond ProjectiveIcp's modular path, and off by default so that both agree: association windows at chosen levels
+ * (setSearchRadiusPerLevel), Tukey's weighting at the finer levels only (setTukeyMaxLevel), a cap on the source points
+ * per level (setMaxSourcePoints) and the subspace solve of unconstrained directions (setHoldUnconstrainedDirections).
+ *
  * Each level first compacts its valid source points (in order; most pixels of a frame are usually background without
  * depth). Each iteration is then two steps per chunk of 512 of them: the association and the gates write the
  * inliers' moved points, target normals and residuals into compact arrays (the projection is a separate, vectorized

@@ -37,7 +37,9 @@ namespace cad_tracking {
  * would call a box at 1 m ill-conditioned. The default 1e-6 catches exact degeneracy with rendered (noise-free) target
  * normals, as in the paper; with noisy normals an unconstrained direction gets an eigenvalue of the order of the
  * squared normal noise (radians^2), so a caller who wants to catch those sets a larger threshold. The estimate is never
- * NaN.
+ * NaN. With setHoldUnconstrainedDirections(true) such a system is solved in the subspace its pairs constrain instead
+ * (the unconstrained directions get zero increment; getLastConstraints() names them), which is how the tracker keeps
+ * following a cube that shows two faces or a plane in the directions they do measure.
  *
  * Replaces pcl::registration::TransformationEstimationPointToPlaneLLS (PCL 1.13), which accumulates a hand-unrolled
  * A with float cross products, solves with A.inverse() without any conditioning check (for a plane: NaN when it is

@@ -31,18 +31,31 @@ struct TrackerOptions
    * first iterations. 0.1 mm measured best on Castle-simu (1 mm: 0.54 mm mean error; 0.01 mm: 0.075 mm). */
   double tukey_min_scale_m = 1e-4;
   /** Tukey's weighting applies at pyramid levels 0 .. tukey_max_level only (0: full resolution only); coarser levels
-   * solve least squares. TUKEY_LEVEL_DOC */
+   * solve least squares. Far from the solution the median residual is that of pairs still wrong, and the biweight
+   * then discards the few right ones: of 100 random 30 mm / 5 deg starts on Castle-simu frame 0 (with the windows
+   * below), 79 converge with Tukey at every level (15 to a wrong pose reported tracked) and 99 with least squares at
+   * the coarsest; the finer levels' weighting keeps the 0.030 mm Castle-simu figure. */
   int tukey_max_level = 1;
   /** Association window per pyramid level, coarsest first (FusedProjectiveIcp::setSearchRadiusPerLevel()): each raw
    * point pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the
-   * angle gate. WINDOW_DOC */
-  std::vector<int> search_radius_px_per_level = {8, 2, 0};
+   * angle gate. With the paper's plain projective association ({0, 0, 0})
+   * a start 30 mm / 5 deg off Castle-simu frame 0 converged in 8 of 100 runs, with {8, 2, 0} in 95, with
+   * {10, 2, 0} in 99, with {16, 4, 0} in 99 (pcl_cad_benchmark_basin has the full table). The windows switch off per
+   * level once a step moves the image by under half a pixel, and a point whose projected pixel already is a
+   * compatible surface within two pixel footprints skips the search, so steady-state tracking pays little for them.
+   * Needs the fused path. */
+  std::vector<int> search_radius_px_per_level = {10, 2, 0};
   /** At most this many raw points per pyramid level enter ICP (FusedProjectiveIcp::setMaxSourcePoints(); every k-th
-   * valid point beyond it; 0 = all). MAX_POINTS_DOC */
+   * valid point beyond it; 0 = all). An object that fills a VGA frame has 250000 points at full resolution, whose four
+   * iterations cost about 20 ms on two cores; 65536 keeps every point of Castle-simu (its figures are unchanged) and
+   * a quarter of a full frame. */
   std::size_t max_source_points = 65536;
   /** A direction of the 6x6 step whose eigenvalue in the dimensionless system (PointToPlaneConstraints) is below this
    * fraction of the largest counts as unconstrained by the visible geometry: a cube showing two faces leaves the
-   * translation along their edge, a plane three directions. MEASURED_RATIO_DOC */
+   * translation along their edge, a plane three directions. The
+   * 1e-6 default flags exact degeneracy (rendered target normals are exact; the two-face cube's edge direction has
+   * about 1e-10) without holding the weakly constrained directions of a far start, which the windows then correct:
+   * 1e-3 held them and left 10 of 20 Castle-simu starts at 30 mm / 5 deg off. */
   double min_constrained_eigenvalue_ratio = 1e-6;
   /** Unconstrained directions are held at zero increment while the others are updated (the frame is tracked and the
    * report's icp.last_constraints says what was held); false flags such a frame as degenerate and drops it. */
@@ -53,7 +66,10 @@ struct TrackerOptions
   RawDepthFilterOptions raw_filter; ///< optional bilateral filter and lens undistortion, both off
   /** The raw frame's normals come from its depth box-averaged over (2r + 1)^2 pixels, r = this / 2^level rounded down
    * (NormalEstimationOptions::smoothing_radius_px; the points keep the raw depth). They serve only the normal gate,
-   * whose 20 degrees sensor noise otherwise exceeds at nearly every pixel. RAW_SMOOTHING_DOC */
+   * whose 20 degrees sensor noise otherwise exceeds at nearly every pixel. With 2 (a 5 x 5 box at full resolution, 3 x 3 at
+   * level 1, none at level 2) 98 % of the full-resolution Kinect v1 normals are within 20 deg of the true surface
+   * against 21 % unsmoothed, as with the bilateral filter, at about 3 ms instead of 80 ms per frame
+   * (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). 0 differentiates the raw depth as it is. */
   int raw_normal_smoothing_px = 2;
   /** Adds PCL's CorrespondenceRejectorMedianDistance after the paper's two rejectors: pairs farther apart than this
    * many times the median pair distance are dropped. 0 = off (the paper's pipeline). */
@@ -68,8 +84,10 @@ struct TrackerOptions
    * raw points that land on the rendered model lie behind its surface by more than free_space_tolerance_m + 1 % of
    * the depth (the camera sees through where the model would be: a right pose cannot explain that, an occluder in
    * front can). Skipped for frames with held directions (the pose drifts along those by design). 1 disables it.
-   * FREE_SPACE_DOC */
-  double max_free_space_violation_ratio = 0.15;
+   * Measured on level 1: the tracked frames of six noisy benchmark sequences reach at most 3.3 % (median under
+   * 0.1 %); a Castle-simu start that slid 29 mm along camera x gives 6.1 %, one that slid 36 mm 27 %. The margin is
+   * thin: this is a net under the association windows, which keep such slides from happening, not a proof. */
+  double max_free_space_violation_ratio = 0.05;
   double free_space_tolerance_m = 0.02; ///< see max_free_space_violation_ratio, metres
   int free_space_check_level = 1;       ///< pyramid level the free-space test runs on
   /** Threads for the per-pixel stages (pyramids, normals, fused ICP, the software renderer) through OpenMP; 0 =
