@@ -1,5 +1,7 @@
 // pcl_cad_track: tracks a depth sequence against a CAD model (Korkalo & Kahn 2016) and reports how well it went in
 // the papers' terms: pose errors against ground truth with resets, 3D reprojection metrics A and B, stage times.
+#include "benchmark_support.h"
+
 #include <pcl/cad_tracking/common/parallel.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -57,6 +59,15 @@ printHelp(const char* program)
       "  -least_squares       the paper's plain least squares instead of Tukey-weighted pairs (the default,\n"
       "                       robust to surfaces the model lacks)\n"
       "  -bilateral           bilateral filter on the raw depth (off by default, as in the paper)\n"
+      "  -raw_normal_smoothing N  box radius (px, full resolution) of the raw normals' smoothing (default 2; 0 =\n"
+      "                       differentiate the raw depth as it is)\n"
+      "  -windows R2,R1,R0    association window radius per level, coarsest first (default 10,2,0; 0,0,0 = the\n"
+      "                       paper's plain projective association)\n"
+      "  -no_hold             drop frames with an unconstrained direction as degenerate instead of holding it\n"
+      "  -free_space R        flag a converged frame when more than R of the raw points on the model lie behind it\n"
+      "                       (default 0.05; 1 = off)\n"
+      "  -before_robustness   the tracker as it was before the robustness measures (no windows, unsmoothed raw\n"
+      "                       normals, Tukey at every level, every point, no hold, no free-space test)\n"
       "  -undistort           remove lens distortion from the raw depth (off by default)\n"
       "  -renderer NAME       vtk (VTK's offscreen OpenGL, the default) or software (the library's CPU\n"
       "                       rasterizer: no X display, no allocation per frame)\n"
@@ -106,7 +117,7 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
   csv << "frame,timestamp_s,tracked,reset,translation_error_mm,camera_position_error_mm,rotation_error_deg,"
          "quaternion_angle_deg,metric_b_median_abs_mm,metric_b_coarse_ratio,metric_a_coarse_ratio,inliers_level0,"
          "inlier_ratio_level0,rms_residual_mm,render_ms,raw_preprocessing_ms,rendered_preprocessing_ms,"
-         "pose_update_ms,total_ms,failure\n";
+         "pose_update_ms,total_ms,held_directions,constrained_error_mm,held_error_mm,failure\n";
   for (const FrameEvaluation& record : evaluation.frames) {
     const std::optional<PoseError>& error = record.error;
     const ProjectiveIcpLevelReport& finest = record.finest_level;
@@ -122,7 +133,10 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
         << ',' << fixed(record.metric_a_coarse_outlier_ratio, 5) << ',' << finest.inliers << ','
         << fixed(finest.inlier_ratio, 4) << ',' << fixed(finest.rms_residual_m * 1e3, 4) << ',' << fixed(t.render_ms, 3)
         << ',' << fixed(t.raw_preprocessing_ms, 3) << ',' << fixed(t.rendered_preprocessing_ms, 3) << ','
-        << fixed(t.pose_update_ms, 3) << ',' << fixed(t.total_ms, 3) << ',' << failure_field << '\n';
+        << fixed(t.pose_update_ms, 3) << ',' << fixed(t.total_ms, 3) << ',' << record.held_directions << ','
+        << (std::isfinite(record.constrained_error_mm) ? fixed(record.constrained_error_mm, 4) : "") << ','
+        << (std::isfinite(record.held_error_mm) ? fixed(record.held_error_mm, 4) : "") << ',' << failure_field
+        << '\n';
   }
 }
 
@@ -156,7 +170,16 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-max_angle", options.max_angle_deg);
     pcl::console::parse_argument(argc, argv, "-min_model_inliers", options.min_model_inlier_ratio);
     pcl::console::parse_argument(argc, argv, "-median_factor", options.median_rejection_factor);
+    if (pcl::console::find_switch(argc, argv, "-before_robustness"))
+      benchmark::configureBeforeRobustness(options);
     options.raw_filter.bilateral = pcl::console::find_switch(argc, argv, "-bilateral");
+    pcl::console::parse_argument(argc, argv, "-raw_normal_smoothing", options.raw_normal_smoothing_px);
+    std::vector<int> windows;
+    if (pcl::console::parse_x_arguments(argc, argv, "-windows", windows) > 0)
+      options.search_radius_px_per_level = windows;
+    if (pcl::console::find_switch(argc, argv, "-no_hold"))
+      options.hold_unconstrained_directions = false;
+    pcl::console::parse_argument(argc, argv, "-free_space", options.max_free_space_violation_ratio);
     options.tukey_weighting = !pcl::console::find_switch(argc, argv, "-least_squares");
     options.raw_filter.undistort = pcl::console::find_switch(argc, argv, "-undistort");
     std::string renderer_name = toString(options.renderer_backend);
@@ -256,6 +279,20 @@ main(int argc, char** argv)
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
                 num_frames - static_cast<int>(evaluation.failed_frames.size()), num_frames,
                 evaluation.failed_frames.size(), evaluation.reset_frames.size());
+    {
+      int held_frames = 0;
+      double constrained_sum_mm = 0.0, held_sum_mm = 0.0;
+      for (const FrameEvaluation& record : evaluation.frames)
+        if (record.tracked() && record.held_directions > 0 && std::isfinite(record.constrained_error_mm)) {
+          ++held_frames;
+          constrained_sum_mm += record.constrained_error_mm;
+          held_sum_mm += record.held_error_mm;
+        }
+      if (held_frames > 0)
+        std::printf("frames with held directions: %d (error in the constrained directions %.2f mm mean, along the "
+                    "held ones %.2f mm; frames.csv has them per frame)\n",
+                    held_frames, constrained_sum_mm / held_frames, held_sum_mm / held_frames);
+    }
     if (!translation_mm.empty()) {
       const ErrorStatistics t = summarize(translation_mm), c = summarize(evaluation.camera_position_error_mm),
                             r = summarize(evaluation.rotation_error_deg),

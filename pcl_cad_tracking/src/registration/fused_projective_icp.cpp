@@ -192,6 +192,11 @@ struct RowStatistics
   std::size_t inliers = 0;
 };
 
+/** A projected pixel on a compatible surface within this many pixel footprints is kept without a search. */
+constexpr float kAcceptFootprints = 2.0f;
+/** A level's windows switch off once a step moves the image by less than this, pixels of the level. */
+constexpr double kWindowOffStepPx = 0.5;
+
 /** The target pixel within search_radius_px (Chebyshev) of `projected` whose point is nearest to the moved source
  * point i among those whose normal passes the angle gate; `projected` itself when none does. */
 inline std::size_t
@@ -220,7 +225,7 @@ searchWindow(const AssociationJob& job, std::size_t i, std::size_t projected)
     const float b0 = job.dnx[projected], b1 = job.dny[projected], b2 = job.dnz[projected];
     const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
     const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
-    const float footprint_m = 2.0f * s2 / static_cast<float>(job.fx);
+    const float footprint_m = kAcceptFootprints * s2 / static_cast<float>(job.fx);
     if (distance2 < footprint_m * footprint_m && dot > 0.0f &&
         dot * dot >= min_cosine * min_cosine * source_length2 * target_length2)
       return projected;
@@ -909,7 +914,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
       const double centroid_depth_m = statistics.sum_source_m[2] / static_cast<double>(statistics.inliers);
       const double step_px =
           intrinsics.fx * (parameters.tail<3>().norm() / std::max(centroid_depth_m, 1e-3) + parameters.head<3>().norm());
-      if (step_px < 0.5)
+      if (step_px < kWindowOffStepPx)
         search_radius_px_ = 0;
     }
     if (converged) {

@@ -38,6 +38,12 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   intrinsics_ = intrinsics;
   raw_pyramid_options_.num_levels = static_cast<int>(options.iterations_per_level.size());
   rendered_pyramid_options_.num_levels = raw_pyramid_options_.num_levels;
+  if (options.raw_normal_smoothing_px < 0 || options.raw_normal_smoothing_px > 64)
+    throw std::invalid_argument(std::string(who) + ": raw_normal_smoothing_px must be in [0, 64], got " +
+                                std::to_string(options.raw_normal_smoothing_px));
+  if (!(options.max_free_space_violation_ratio >= 0.0 && options.max_free_space_violation_ratio <= 1.0))
+    throw std::invalid_argument(std::string(who) + ": max_free_space_violation_ratio must be in [0, 1], got " +
+                                std::to_string(options.max_free_space_violation_ratio));
   raw_pyramid_options_.normals.smoothing_radius_px = options.raw_normal_smoothing_px;
   if (raw_pyramid_options_.num_levels < 1)
     throw std::invalid_argument(std::string(who) + ": iterations_per_level must list at least one level");
@@ -49,7 +55,11 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   icp_.setTukeyMaxLevel(options.tukey_max_level);
   // The modular path has no window search: use_fused_path = false runs the paper's plain projective association.
   if (options.use_fused_path) {
-    icp_.setSearchRadiusPerLevel(options.search_radius_px_per_level);
+    // Coarsest first, as the iteration counts: a shallower pyramid uses the first entries.
+    std::vector<int> windows = options.search_radius_px_per_level;
+    if (windows.size() > options.iterations_per_level.size())
+      windows.resize(options.iterations_per_level.size());
+    icp_.setSearchRadiusPerLevel(windows);
     icp_.setMaxSourcePoints(options.max_source_points);
   }
   {

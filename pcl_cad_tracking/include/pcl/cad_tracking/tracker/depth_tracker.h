@@ -43,7 +43,8 @@ struct TrackerOptions
    * {10, 2, 0} in 99, with {16, 4, 0} in 99 (pcl_cad_benchmark_basin has the full table). The windows switch off per
    * level once a step moves the image by under half a pixel, and a point whose projected pixel already is a
    * compatible surface within two pixel footprints skips the search, so steady-state tracking pays little for them.
-   * Needs the fused path. */
+   * Needs the fused path. A pyramid with fewer levels uses the first entries, one with more leaves its finest
+   * levels at 0. */
   std::vector<int> search_radius_px_per_level = {10, 2, 0};
   /** At most this many raw points per pyramid level enter ICP (FusedProjectiveIcp::setMaxSourcePoints(); every k-th
    * valid point beyond it; 0 = all). An object that fills a VGA frame has 250000 points at full resolution, whose four
