@@ -196,6 +196,8 @@ struct RowStatistics
 constexpr float kAcceptFootprints = 2.0f;
 /** A level's windows switch off once a step moves the image by less than this, pixels of the level. */
 constexpr double kWindowOffStepPx = 0.5;
+/** A level's windows switch on when its first (plain) step moves the image by this much or more, pixels. */
+constexpr double kWindowOnStepPx = 3.0;
 
 /** The target pixel within search_radius_px (Chebyshev) of `projected` whose point is nearest to the moved source
  * point i among those whose normal passes the angle gate; `projected` itself when none does. */
@@ -857,7 +859,11 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
 
   // The level's association window and weighting (both indexed coarsest first, as the iteration counts).
   const std::size_t schedule_index = static_cast<std::size_t>(static_cast<int>(source_levels_.size()) - 1 - level);
-  search_radius_px_ = schedule_index < search_radius_per_level_.size() ? search_radius_per_level_[schedule_index] : 0;
+  const int level_radius_px =
+      schedule_index < search_radius_per_level_.size() ? search_radius_per_level_[schedule_index] : 0;
+  // The first iteration associates plainly; the window joins only if that step is large (the estimate far off).
+  search_radius_px_ = 0;
+  bool window_probed = false;
   const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
   for (int iteration = 0; iteration < iterations; ++iteration) {
     // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
@@ -866,8 +872,17 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     report.correspondences = statistics.correspondences;
     report.inliers = statistics.inliers;
     report.inlier_ratio = static_cast<double>(statistics.inliers) / static_cast<double>(report.valid_source);
-    if (statistics.inliers < min_inliers_)
+    // A plain probe that fails is the window's case too: far off, few pairs pass the gates.
+    const bool probing = level_radius_px > 0 && !window_probed;
+    if (statistics.inliers < min_inliers_) {
+      if (probing) {
+        window_probed = true;
+        search_radius_px_ = level_radius_px;
+        --iteration;
+        continue;
+      }
       return failLevel(detail::tooFewInliersMessage(statistics.inliers, statistics.correspondences, min_inliers_));
+    }
     report.rms_residual_m =
         std::sqrt(statistics.sum_squared_report_residual_m2 / static_cast<double>(statistics.inliers));
     if (tukey_here) {
@@ -897,6 +912,12 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         statistics.sum_squared_source_norm_m2, min_reciprocal_condition_, hold_unconstrained_directions_, parameters,
         reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;
+    if (degenerate && probing) {
+      window_probed = true;
+      search_radius_px_ = level_radius_px;
+      --iteration;
+      continue;
+    }
     if (degenerate)
       return failLevel(detail::degenerateSystemMessage());
     const Eigen::Matrix4f increment =
@@ -904,19 +925,30 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
                                                      float>::transformationFromParameters(parameters);
     if (!increment.allFinite())
       return failLevel(detail::nonFiniteIncrementMessage());
+    // The step's image motion in pixels of this level decides the window (see kWindowOnStepPx, kWindowOffStepPx):
+    // a first plain step that large means the estimate is far off, and that step is dropped and the iteration redone
+    // with the window (tracking at a steady pace pays one plain association per level, not the window); once a step
+    // moves the image by under half a pixel, the pairs are where the window would find them, and the rest of the
+    // level runs plain projective association, whose fixed point is the paper's.
+    double step_px = 0.0;
+    if (level_radius_px > 0) {
+      const double centroid_depth_m = statistics.sum_source_m[2] / static_cast<double>(statistics.inliers);
+      step_px =
+          intrinsics.fx * (parameters.tail<3>().norm() / std::max(centroid_depth_m, 1e-3) + parameters.head<3>().norm());
+      if (!window_probed) {
+        window_probed = true;
+        if (step_px >= kWindowOnStepPx) {
+          search_radius_px_ = level_radius_px;
+          --iteration; // the plain probe does not count
+          continue;
+        }
+      }
+    }
     const bool converged =
         detail::composeIncrement<float>(increment, estimate, epsilon_translation_m_, epsilon_rotation_deg_);
     ++report.iterations;
-    if (search_radius_px_ > 0) {
-      // Once a step moves the image by under half a pixel of this level, the pairs are where the window would find
-      // them: the rest of the level runs plain projective association, which is cheaper and whose fixed point is the
-      // paper's (so converged tracking gives the same pose with or without windows).
-      const double centroid_depth_m = statistics.sum_source_m[2] / static_cast<double>(statistics.inliers);
-      const double step_px =
-          intrinsics.fx * (parameters.tail<3>().norm() / std::max(centroid_depth_m, 1e-3) + parameters.head<3>().norm());
-      if (step_px < kWindowOffStepPx)
-        search_radius_px_ = 0;
-    }
+    if (search_radius_px_ > 0 && step_px < kWindowOffStepPx)
+      search_radius_px_ = 0;
     if (converged) {
       report.reached_epsilon = true;
       break;
