@@ -173,8 +173,12 @@ public:
    * nearest target point (Euclidean, after the move) within r pixels (Chebyshev) of that pixel whose normal passes the
    * angle gate; the projected pixel when none does. Far from the solution a point projects onto another surface of the
    * model, its pair is gated away, and the directions only such surfaces constrain are lost (docs/ACCURACY.md, the
-   * 34 mm case); the window finds the surface it belongs to. Costs (2r + 1)^2 candidate tests per point, so it suits
-   * the coarse levels. A list shorter than the pyramid leaves the remaining (finer) levels at 0.
+   * 34 mm case); the window finds the surface it belongs to. The search grows through windows of radius 1, 2, 4, ...
+   * r and stops once the best candidate is nearer than the next window could offer; a projected pixel that already
+   * is a compatible surface within two pixel footprints is kept without a search. A level probes first: its first
+   * iteration associates plainly, and only when that step moves the image by 3 px or more, or fails, is it dropped
+   * and redone with the window; the window is dropped again once a step moves the image by under half a pixel. A
+   * list shorter than the pyramid leaves the remaining (finer) levels at 0.
    * \throws std::invalid_argument for a radius outside [0, kMaxSearchRadiusPx] */
   void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine);
 

@@ -40,10 +40,11 @@ struct TrackerOptions
    * point pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the
    * angle gate. With the paper's plain projective association ({0, 0, 0})
    * a start 30 mm / 5 deg off Castle-simu frame 0 converged in 8 of 100 runs, with {8, 2, 0} in 95, with
-   * {10, 2, 0} in 99, with {16, 4, 0} in 99 (pcl_cad_benchmark_basin has the full table). The windows switch off per
-   * level once a step moves the image by under half a pixel, and a point whose projected pixel already is a
-   * compatible surface within two pixel footprints skips the search, so steady-state tracking pays little for them.
-   * Needs the fused path. A pyramid with fewer levels uses the first entries, one with more leaves its finest
+   * {10, 2, 0} in 99, with {16, 4, 0} in 99 (pcl_cad_benchmark_basin has the full table). A level uses its window
+   * only when its first, plain step moves the image by 3 px of the level or more, or fails (that probe is then
+   * redone with the window), and drops it once a step moves the image by under half a pixel; so tracking at a
+   * steady pace runs the paper's plain association (Castle-simu: pose update 6.0 ms against 8.2 ms with the window on
+   * every frame, same poses). Needs the fused path. A pyramid with fewer levels uses the first entries, one with more leaves its finest
    * levels at 0. */
   std::vector<int> search_radius_px_per_level = {10, 2, 0};
   /** At most this many raw points per pyramid level enter ICP (FusedProjectiveIcp::setMaxSourcePoints(); every k-th
