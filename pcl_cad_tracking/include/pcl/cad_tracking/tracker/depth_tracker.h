@@ -66,12 +66,13 @@ struct TrackerOptions
    * path, for comparisons. */
   bool use_fused_path = true;
   RawDepthFilterOptions raw_filter; ///< optional bilateral filter and lens undistortion, both off
-  /** The raw frame's normals come from its depth box-averaged over (2r + 1)^2 pixels, r = this / 2^level rounded down
-   * (NormalEstimationOptions::smoothing_radius_px; the points keep the raw depth). They serve only the normal gate,
-   * whose 20 degrees sensor noise otherwise exceeds at nearly every pixel. With 2 (a 5 x 5 box at full resolution, 3 x 3 at
-   * level 1, none at level 2) 98 % of the full-resolution Kinect v1 normals are within 20 deg of the true surface
-   * against 21 % unsmoothed, as with the bilateral filter, at about 3 ms instead of 80 ms per frame
-   * (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). 0 differentiates the raw depth as it is. */
+  /** The raw frame's normals come from its depth box-averaged edge-aware (NormalEstimationOptions::
+   * smoothing_radius_px; the points keep the raw depth); full resolution takes level 1's normals. They serve only the
+   * normal gate, which sensor noise otherwise fails at nearly every full-resolution pixel. With 2 (a 3 x 3 box at
+   * level 1, whose normals full resolution takes, none at level 2) 98.6 % of the full-resolution Kinect v1 normals
+   * are within 20 deg of the true surface against 21 % unsmoothed, as with the bilateral filter (98.1 %), and the raw
+   * pyramid costs 3.1 ms instead of the filter's 89 ms (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). 0
+   * differentiates the raw depth as it is at every level. */
   int raw_normal_smoothing_px = 2;
   /** Adds PCL's CorrespondenceRejectorMedianDistance after the paper's two rejectors: pairs farther apart than this
    * many times the median pair distance are dropped. 0 = off (the paper's pipeline). */
