@@ -25,7 +25,7 @@ struct TrackerOptions
   /** Weights pairs by Tukey's biweight of their point-to-plane residual (TransformationEstimationPointToPlaneCholesky::
    * setTukeyWeighting), as ViSP's dense depth tracker does; false gives the paper's plain least squares. On by
    * default because CAD models rarely hold everything the camera sees: on Castle-simu, whose .cao model lacks a
-   * fifth of the scene, the mean error falls from 0.58 mm / 0.28 deg to 0.030 mm / 0.005 deg (docs/ACCURACY.md). */
+   * fifth of the scene, the mean error falls from 0.58 mm / 0.28 deg to 0.031 mm / 0.006 deg (docs/ACCURACY.md). */
   bool tukey_weighting = true;
   /** Floor of Tukey's residual scale, metres: below it exact data would down-weight the millimetre residuals of the
    * first iterations. 0.1 mm measured best on Castle-simu (1 mm: 0.54 mm mean error; 0.01 mm: 0.075 mm). */
@@ -34,7 +34,7 @@ struct TrackerOptions
    * solve least squares. Far from the solution the median residual is that of pairs still wrong, and the biweight
    * then discards the few right ones: of 100 random 30 mm / 5 deg starts on Castle-simu frame 0 (with the windows
    * below), 79 converge with Tukey at every level (15 to a wrong pose reported tracked) and 99 with least squares at
-   * the coarsest; the finer levels' weighting keeps the 0.030 mm Castle-simu figure. */
+   * the coarsest; with the finer levels weighted Castle-simu stays at 0.031 mm. */
   int tukey_max_level = 1;
   /** Association window per pyramid level, coarsest first (FusedProjectiveIcp::setSearchRadiusPerLevel()): each raw
    * point pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the
