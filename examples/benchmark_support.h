@@ -3,7 +3,6 @@
 // Shared by the benchmark programs: what they print about the machine and how they summarize timings.
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
-#include <pcl/cad_tracking/tracker/depth_tracker.h>
 
 #include <algorithm>
 #include <cmath>
@@ -49,20 +48,6 @@ percentile(std::vector<double> values, double fraction)
   std::sort(values.begin(), values.end());
   const std::size_t index = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1) + 0.5);
   return values[std::min(index, values.size() - 1)];
-}
-
-/** The tracker as it was before the robustness issue, for before/after rows: the paper's projective association at
- * every level, raw normals differentiated as they are, Tukey's weighting at every level, every source point, frames
- * with an unconstrained direction dropped as degenerate, and no free-space test. */
-inline void
-configureBeforeRobustness(TrackerOptions& options)
-{
-  options.search_radius_px_per_level.assign(options.iterations_per_level.size(), 0);
-  options.raw_normal_smoothing_px = 0;
-  options.tukey_max_level = 1000;
-  options.max_source_points = 0;
-  options.hold_unconstrained_directions = false;
-  options.max_free_space_violation_ratio = 1.0;
 }
 
 } // namespace benchmark

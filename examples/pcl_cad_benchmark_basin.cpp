@@ -3,14 +3,12 @@
 // must absorb) and gets one raw frame. Success: the estimate ends within 2 mm and 0.5 degrees of the truth. Counted
 // apart: frames the method flags (not tracked) and false successes (reported tracked while off), the worst outcome.
 // Methods: the tracker with its defaults, with -least_squares, as it was before the robustness issue
-// (benchmark::configureBeforeRobustness), and stock PCL as a PCL user would
-// set it up (IterativeClosestPointWithNormals with kd-tree pairs, and with PCL's organized projection; both with
-// PCL's distance and surface-normal rejectors at 50 mm and 20 degrees).
+// (disableRobustnessMeasures), and stock PCL as a PCL user would set it up (IterativeClosestPointWithNormals with
+// kd-tree pairs, and with PCL's organized projection; both with PCL's distance and surface-normal rejectors at 50 mm
+// and 20 degrees).
 // GCC 12 reports -Warray-bounds inside Eigen's SSE loads when it inlines PCL's ICP templates (the false positive
 // pcl_cad_benchmark_tracking.cpp also silences); our own code is checked with it everywhere else.
 #pragma GCC diagnostic ignored "-Warray-bounds"
-#include "benchmark_support.h"
-
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -160,7 +158,7 @@ main(int argc, char** argv)
         options.renderer_backend = DepthRendererBackend::SOFTWARE;
         options.tukey_weighting = !method.least_squares;
         if (method.before_robustness)
-          benchmark::configureBeforeRobustness(options);
+          disableRobustnessMeasures(options);
         CadModelTracker tracker(scene.model, scene.intrinsics, options);
         DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
         renderer.setModel(scene.model);

@@ -1,7 +1,8 @@
 // pcl_cad_benchmark_simulated: the first paper's comparison (Korkalo & Kahn 2016, Tables 2-5 and Figure 5) re-created
-// on the simulated benchmark sequences: the model-based tracker with the project's defaults (Tukey), with the paper's
-// least squares, and the frame-to-frame baseline (the paper's KinectFusion role), each evaluated as pcl_cad_track
-// evaluates (resets beyond 20 cm / 10 deg, metrics A and B). Prints a Markdown table and writes one Figure-5-style
+// on the simulated benchmark sequences: the model-based tracker with the project's defaults, with the paper's least
+// squares, as it was before the robustness issue, with each robustness measure switched off in turn, and the
+// frame-to-frame baseline (the paper's KinectFusion role), each evaluated as pcl_cad_track evaluates (resets beyond
+// 20 cm / 10 deg, metrics A and B). Prints a Markdown table and writes one Figure-5-style
 // plot per sequence. Sequences missing under -data are simulated first (pcl_cad_simulate's layout).
 #include "benchmark_support.h"
 
@@ -81,14 +82,12 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-threads", threads);
     boost::filesystem::create_directories(out_dir);
     const std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, frame_scale);
-    // The paper's optional bilateral filter is its own row: KinectFusion, whose role the frame-to-frame baseline
-    // plays, always filters its input.
     // The defaults, the paper's least squares, each robustness measure of docs/ACCURACY.md switched off in turn, and
     // the frame-to-frame baseline (the paper's KinectFusion role).
     const std::vector<Method> methods = {
         {"model-based (defaults)", false, [](TrackerOptions&) {}},
         {"model-based (-least_squares)", false, [](TrackerOptions& o) { o.tukey_weighting = false; }},
-        {"model-based before the robustness issue", false, benchmark::configureBeforeRobustness},
+        {"model-based before the robustness issue", false, disableRobustnessMeasures},
         {"defaults without raw-normal smoothing", false, [](TrackerOptions& o) { o.raw_normal_smoothing_px = 0; }},
         {"defaults without association windows", false,
          [](TrackerOptions& o) { o.search_radius_px_per_level.assign(o.iterations_per_level.size(), 0); }},
@@ -142,23 +141,19 @@ main(int argc, char** argv)
         for (const StageTimes& times : evaluation.tracked_frame_times)
           totals.push_back(times.total_ms);
         row.median_total_ms = percentile(totals, 0.5);
-        double constrained_sum_mm = 0.0, held_sum_mm = 0.0;
+        row.held_frames = static_cast<int>(evaluation.held_frames_constrained_error_mm.size());
+        if (row.held_frames > 0) {
+          row.constrained_error_mean_mm = summarize(evaluation.held_frames_constrained_error_mm).mean_abs;
+          row.held_error_mean_mm = summarize(evaluation.held_frames_held_error_mm).mean_abs;
+        }
         for (const FrameEvaluation& frame : evaluation.frames) {
           if (!frame.tracked() || !frame.error)
             continue;
-          const bool off = frame.error->translation_m > 0.005 || frame.error->rotation_deg > 1.0;
-          if (frame.held_directions > 0 && std::isfinite(frame.constrained_error_mm)) {
-            ++row.held_frames;
-            constrained_sum_mm += frame.constrained_error_mm;
-            held_sum_mm += frame.held_error_mm;
-            row.false_tracked += frame.constrained_error_mm > 5.0 ? 1 : 0;
-          } else {
-            row.false_tracked += off ? 1 : 0;
-          }
-        }
-        if (row.held_frames > 0) {
-          row.constrained_error_mean_mm = constrained_sum_mm / row.held_frames;
-          row.held_error_mean_mm = held_sum_mm / row.held_frames;
+          // With held directions only the constrained ones count: the held ones drift by design.
+          const bool held = frame.held_directions > 0 && std::isfinite(frame.constrained_error_mm);
+          const bool off = held ? frame.constrained_error_mm > 5.0
+                                : frame.error->translation_m > 0.005 || frame.error->rotation_deg > 1.0;
+          row.false_tracked += off ? 1 : 0;
         }
         rows.push_back(row);
         MethodErrorSeries curve;

@@ -1,7 +1,5 @@
 // pcl_cad_track: tracks a depth sequence against a CAD model (Korkalo & Kahn 2016) and reports how well it went in
 // the papers' terms: pose errors against ground truth with resets, 3D reprojection metrics A and B, stage times.
-#include "benchmark_support.h"
-
 #include <pcl/cad_tracking/common/parallel.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -171,7 +169,7 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-min_model_inliers", options.min_model_inlier_ratio);
     pcl::console::parse_argument(argc, argv, "-median_factor", options.median_rejection_factor);
     if (pcl::console::find_switch(argc, argv, "-before_robustness"))
-      benchmark::configureBeforeRobustness(options);
+      disableRobustnessMeasures(options);
     options.raw_filter.bilateral = pcl::console::find_switch(argc, argv, "-bilateral");
     pcl::console::parse_argument(argc, argv, "-raw_normal_smoothing", options.raw_normal_smoothing_px);
     std::vector<int> windows;
@@ -279,20 +277,12 @@ main(int argc, char** argv)
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
                 num_frames - static_cast<int>(evaluation.failed_frames.size()), num_frames,
                 evaluation.failed_frames.size(), evaluation.reset_frames.size());
-    {
-      int held_frames = 0;
-      double constrained_sum_mm = 0.0, held_sum_mm = 0.0;
-      for (const FrameEvaluation& record : evaluation.frames)
-        if (record.tracked() && record.held_directions > 0 && std::isfinite(record.constrained_error_mm)) {
-          ++held_frames;
-          constrained_sum_mm += record.constrained_error_mm;
-          held_sum_mm += record.held_error_mm;
-        }
-      if (held_frames > 0)
-        std::printf("frames with held directions: %d (error in the constrained directions %.2f mm mean, along the "
-                    "held ones %.2f mm; frames.csv has them per frame)\n",
-                    held_frames, constrained_sum_mm / held_frames, held_sum_mm / held_frames);
-    }
+    if (!evaluation.held_frames_constrained_error_mm.empty())
+      std::printf("frames with held directions: %zu (error in the constrained directions %.2f mm mean, along the held "
+                  "ones %.2f mm; frames.csv has them per frame)\n",
+                  evaluation.held_frames_constrained_error_mm.size(),
+                  summarize(evaluation.held_frames_constrained_error_mm).mean_abs,
+                  summarize(evaluation.held_frames_held_error_mm).mean_abs);
     if (!translation_mm.empty()) {
       const ErrorStatistics t = summarize(translation_mm), c = summarize(evaluation.camera_position_error_mm),
                             r = summarize(evaluation.rotation_error_deg),

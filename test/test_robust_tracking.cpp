@@ -22,18 +22,13 @@ using namespace pcl::cad_tracking;
 
 namespace {
 
-/** The tracker as it was before the robustness issue (the same settings as examples/benchmark_support.h). */
+/** The tracker as it was before the robustness issue (disableRobustnessMeasures), software renderer. */
 TrackerOptions
 beforeRobustness()
 {
   TrackerOptions options;
   options.renderer_backend = DepthRendererBackend::SOFTWARE;
-  options.search_radius_px_per_level.assign(options.iterations_per_level.size(), 0);
-  options.raw_normal_smoothing_px = 0;
-  options.tukey_max_level = 1000;
-  options.max_source_points = 0;
-  options.hold_unconstrained_directions = false;
-  options.max_free_space_violation_ratio = 1.0;
+  disableRobustnessMeasures(options);
   return options;
 }
 

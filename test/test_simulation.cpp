@@ -623,9 +623,10 @@ TEST_F(SimulatedSequenceTest, OnKinectNoiseSmoothedRawNormalsTrackWithoutTheFilt
 {
   // Target 1's Sequence 1.1 through the Kinect model, first 30 frames: the first paper's setting. The raw normals
   // serve only the 20 deg gate; differentiated as they are, Kinect noise puts 79 % of them beyond 20 deg of the true
-  // surface at full resolution and every frame is flagged (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). From
-  // the 5 x 5 edge-aware box average (the default raw_normal_smoothing_px = 2), 98 % are within 20 deg and every
-  // frame tracks, without the bilateral filter and its cost. Measured: 0.13-0.19 mm mean over the first 80 frames.
+  // surface at full resolution and every frame is flagged (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). Taken
+  // from level 1's edge-aware 3 x 3 box average (the default raw_normal_smoothing_px = 2), 98.6 % are within 20 deg
+  // and every frame tracks, without the bilateral filter and its cost. Measured: 0.13-0.19 mm mean over the first 80
+  // frames.
   SimulatedSequenceSpec spec = makeBenchmarkSequence("seq1.1", DepthSensorPreset::kinect_v1);
   spec.num_frames = 30;
   writeSimulatedSequence(spec, path("kinect"));
@@ -637,7 +638,8 @@ TEST_F(SimulatedSequenceTest, OnKinectNoiseSmoothedRawNormalsTrackWithoutTheFilt
     int smoothing_px;
     bool bilateral;
   };
-  for (const Case& run : {Case{"unsmoothed raw normals", 0, false}, Case{"defaults", TrackerOptions().raw_normal_smoothing_px, false},
+  for (const Case& run : {Case{"unsmoothed raw normals", 0, false},
+                          Case{"defaults", TrackerOptions().raw_normal_smoothing_px, false},
                           Case{"unsmoothed, bilateral filter", 0, true}}) {
     TrackerOptions options;
     options.renderer_backend = DepthRendererBackend::SOFTWARE;

@@ -269,6 +269,13 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
   // Smoothed raw normals: full resolution takes level 1's (see NormalEstimationOptions::smoothing_radius_px).
   const bool parent_normals = options.normals.method == NormalEstimationMethod::CROSS_PRODUCT &&
                               options.normals.smoothing_radius_px > 0 && num_levels_ > 1;
+  // The cross-product levels' PCL clouds, once their normals are final; cleared (capacity kept) when not wanted.
+  const auto publishCloud = [&options](DepthPyramidLevel& level) {
+    if (options.build_point_clouds)
+      vertexNormalMapToPointCloud(level.maps, level.points_camera);
+    else
+      level.points_camera.clear();
+  };
   for (int l = 0; l < num_levels_; ++l) {
     DepthPyramidLevel& current = levels_[static_cast<std::size_t>(l)];
     current.intrinsics = intrinsics.scaledToLevel(l);
@@ -287,29 +294,24 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
       downsampleDepth(levels_[static_cast<std::size_t>(l - 1)].depth, current.depth, options.downsample_depth_band_m);
     }
     backProjectDepth(current.depth, current.intrinsics, current.maps);
-    if (l == 0 && parent_normals)
-      continue; // from level 1's, below
-    const int smoothing_radius_px = smoothingRadiusAtLevel(options.normals.smoothing_radius_px, l, parent_normals);
-    if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT && smoothing_radius_px > 0) {
-      smoothDepthEdgeAware(current.depth, smoothing_radius_px, options.normals.max_depth_jump_ratio, smoothing_rows_,
-                           smoothed_depth_);
-      backProjectDepth(smoothed_depth_, current.intrinsics, smoothed_maps_);
-      computeCrossProductNormals(smoothed_maps_, options.normals.max_depth_jump_ratio,
-                                 options.normals.max_crease_angle_deg);
-      std::copy(smoothed_maps_.normal_x.begin(), smoothed_maps_.normal_x.end(), current.maps.normal_x.begin());
-      std::copy(smoothed_maps_.normal_y.begin(), smoothed_maps_.normal_y.end(), current.maps.normal_y.begin());
-      std::copy(smoothed_maps_.normal_z.begin(), smoothed_maps_.normal_z.end(), current.maps.normal_z.begin());
-      if (options.build_point_clouds)
-        vertexNormalMapToPointCloud(current.maps, current.points_camera);
-      else
-        current.points_camera.clear();
-    } else if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT) {
-      computeCrossProductNormals(current.maps, options.normals.max_depth_jump_ratio,
-                                 options.normals.max_crease_angle_deg);
-      if (options.build_point_clouds)
-        vertexNormalMapToPointCloud(current.maps, current.points_camera);
-      else
-        current.points_camera.clear(); // keeps its capacity
+    if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT) {
+      if (l == 0 && parent_normals)
+        continue; // from level 1's, below
+      const int smoothing_radius_px = smoothingRadiusAtLevel(options.normals.smoothing_radius_px, l, parent_normals);
+      if (smoothing_radius_px > 0) {
+        smoothDepthEdgeAware(current.depth, smoothing_radius_px, options.normals.max_depth_jump_ratio,
+                             smoothing_rows_, smoothed_depth_);
+        backProjectDepth(smoothed_depth_, current.intrinsics, smoothed_maps_);
+        computeCrossProductNormals(smoothed_maps_, options.normals.max_depth_jump_ratio,
+                                   options.normals.max_crease_angle_deg);
+        std::copy(smoothed_maps_.normal_x.begin(), smoothed_maps_.normal_x.end(), current.maps.normal_x.begin());
+        std::copy(smoothed_maps_.normal_y.begin(), smoothed_maps_.normal_y.end(), current.maps.normal_y.begin());
+        std::copy(smoothed_maps_.normal_z.begin(), smoothed_maps_.normal_z.end(), current.maps.normal_z.begin());
+      } else {
+        computeCrossProductNormals(current.maps, options.normals.max_depth_jump_ratio,
+                                   options.normals.max_crease_angle_deg);
+      }
+      publishCloud(current);
     } else {
       // PCL's integral-image estimators need the cloud; their normals (and curvature) are copied back to the maps.
       vertexNormalMapToPointCloud(current.maps, current.points_camera);
@@ -345,10 +347,7 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
         maps.normal_y[i] = has_parent ? coarse.normal_y[j] : nan;
         maps.normal_z[i] = has_parent ? coarse.normal_z[j] : nan;
       }
-    if (options.build_point_clouds)
-      vertexNormalMapToPointCloud(maps, fine.points_camera);
-    else
-      fine.points_camera.clear();
+    publishCloud(fine);
   }
 }
 

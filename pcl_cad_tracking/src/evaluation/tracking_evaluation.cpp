@@ -75,6 +75,10 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
             splitPoseError(truth, record.estimated_camera_from_model, report.icp.last_constraints);
         record.constrained_error_mm = split.constrained_m * 1e3;
         record.held_error_mm = split.held_m * 1e3;
+        if (record.tracked() && record.held_directions > 0) {
+          evaluation.held_frames_constrained_error_mm.push_back(record.constrained_error_mm);
+          evaluation.held_frames_held_error_mm.push_back(record.held_error_mm);
+        }
       }
       if (record.tracked()) {
         evaluation.tracked_estimates.push_back(record.estimated_camera_from_model);

@@ -212,7 +212,16 @@ searchWindow(const AssociationJob& job, std::size_t i, std::size_t projected)
   const float source_length2 = (a0 * a0 + a1 * a1) + a2 * a2;
   if (!(source_length2 > 0.0f))
     return projected;
-  const float min_cosine = static_cast<float>(job.min_cosine);
+  const double squared_min_cosine = job.min_cosine * job.min_cosine;
+  // The pairs' own normal gate (detail::withinNormalAngle), so that the window picks only pairs the gate keeps.
+  const auto compatible = [&](std::size_t j) {
+    const float b0 = job.dnx[j], b1 = job.dny[j], b2 = job.dnz[j];
+    const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
+    const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
+    return job.keep_all_normals ||
+           detail::withinNormalAngle(dot, static_cast<double>(source_length2) * target_length2, job.min_cosine,
+                                     squared_min_cosine);
+  };
   const int width = job.target_width, height = job.target_height;
   const int u0 = static_cast<int>(projected % static_cast<std::size_t>(width));
   const int v0 = static_cast<int>(projected / static_cast<std::size_t>(width));
@@ -224,12 +233,8 @@ searchWindow(const AssociationJob& job, std::size_t i, std::size_t projected)
   {
     const float e0 = s0 - job.dx[projected], e1 = s1 - job.dy[projected], e2 = s2 - job.dz[projected];
     const float distance2 = (e0 * e0 + e1 * e1) + e2 * e2;
-    const float b0 = job.dnx[projected], b1 = job.dny[projected], b2 = job.dnz[projected];
-    const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
-    const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
     const float footprint_m = kAcceptFootprints * s2 / static_cast<float>(job.fx);
-    if (distance2 < footprint_m * footprint_m && dot > 0.0f &&
-        dot * dot >= min_cosine * min_cosine * source_length2 * target_length2)
+    if (distance2 < footprint_m * footprint_m && compatible(projected))
       return projected;
   }
   // Windows of radius 1, 2, 4, ... r: a point outside a window of radius rho is at least rho pixel footprints away
@@ -243,12 +248,7 @@ searchWindow(const AssociationJob& job, std::size_t i, std::size_t projected)
             static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
         const float e0 = s0 - job.dx[j], e1 = s1 - job.dy[j], e2 = s2 - job.dz[j];
         const float distance2 = (e0 * e0 + e1 * e1) + e2 * e2;
-        if (!(distance2 < best_distance2)) // NaN points fail here
-          continue;
-        const float b0 = job.dnx[j], b1 = job.dny[j], b2 = job.dnz[j];
-        const float dot = (a0 * b0 + a1 * b1) + a2 * b2;
-        const float target_length2 = (b0 * b0 + b1 * b1) + b2 * b2;
-        if (!(dot > 0.0f && dot * dot >= min_cosine * min_cosine * source_length2 * target_length2))
+        if (!(distance2 < best_distance2) || !compatible(j)) // NaN points fail the first test
           continue;
         best = j;
         best_distance2 = distance2;
@@ -864,6 +864,11 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   // The first iteration associates plainly; the window joins only if that step is large (the estimate far off).
   search_radius_px_ = 0;
   bool window_probed = false;
+  // Ends the probe with the window on: the caller then redoes the iteration (--iteration; continue).
+  const auto switchToWindow = [&] {
+    window_probed = true;
+    search_radius_px_ = level_radius_px;
+  };
   const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
   for (int iteration = 0; iteration < iterations; ++iteration) {
     // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
@@ -876,8 +881,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     const bool probing = level_radius_px > 0 && !window_probed;
     if (statistics.inliers < min_inliers_) {
       if (probing) {
-        window_probed = true;
-        search_radius_px_ = level_radius_px;
+        switchToWindow();
         --iteration;
         continue;
       }
@@ -913,8 +917,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;
     if (degenerate && probing) {
-      window_probed = true;
-      search_radius_px_ = level_radius_px;
+      switchToWindow();
       --iteration;
       continue;
     }
@@ -935,10 +938,10 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
       const double centroid_depth_m = statistics.sum_source_m[2] / static_cast<double>(statistics.inliers);
       step_px =
           intrinsics.fx * (parameters.tail<3>().norm() / std::max(centroid_depth_m, 1e-3) + parameters.head<3>().norm());
-      if (!window_probed) {
+      if (probing) {
         window_probed = true;
         if (step_px >= kWindowOnStepPx) {
-          search_radius_px_ = level_radius_px;
+          switchToWindow();
           --iteration; // the plain probe does not count
           continue;
         }

@@ -167,8 +167,9 @@ TrackingStages::freeSpaceViolationRatio(const DepthPyramid& source, const DepthP
     const Eigen::Vector3f q = rotation * p + translation;
     if (!(q.z() > 0.0f))
       continue;
-    const int u = static_cast<int>(std::floor(k.fx * q.x() / q.z() + k.cx + 0.5));
-    const int v = static_cast<int>(std::floor(k.fy * q.y() / q.z() + k.cy + 0.5));
+    const Eigen::Vector2d pixel = k.project(q.cast<double>());
+    const int u = static_cast<int>(std::floor(pixel.x() + 0.5)); // nearest pixel centre
+    const int v = static_cast<int>(std::floor(pixel.y() + 0.5));
     if (u < 0 || v < 0 || u >= width || v >= height)
       continue;
     const std::size_t j = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);

@@ -70,6 +70,9 @@ struct TrackingEvaluation
   std::vector<double> translation_error_mm, camera_position_error_mm, rotation_error_deg, quaternion_angle_deg;
   std::vector<double> metric_b_median_abs_mm;  ///< per-frame metric B median |d| over the frames with depth, mm
   std::vector<StageTimes> tracked_frame_times; ///< the stage times of the tracked frames, in order
+  /** The tracked frames with ground truth whose last step held directions: their error split along them
+   * (FrameEvaluation::constrained_error_mm and held_error_mm), in frame order, mm. */
+  std::vector<double> held_frames_constrained_error_mm, held_frames_held_error_mm;
   /** The tracked frames with ground truth, estimate and ground truth paired, for alignTrajectories() (the paper's
    * corrected ground truth). Frames reset to the ground truth are in: their estimate is the tracker's own. */
   std::vector<Eigen::Isometry3d> tracked_estimates, tracked_ground_truths;
