@@ -119,7 +119,8 @@ main(int argc, char** argv)
 {
   if (pcl::console::find_switch(argc, argv, "-h")) {
     pcl::console::print_info("Convergence basin of one tracking step, ours against stock PCL.\n"
-                             "Usage: %s [-trials N (default 100)] [-stock_level L (default 2)] [-out DIR]\n",
+                             "Usage: %s [-trials N (default 100)] [-stock_level L (default 2)] [-out DIR]\n"
+                             "          [-defaults_only: only the tracker's defaults, a quick check of a change]\n",
                              argv[0]);
     return 0;
   }
@@ -138,11 +139,13 @@ main(int argc, char** argv)
     const std::vector<BasinScene> scenes = {castleSimuScene(), simulatedScene("seq1.1", DepthSensorPreset::kinect_v1),
                                             simulatedScene("bunny", DepthSensorPreset::realsense_d435)};
     const std::vector<std::pair<double, double>> magnitudes = {{5, 2}, {10, 2}, {20, 5}, {30, 5}, {50, 10}};
-    const std::vector<Method> methods = {{"ours, defaults", 0, false, false},
-                                         {"ours, -least_squares", 0, true, false},
-                                         {"ours before the robustness issue", 0, false, true},
-                                         {"stock PCL ICPWithNormals + rejectors", 1, false, false},
-                                         {"stock PCL organized projection + rejectors", 2, false, false}};
+    std::vector<Method> methods = {{"ours, defaults", 0, false, false},
+                                   {"ours, -least_squares", 0, true, false},
+                                   {"ours before the robustness issue", 0, false, true},
+                                   {"stock PCL ICPWithNormals + rejectors", 1, false, false},
+                                   {"stock PCL organized projection + rejectors", 2, false, false}};
+    if (pcl::console::find_switch(argc, argv, "-defaults_only"))
+      methods.resize(1);
 
     std::printf("pcl_cad_benchmark_basin: %d random displacements per magnitude (translation in a uniform random "
                 "direction, rotation about a uniform random axis through the camera); success = within 2 mm and 0.5 "

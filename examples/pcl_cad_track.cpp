@@ -115,7 +115,7 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
   csv << "frame,timestamp_s,tracked,reset,translation_error_mm,camera_position_error_mm,rotation_error_deg,"
          "quaternion_angle_deg,metric_b_median_abs_mm,metric_b_coarse_ratio,metric_a_coarse_ratio,inliers_level0,"
          "inlier_ratio_level0,rms_residual_mm,render_ms,raw_preprocessing_ms,rendered_preprocessing_ms,"
-         "pose_update_ms,total_ms,held_directions,constrained_error_mm,held_error_mm,failure\n";
+         "pose_update_ms,total_ms,held_directions,constrained_error_mm,held_error_mm,iterations_per_level,failure\n";
   for (const FrameEvaluation& record : evaluation.frames) {
     const std::optional<PoseError>& error = record.error;
     const ProjectiveIcpLevelReport& finest = record.finest_level;
@@ -123,6 +123,9 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
     std::string failure_field = record.failure;
     std::replace(failure_field.begin(), failure_field.end(), ',', ';');
     std::replace(failure_field.begin(), failure_field.end(), '\n', ' ');
+    std::string iterations_field; // coarsest first, space-separated: "10 5 4"
+    for (const int iterations : record.iterations_per_level)
+      iterations_field += (iterations_field.empty() ? "" : " ") + std::to_string(iterations);
     csv << record.frame << ',' << fixed(record.timestamp_s, 6) << ',' << (record.tracked() ? 1 : 0) << ','
         << (record.reset ? 1 : 0) << ',' << (error ? fixed(error->translation_m * 1e3, 4) : "") << ','
         << (error ? fixed(error->camera_position_m * 1e3, 4) : "") << ','
@@ -133,7 +136,8 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
         << ',' << fixed(t.raw_preprocessing_ms, 3) << ',' << fixed(t.rendered_preprocessing_ms, 3) << ','
         << fixed(t.pose_update_ms, 3) << ',' << fixed(t.total_ms, 3) << ',' << record.held_directions << ','
         << (std::isfinite(record.constrained_error_mm) ? fixed(record.constrained_error_mm, 4) : "") << ','
-        << (std::isfinite(record.held_error_mm) ? fixed(record.held_error_mm, 4) : "") << ',' << failure_field
+        << (std::isfinite(record.held_error_mm) ? fixed(record.held_error_mm, 4) : "") << ',' << iterations_field << ','
+        << failure_field
         << '\n';
   }
 }

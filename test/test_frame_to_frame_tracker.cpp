@@ -382,7 +382,18 @@ TEST_F(CastleSimuEvaluation, AnUnreadableFrameIsOneFailedFrame)
   EXPECT_TRUE(std::isnan(unreadable.metric_b_median_abs_m));
   EXPECT_EQ(unreadable.times.total_ms, 0.0);
   EXPECT_EQ(unreadable.finest_level.inliers, 0u);
+  EXPECT_TRUE(unreadable.iterations_per_level.empty());
   EXPECT_TRUE(run.frames[3].tracked()) << run.frames[3].failure;
+  // Iterations per level, coarsest first, within the schedule {10, 5, 4}; Castle-simu's steps reach the epsilon
+  // before the schedule ends at level 0 (measured 2-3 iterations there).
+  const std::vector<int>& iterations = run.frames[3].iterations_per_level;
+  ASSERT_EQ(iterations.size(), 3u);
+  const std::vector<int> schedule = TrackerOptions().iterations_per_level;
+  for (std::size_t l = 0; l < 3; ++l) {
+    EXPECT_GE(iterations[l], 1) << "level index " << l;
+    EXPECT_LE(iterations[l], schedule[l]) << "level index " << l;
+  }
+  EXPECT_LT(iterations[2], schedule[2]);
   EXPECT_EQ(run.translation_error_mm.size(), 4u);
   EXPECT_EQ(run.metric_b_median_abs_mm.size(), 4u);
 

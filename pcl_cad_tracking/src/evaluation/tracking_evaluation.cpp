@@ -39,6 +39,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       record.times = report.times;
       if (!report.icp.levels.empty())
         record.finest_level = report.icp.levels.back();
+      for (const ProjectiveIcpLevelReport& level : report.icp.levels)
+        record.iterations_per_level.push_back(level.iterations);
       record.held_directions = report.icp.last_constraints.held_directions;
     } catch (const InputError& error) {
       // An unreadable frame is one failed frame, not the end of the run.

@@ -41,6 +41,9 @@ struct FrameEvaluation
   double metric_a_coarse_outlier_ratio = std::numeric_limits<double>::quiet_NaN();
   /** The finest ICP level's report (inliers, inlier ratio, RMS residual); zeros when ICP did not run on the frame. */
   ProjectiveIcpLevelReport finest_level;
+  /** ICP iterations run per level, coarsest first (fewer than asked where a level reached its epsilon); empty when
+   * ICP did not run on the frame. */
+  std::vector<int> iterations_per_level;
   StageTimes times; ///< the tracker's stage times; zeros when the frame could not be read
   /** Directions the last ICP step held (TrackingReport::icp.last_constraints) and, with ground truth, the error split
    * along them (splitPoseError(), millimetres; NaN without ground truth or without a step). */
