@@ -113,6 +113,7 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   if (!report.icp.valid)
     return fail(report.icp.failure_reason);
   const double model_inlier_ratio = detail::TrackingStages::finestTargetInlierRatio(report.icp);
+  report.model_inlier_ratio = model_inlier_ratio;
   if (model_inlier_ratio < stages.options().min_model_inlier_ratio)
     return fail(stages.lowInlierRatioMessage(model_inlier_ratio, "the model's visible surface"));
 

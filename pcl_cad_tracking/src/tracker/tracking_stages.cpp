@@ -89,6 +89,7 @@ TrackingStages::startReport(const Eigen::Isometry3d& camera_from_model, Tracking
   report.tracked = false;
   report.failure_reason.clear();
   report.free_space_violation_ratio = 0.0;
+  report.model_inlier_ratio = 0.0;
   report.camera_from_model = camera_from_model;
   report.icp.valid = false;
   report.icp.failure_reason.clear();

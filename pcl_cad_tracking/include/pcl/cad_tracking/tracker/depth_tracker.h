@@ -132,6 +132,9 @@ struct TrackingReport
   /** CadModelTracker: the free-space test's fraction of raw points behind the model at the converged pose (see
    * TrackerOptions::max_free_space_violation_ratio); 0 when it did not run. */
   double free_space_violation_ratio = 0.0;
+  /** CadModelTracker: the fraction of the rendered model's valid pixels at the finest level that found a raw pair
+   * (the coverage TrackerOptions::min_model_inlier_ratio tests); 0 when ICP did not run. */
+  double model_inlier_ratio = 0.0;
   StageTimes times;
 };
 

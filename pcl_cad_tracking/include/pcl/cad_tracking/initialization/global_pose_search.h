@@ -1,0 +1,106 @@
+#pragma once
+
+#include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/model/triangle_mesh.h>
+#include <pcl/cad_tracking/tracker/depth_tracker.h>
+
+#include <Eigen/Geometry>
+
+#include <memory>
+#include <string>
+
+namespace pcl {
+namespace cad_tracking {
+
+/** \brief Settings of GlobalPoseSearch. Lengths scale with the model: the voxel is a fraction of its diameter. */
+struct GlobalPoseSearchOptions
+{
+  /** Voxel of the clouds the descriptors are computed on, as a fraction of the model's bounding-box diagonal (a
+   * 0.3 m object: 12 mm). Finer costs time (descriptors, matching) and brings in more of the sensor's noise. */
+  double voxel_fraction_of_diameter = 0.04;
+  /** FPFH support radius, in voxels. */
+  double feature_radius_voxels = 5.0;
+  /** Views of the model rendered offline on a sphere (Fibonacci directions, the camera looking at the model's centre)
+   * whose back-projected points, in the model frame, make the model's descriptor cloud: only surfaces a camera can
+   * see, sampled as a camera samples them. */
+  int num_model_views = 42;
+  /** pcl::SampleConsensusPrerejective per attempt: iterations, samples per hypothesis, the k most similar features
+   * a sample draws from, the polygon-edge similarity that prerejects, the inlier distance (voxels) and the fraction of
+   * the model's descriptor points that must be inliers. A camera sees about half of the model, hence 0.15. */
+  int ransac_iterations = 50000;
+  int ransac_samples = 3;
+  int correspondence_randomness = 4;
+  float similarity_threshold = 0.85f;
+  double inlier_distance_voxels = 1.5;
+  float inlier_fraction = 0.15f;
+  /** Attempts (a new random seed each) until one hypothesis passes the verification; the search gives up after this
+   * many or after max_time_ms, whichever comes first. */
+  int max_attempts = 20;
+  double max_time_ms = 1000.0;
+  /** Tracking steps of the projective ICP that refine a hypothesis (each renders the model at the current estimate);
+   * the last must be reported tracked, which is the verification: coverage of the model's visible surface
+   * (TrackerOptions::min_model_inlier_ratio), the free-space test, enough inliers at every level. */
+  int refinement_steps = 3;
+  /** A verified pose must also move by less than this in its last refinement step (converged, not sliding). */
+  double max_last_step_m = 0.002;
+  /** And its depth must agree with the raw frame: of the pixels where the model rendered at the pose has depth, at
+   * least min_depth_agreement must have raw depth within depth_agreement_tolerance_m of it. The tracker's own gates
+   * (50 mm, 20 deg) pass a Castle-simu castle turned by 90 or 180 deg (agreement 0.63-0.66, against 0.99 at the
+   * truth and 0.83 on castel's real SR300 frame 0, measured with pcl_cad_benchmark_init). */
+  double depth_agreement_tolerance_m = 0.01;
+  double min_depth_agreement = 0.75;
+  /** Seed of the first attempt (attempt k uses seed + k): the same frame gives the same pose. */
+  unsigned int seed = 1;
+};
+
+/** \brief The outcome of one search. */
+struct GlobalPoseSearchResult
+{
+  bool found = false;                                             ///< a hypothesis passed the verification
+  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity(); ///< the verified pose, when found
+  int attempts = 0;                                               ///< RANSAC attempts run
+  double model_inlier_ratio = 0.0;        ///< verification: coverage of the model's visible surface (best attempt)
+  double free_space_violation_ratio = 0.0; ///< verification: raw points behind the model (best attempt)
+  double depth_agreement = 0.0; ///< verification: the depth agreement of the last refined hypothesis
+  double time_ms = 0.0;                    ///< the whole search, descriptors of the frame included
+  int frame_descriptor_points = 0;         ///< points of the frame's descriptor cloud
+  /** Why nothing was found (the last attempt's reason), or empty. */
+  std::string failure_reason;
+};
+
+/** \brief Finds camera_from_model in one raw depth frame with no prior (the first paper's "future work": automatic
+ * initialization), from PCL's parts: FPFH descriptors (pcl::FPFHEstimationOMP) of the frame and of the model's views
+ * rendered offline, pcl::SampleConsensusPrerejective between them, then the tracker's own projective ICP refining each
+ * hypothesis, accepted only when the refined pose passes the tracker's verification (coverage of the rendered
+ * surface, free-space violations, a converged last step), none of which uses ground truth.
+ *
+ * The model's descriptors are computed once, in the constructor (about 0.1-0.5 s). Not thread-safe. */
+class GlobalPoseSearch
+{
+public:
+  /** \throws std::invalid_argument for an empty model, invalid intrinsics or options out of range */
+  GlobalPoseSearch(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
+                   const TrackerOptions& tracker_options = TrackerOptions(),
+                   const GlobalPoseSearchOptions& options = GlobalPoseSearchOptions());
+  ~GlobalPoseSearch();
+  GlobalPoseSearch(const GlobalPoseSearch&) = delete;
+  GlobalPoseSearch& operator=(const GlobalPoseSearch&) = delete;
+
+  /** \brief Searches one raw frame (metres, NaN = missing, the intrinsics' size). Never throws for the frame's
+   * content: an empty frame or a model out of view is a result with found == false and the reason. */
+  GlobalPoseSearchResult search(const DepthFrame& raw_depth);
+
+  /** \brief Points of the model's descriptor cloud (the offline views, voxelized). */
+  int modelDescriptorPoints() const;
+
+  /** \brief The voxel the descriptors use, metres. */
+  double voxelSizeM() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace cad_tracking
+} // namespace pcl
