@@ -70,7 +70,7 @@ main(int argc, char** argv)
                              "Usage: %s [-sequences castle-simu,castel,out/simulated/NAME,...] [-every N (default 5)]\n"
                              "  GlobalPoseSearchOptions: [-voxel_fraction F] [-feature_radius VOXELS] [-views N]\n"
                              "  [-ransac_iterations N] [-randomness K] [-similarity S] [-inlier_fraction F]\n"
-                             "  [-attempts N] [-max_time MS]\n",
+                             "  [-attempts N] [-max_time MS] [-min_depth_agreement F] [-min_silhouette_agreement F]\n",
                              argv[0]);
     return 0;
   }
@@ -92,6 +92,8 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-inlier_fraction", search_options.inlier_fraction);
     pcl::console::parse_argument(argc, argv, "-attempts", search_options.max_attempts);
     pcl::console::parse_argument(argc, argv, "-max_time", search_options.max_time_ms);
+    pcl::console::parse_argument(argc, argv, "-min_depth_agreement", search_options.min_depth_agreement);
+    pcl::console::parse_argument(argc, argv, "-min_silhouette_agreement", search_options.min_silhouette_agreement);
     std::vector<std::string> specs;
     for (std::size_t begin = 0; begin <= list.size();) {
       const std::size_t end = std::min(list.find(',', begin), list.size());
@@ -102,8 +104,8 @@ main(int argc, char** argv)
     std::printf("pcl_cad_benchmark_init: GlobalPoseSearch defaults (FPFH + SampleConsensusPrerejective + the tracker's "
                 "ICP and verification), software renderer; success = verified and within 5 mm / 2 deg\n\n");
     std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric equivalent | "
-                "verified but wrong | not found | median ms | max ms | least depth agreement of a success |\n"
-                "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+                "verified but wrong | not found | median ms | max ms | least depth / silhouette agreement of a "
+                "success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& spec : specs) {
       const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
       const TriangleMesh model = loadCadModel(sequence->modelParts());
@@ -122,7 +124,7 @@ main(int argc, char** argv)
         else if (i == 0 && sequence->initialCameraFromModel())
           starts.push_back({0, *sequence->initialCameraFromModel()});
       }
-      double min_success_agreement = 1.0;
+      double min_success_agreement = 1.0, min_success_silhouette = 1.0;
       int successes = 0, equivalents = 0, wrong = 0, not_found = 0, large = 0, large_successes = 0;
       std::vector<double> times_ms;
       ProgressBar progress(spec, static_cast<int>(starts.size()));
@@ -141,8 +143,10 @@ main(int argc, char** argv)
           const PoseError error = computePoseError(start.truth, result.camera_from_model);
           const bool close = error.translation_m < 0.005 && error.rotation_deg < 2.0;
           successes += close ? 1 : 0;
-          if (close)
+          if (close) {
             min_success_agreement = std::min(min_success_agreement, result.depth_agreement);
+            min_success_silhouette = std::min(min_success_silhouette, result.silhouette_agreement);
+          }
           large_successes += close && is_large ? 1 : 0;
           const double disagreement = close ? 0.0 : renderDisagreement(renderer, start.truth, result.camera_from_model);
           const bool equivalent = !close && disagreement < 0.02;
@@ -150,9 +154,9 @@ main(int argc, char** argv)
           wrong += close || equivalent ? 0 : 1;
           if (!close)
             pcl::console::print_warn("\n%s frame %d: verified %.1f mm / %.2f deg from the reference (depth "
-                                     "agreement %.2f); renders disagree on %.1f %% of the pixels%s\n",
+                                     "agreement %.2f, silhouette %.2f); renders disagree on %.1f %% of the pixels%s\n",
                                      spec.c_str(), start.frame, error.translation_m * 1e3, error.rotation_deg,
-                                     result.depth_agreement,
+                                     result.depth_agreement, result.silhouette_agreement,
                                      100.0 * disagreement, equivalent ? " (a symmetric equivalent)" : "");
         }
         progress.update(static_cast<int>(k) + 1);
@@ -160,10 +164,10 @@ main(int argc, char** argv)
       progress.finish();
       std::sort(times_ms.begin(), times_ms.end());
       const int n = static_cast<int>(starts.size());
-      std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %.0f | %.0f | %.2f |\n", spec.c_str(), n, large,
+      std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %.0f | %.0f | %.2f / %.2f |\n", spec.c_str(), n, large,
                   successes, n > 0 ? 100.0 * successes / n : 0.0, large_successes, large, equivalents, wrong, not_found,
                   times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2], times_ms.empty() ? 0.0 : times_ms.back(),
-                  successes > 0 ? min_success_agreement : 0.0);
+                  successes > 0 ? min_success_agreement : 0.0, successes > 0 ? min_success_silhouette : 0.0);
       std::fflush(stdout);
     }
     return 0;

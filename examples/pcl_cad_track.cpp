@@ -5,6 +5,7 @@
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/evaluation/reprojection_metrics.h>
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
+#include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
@@ -49,6 +50,10 @@ printHelp(const char* program)
       "  -intrinsics FILE     ROS YAML or ViSP XML intrinsics (required for PCD folders and TUM folders without\n"
       "                       a depth_camera.yaml, which pcl_cad_simulate writes)\n"
       "  -initial_pose NUMS   camera_from_model, 16 or 6 numbers; default: the sequence's known initial pose\n"
+      "  -auto_init           find the first pose without a prior (GlobalPoseSearch: FPFH + RANSAC, refined and\n"
+      "                       verified by the tracker), ignoring the sequence's initial pose; implies -relocalize\n"
+      "  -relocalize          run the same search on every frame the tracker is lost on (automatic recovery,\n"
+      "                       counted apart from the ground-truth resets)\n"
       "  -iterations L2,L1,L0 ICP iterations per level, coarsest first (default 10,5,4)\n"
       "  -max_distance M      pair rejection distance in metres (default 0.05)\n"
       "  -max_angle DEG       pair rejection angle between normals in degrees (default 20)\n"
@@ -115,7 +120,8 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
   csv << "frame,timestamp_s,tracked,reset,translation_error_mm,camera_position_error_mm,rotation_error_deg,"
          "quaternion_angle_deg,metric_b_median_abs_mm,metric_b_coarse_ratio,metric_a_coarse_ratio,inliers_level0,"
          "inlier_ratio_level0,rms_residual_mm,render_ms,raw_preprocessing_ms,rendered_preprocessing_ms,"
-         "pose_update_ms,total_ms,held_directions,constrained_error_mm,held_error_mm,iterations_per_level,failure\n";
+         "pose_update_ms,total_ms,held_directions,constrained_error_mm,held_error_mm,iterations_per_level,state,"
+         "model_inlier_ratio,relocalized,failure\n";
   for (const FrameEvaluation& record : evaluation.frames) {
     const std::optional<PoseError>& error = record.error;
     const ProjectiveIcpLevelReport& finest = record.finest_level;
@@ -137,7 +143,8 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
         << fixed(t.pose_update_ms, 3) << ',' << fixed(t.total_ms, 3) << ',' << record.held_directions << ','
         << (std::isfinite(record.constrained_error_mm) ? fixed(record.constrained_error_mm, 4) : "") << ','
         << (std::isfinite(record.held_error_mm) ? fixed(record.held_error_mm, 4) : "") << ',' << iterations_field << ','
-        << failure_field
+        << trackingStateName(record.state) << ',' << fixed(record.model_inlier_ratio, 4) << ','
+        << (record.relocalized ? 1 : 0) << ',' << failure_field
         << '\n';
   }
 }
@@ -208,13 +215,22 @@ main(int argc, char** argv)
       throw std::invalid_argument("no -model given and the sequence has no known model (see -h)");
     const TriangleMesh model = loadCadModel(parts);
 
-    Eigen::Isometry3d initial_pose;
+    // -auto_init: the first pose from GlobalPoseSearch, not from the user or the dataset; -relocalize: the same search
+    // on every frame the tracker is lost on (automatic recovery). Opt-in until the search meets its targets
+    // (docs/ACCURACY.md, "Automatic initialization").
+    const bool auto_init = pcl::console::find_switch(argc, argv, "-auto_init");
+    const bool relocalize = auto_init || pcl::console::find_switch(argc, argv, "-relocalize");
+    if (auto_init && !initial_pose_text.empty())
+      throw std::invalid_argument("-auto_init and -initial_pose exclude each other");
+    if (relocalize && method != "model")
+      throw std::invalid_argument("-auto_init and -relocalize need -method model (the search needs the model)");
+    Eigen::Isometry3d initial_pose = Eigen::Isometry3d::Identity();
     if (!initial_pose_text.empty())
       initial_pose = parsePoseText(initial_pose_text, "-initial_pose");
-    else if (sequence->initialCameraFromModel())
+    else if (sequence->initialCameraFromModel() && !auto_init)
       initial_pose = *sequence->initialCameraFromModel();
-    else
-      throw std::invalid_argument("no -initial_pose given and the sequence has no known initial pose");
+    else if (!auto_init)
+      throw std::invalid_argument("no -initial_pose given and the sequence has no known initial pose (try -auto_init)");
 
     const CameraIntrinsics intrinsics = sequence->intrinsics();
     // The model-based tracker renders with its own renderer, which also serves the metrics; the baseline has no
@@ -238,6 +254,19 @@ main(int argc, char** argv)
     TrackingEvaluationOptions evaluation_options;
     evaluation_options.num_frames = num_frames;
     evaluation_options.resets = resets_enabled;
+    std::unique_ptr<GlobalPoseSearch> search;
+    if (relocalize) {
+      TrackerOptions search_tracker_options = options;
+      search_tracker_options.renderer_backend = DepthRendererBackend::SOFTWARE; // its own renderer; needs no display
+      search = std::make_unique<GlobalPoseSearch>(model, intrinsics, search_tracker_options);
+      evaluation_options.relocalize = [&search](const DepthFrame& depth) -> std::optional<Eigen::Isometry3d> {
+        const GlobalPoseSearchResult result = search->search(depth);
+        if (!result.found)
+          return std::nullopt;
+        return result.camera_from_model;
+      };
+      evaluation_options.initialize_by_relocalization = auto_init;
+    }
     ProgressBar progress("tracking " + sequence->name(), num_frames);
     evaluation_options.on_frame = [&](const FrameEvaluation& record) {
       if (!record.tracked())
@@ -252,7 +281,8 @@ main(int argc, char** argv)
     trajectory << "# timestamp tx ty tz qx qy qz qw (model_from_camera, metres), pcl_cad_track "
                << (method == "model" ? "" : "-method " + method + " ") << "on " << sequence->name() << '\n';
     for (const FrameEvaluation& record : evaluation.frames)
-      writeTumPose(trajectory, record.timestamp_s, record.estimated_camera_from_model);
+      if (record.has_estimate) // frames before an automatic initialization found a pose have none
+        writeTumPose(trajectory, record.timestamp_s, record.estimated_camera_from_model);
     writeFramesCsv(out_dir + "/frames.csv", evaluation);
 
     const std::vector<double>& translation_mm = evaluation.translation_error_mm;
@@ -281,6 +311,19 @@ main(int argc, char** argv)
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
                 num_frames - static_cast<int>(evaluation.failed_frames.size()), num_frames,
                 evaluation.failed_frames.size(), evaluation.reset_frames.size());
+    int state_counts[3] = {0, 0, 0};
+    for (const FrameEvaluation& record : evaluation.frames)
+      ++state_counts[static_cast<int>(record.state)];
+    std::printf("states: tracking %d, uncertain %d, lost %d%s", state_counts[0], state_counts[1], state_counts[2],
+                relocalize ? "" : "\n");
+    if (relocalize)
+      std::printf("; relocalized (GlobalPoseSearch, no ground truth) on %zu frame(s)%s\n",
+                  evaluation.relocalized_frames.size(),
+                  auto_init ? (evaluation.relocalized_frames.empty()
+                                   ? ", never initialized"
+                                   : (", initialized on frame " + std::to_string(evaluation.relocalized_frames.front()))
+                                         .c_str())
+                            : "");
     if (!evaluation.held_frames_constrained_error_mm.empty())
       std::printf("frames with held directions: %zu (error in the constrained directions %.2f mm mean, along the held "
                   "ones %.2f mm; frames.csv has them per frame)\n",

@@ -2,6 +2,7 @@
 // initial pose, and frames that hold nothing to find. What it does not yet do (most Castle-simu and simulated starts;
 // docs/ACCURACY.md "Automatic initialization") is measured by pcl_cad_benchmark_init, not asserted here.
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
+#include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
@@ -13,7 +14,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <stdexcept>
+#include <vector>
 
 using namespace pcl::cad_tracking;
 
@@ -97,4 +100,94 @@ TEST(GlobalPoseSearch, RefusesOptionsOutOfRangeAndAnEmptyModel)
   options.min_depth_agreement = 1.5;
   EXPECT_THROW(GlobalPoseSearch(model, castel->intrinsics(), softwareRendering(), options), std::invalid_argument);
   EXPECT_THROW(GlobalPoseSearch(TriangleMesh(), castel->intrinsics(), softwareRendering()), std::invalid_argument);
+}
+
+TEST(TrackingStates, TrackingOnARightPoseLostOnABlankFrameAndOnAModelOutOfView)
+{
+  const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
+  const TriangleMesh model = loadCadModel(castel->modelParts());
+  CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
+  const DepthFrame frame = castel->frame(0).depth;
+  tracker.reset(*castel->initialCameraFromModel());
+  const TrackingReport right = tracker.track(frame);
+  EXPECT_EQ(right.state, TrackingState::tracking) << right.failure_reason;
+  // Measured 0.64-0.67 over castel's 30 frames (the default threshold is 0.6).
+  EXPECT_GT(right.model_inlier_ratio, TrackerOptions().min_confident_inlier_ratio);
+  EXPECT_STREQ(trackingStateName(right.state), "tracking");
+
+  DepthFrame blank(frame.width, frame.height);
+  const TrackingReport nothing = tracker.track(blank);
+  EXPECT_EQ(nothing.state, TrackingState::lost);
+  EXPECT_FALSE(nothing.tracked);
+
+  Eigen::Isometry3d aside = Eigen::Isometry3d::Identity();
+  aside.translation() = Eigen::Vector3d(2.0, 0.0, 0.0); // the model 2 m to the side of the camera's view
+  tracker.reset(aside * *castel->initialCameraFromModel());
+  const TrackingReport out_of_view = tracker.track(frame);
+  EXPECT_EQ(out_of_view.state, TrackingState::lost);
+  EXPECT_STREQ(trackingStateName(out_of_view.state), "lost");
+}
+
+namespace {
+
+/** castel through evaluateTracking() with GlobalPoseSearch as the relocalization. */
+TrackingEvaluation
+castelWithRelocalization(const Eigen::Isometry3d& start, bool initialize_by_relocalization)
+{
+  const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
+  const TriangleMesh model = loadCadModel(castel->modelParts());
+  CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
+  GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering());
+  TrackingEvaluationOptions options;
+  options.relocalize = [&search](const DepthFrame& depth) -> std::optional<Eigen::Isometry3d> {
+    const GlobalPoseSearchResult result = search.search(depth);
+    return result.found ? std::optional<Eigen::Isometry3d>(result.camera_from_model) : std::nullopt;
+  };
+  options.initialize_by_relocalization = initialize_by_relocalization;
+  return evaluateTracking(*castel, tracker, tracker.renderer(), start, options);
+}
+
+} // namespace
+
+TEST(TrackingStates, CastelInitializesItselfAndRecoversFromA20cmJumpToTheSamePose)
+{
+  const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
+  const Eigen::Isometry3d visp_start = *castel->initialCameraFromModel();
+  // The reference: castel tracked from ViSP's initial pose, without relocalization.
+  const TriangleMesh model = loadCadModel(castel->modelParts());
+  CadModelTracker reference_tracker(model, castel->intrinsics(), softwareRendering());
+  const TrackingEvaluation reference =
+      evaluateTracking(*castel, reference_tracker, reference_tracker.renderer(), visp_start);
+  ASSERT_TRUE(reference.failed_frames.empty());
+
+  // From nothing: frame 0 is relocalized, then all 30 frames track to the reference's final pose.
+  const TrackingEvaluation automatic = castelWithRelocalization(Eigen::Isometry3d::Identity(), true);
+  EXPECT_EQ(automatic.relocalized_frames, std::vector<int>{0});
+  EXPECT_TRUE(automatic.failed_frames.empty());
+  ASSERT_EQ(automatic.frames.size(), 30u);
+  EXPECT_TRUE(automatic.frames[0].relocalized);
+  EXPECT_TRUE(automatic.frames[0].has_estimate);
+  EXPECT_LT(computePoseError(reference.final_camera_from_model, automatic.final_camera_from_model).translation_m,
+            1e-4);
+
+  // A start 20 cm off (a camera that jumped): frame 0 is lost, relocalized and tracked, and so is the rest.
+  Eigen::Isometry3d jump = Eigen::Isometry3d::Identity();
+  jump.translation() = Eigen::Vector3d(0.2, 0.0, 0.0);
+  const TrackingEvaluation recovered = castelWithRelocalization(jump * visp_start, false);
+  EXPECT_EQ(recovered.relocalized_frames, std::vector<int>{0});
+  EXPECT_TRUE(recovered.failed_frames.empty());
+  EXPECT_EQ(recovered.frames[0].state, TrackingState::tracking);
+  EXPECT_LT(computePoseError(reference.final_camera_from_model, recovered.final_camera_from_model).translation_m,
+            1e-4);
+}
+
+TEST(TrackingStates, AutomaticInitializationNeedsARelocalization)
+{
+  const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
+  const TriangleMesh model = loadCadModel(castel->modelParts());
+  CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
+  TrackingEvaluationOptions options;
+  options.initialize_by_relocalization = true;
+  EXPECT_THROW(evaluateTracking(*castel, tracker, tracker.renderer(), Eigen::Isometry3d::Identity(), options),
+               std::invalid_argument);
 }

@@ -21,6 +21,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
                                 std::to_string(render_intrinsics.height) + " images, sequence " + sequence.name() +
                                 " has " + std::to_string(intrinsics.width) + " x " + std::to_string(intrinsics.height));
   const int num_frames = options.num_frames < 0 ? sequence.size() : std::min(options.num_frames, sequence.size());
+  if (options.initialize_by_relocalization && !options.relocalize)
+    throw std::invalid_argument("evaluateTracking: initialize_by_relocalization needs a relocalize function");
 
   TrackingEvaluation evaluation;
   evaluation.method = tracker.method();
@@ -28,14 +30,35 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
   tracker.reset(initial_camera_from_model);
   DepthFrame rendered_at_estimate, rendered_at_truth;
   TrackingReport report; // reused: the tracker then allocates nothing of its own per frame
+  bool initialized = !options.initialize_by_relocalization;
   for (int i = 0; i < num_frames; ++i) {
     FrameEvaluation record;
     record.frame = i;
     SequenceFrame frame;
     try {
       frame = sequence.frame(i);
-      tracker.track(frame.depth, report);
+      if (initialized) {
+        tracker.track(frame.depth, report);
+      } else {
+        report = TrackingReport();
+        report.failure_reason = "not initialized yet";
+      }
+      // Lost (or not yet initialized): relocalize on this frame and, from a pose found, track it again.
+      if (!report.tracked && options.relocalize) {
+        const std::string lost_reason = report.failure_reason;
+        if (const std::optional<Eigen::Isometry3d> found = options.relocalize(frame.depth)) {
+          tracker.reset(*found);
+          tracker.track(frame.depth, report);
+          record.relocalized = true;
+          initialized = true;
+          evaluation.relocalized_frames.push_back(i);
+        } else {
+          report.failure_reason = lost_reason + "; relocalization found no pose";
+        }
+      }
       record.failure = report.failure_reason;
+      record.state = report.state;
+      record.model_inlier_ratio = report.model_inlier_ratio;
       record.times = report.times;
       if (!report.icp.levels.empty())
         record.finest_level = report.icp.levels.back();
@@ -53,8 +76,10 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
     if (!record.tracked())
       evaluation.failed_frames.push_back(i);
     record.estimated_camera_from_model = tracker.pose();
+    record.has_estimate = initialized;
 
-    const bool has_depth = !frame.depth.depth_m.empty();
+    // Before the automatic initialization has found a pose there is no estimate to measure (nor to reset).
+    const bool has_depth = !frame.depth.depth_m.empty() && record.has_estimate;
     if (has_depth) {
       model_renderer.render(record.estimated_camera_from_model, rendered_at_estimate);
       // Against the frame in the renderer's pinhole geometry, which is the tracker's undistorted copy when it
@@ -67,7 +92,7 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       record.metric_b_coarse_outlier_ratio = b.coarse_outlier_ratio;
       evaluation.metric_b_median_abs_mm.push_back(b.median_abs_m * 1e3);
     }
-    if (frame.ground_truth_camera_from_model) {
+    if (frame.ground_truth_camera_from_model && record.has_estimate) {
       const Eigen::Isometry3d& truth = *frame.ground_truth_camera_from_model;
       record.ground_truth_camera_from_model = truth;
       const PoseError error = computePoseError(truth, record.estimated_camera_from_model);

@@ -169,6 +169,10 @@ checkOptions(const GlobalPoseSearchOptions& o)
   require(o.max_last_step_m > 0.0, "max_last_step_m must be positive");
   require(o.depth_agreement_tolerance_m > 0.0, "depth_agreement_tolerance_m must be positive");
   require(o.min_depth_agreement >= 0.0 && o.min_depth_agreement <= 1.0, "min_depth_agreement must be in [0, 1]");
+  require(o.silhouette_offset_px >= 1 && o.silhouette_offset_px <= 64, "silhouette_offset_px must be in [1, 64]");
+  require(o.silhouette_tolerance_m > 0.0, "silhouette_tolerance_m must be positive");
+  require(o.min_silhouette_agreement >= 0.0 && o.min_silhouette_agreement <= 1.0,
+          "min_silhouette_agreement must be in [0, 1]");
 }
 
 /** Of the pixels where the model rendered at the pose has depth, the fraction where the frame has depth within
@@ -185,6 +189,43 @@ depthAgreement(const DepthFrame& raw, const DepthFrame& rendered, double toleran
     agree += std::isfinite(r) && std::abs(r - m) <= tolerance_m ? 1 : 0;
   }
   return on_model > 0 ? static_cast<double>(agree) / static_cast<double>(on_model) : 0.0;
+}
+
+/** Whether the frame shows the render's silhouette: for each rendered pixel next to one without the model (4-
+ * neighbours), the raw depth `offset_px` beyond it in that direction either is missing or lies more than
+ * `tolerance_m` behind the model's edge (background: the silhouette is real), lies within `tolerance_m` of it (the
+ * surface goes on: the silhouette is not in the data), or is nearer (an occluder: no evidence). Returns
+ * supported / (supported + contradicted), 0 without evidence. A model pose that a larger surface explains (a cube
+ * put into the support plane) has its silhouette contradicted all round; at the true pose only the contact with the
+ * support is. */
+double
+silhouetteAgreement(const DepthFrame& raw, const DepthFrame& rendered, int offset_px, double tolerance_m)
+{
+  const int width = rendered.width, height = rendered.height;
+  std::size_t supported = 0, contradicted = 0;
+  const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      const float edge_m = rendered.depth_m[static_cast<std::size_t>(v) * width + u];
+      if (!std::isfinite(edge_m))
+        continue;
+      for (int k = 0; k < 4; ++k) {
+        const int nu = u + du[k], nv = v + dv[k];
+        if (nu < 0 || nu >= width || nv < 0 || nv >= height ||
+            std::isfinite(rendered.depth_m[static_cast<std::size_t>(nv) * width + nu]))
+          continue;
+        const int qu = u + offset_px * du[k], qv = v + offset_px * dv[k];
+        if (qu < 0 || qu >= width || qv < 0 || qv >= height)
+          continue; // the image ends: no evidence
+        const float beyond_m = raw.depth_m[static_cast<std::size_t>(qv) * width + qu];
+        if (!std::isfinite(beyond_m) || beyond_m > edge_m + tolerance_m)
+          ++supported;
+        else if (beyond_m >= edge_m - tolerance_m)
+          ++contradicted;
+      }
+    }
+  const std::size_t evidence = supported + contradicted;
+  return evidence > 0 ? static_cast<double>(supported) / static_cast<double>(evidence) : 0.0;
 }
 
 } // namespace
@@ -361,6 +402,14 @@ GlobalPoseSearch::search(const DepthFrame& raw_depth)
       reason = "the refined hypothesis' depth agrees with the frame on only " +
                std::to_string(static_cast<int>(100.0 * result.depth_agreement)) + " % of the pixels (minimum " +
                std::to_string(static_cast<int>(100.0 * o.min_depth_agreement)) + " %)";
+      continue;
+    }
+    result.silhouette_agreement = silhouetteAgreement(s.tracker.lastPinholeRawDepth(), s.rendered,
+                                                      o.silhouette_offset_px, o.silhouette_tolerance_m);
+    if (result.silhouette_agreement < o.min_silhouette_agreement) {
+      reason = "the refined hypothesis' silhouette is in the frame on only " +
+               std::to_string(static_cast<int>(100.0 * result.silhouette_agreement)) + " % of its length (minimum " +
+               std::to_string(static_cast<int>(100.0 * o.min_silhouette_agreement)) + " %)";
       continue;
     }
     result.found = true;

@@ -84,6 +84,7 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   detail::TrackingStages::startReport(impl_->camera_from_model, report);
   auto fail = [&](const std::string& reason) {
     report.tracked = false;
+    report.state = TrackingState::lost;
     report.failure_reason = reason;
     report.times.total_ms = detail::millisecondsSince(start);
   };
@@ -135,6 +136,10 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
       detail::TrackingStages::composeIncrement(previous_camera_from_current, impl_->camera_from_model);
   report.camera_from_model = impl_->camera_from_model;
   report.tracked = true;
+  report.state = model_inlier_ratio >= stages.options().min_confident_inlier_ratio &&
+                         report.icp.last_constraints.held_directions == 0
+                     ? TrackingState::tracking
+                     : TrackingState::uncertain;
   report.times.total_ms = detail::millisecondsSince(start);
 }
 

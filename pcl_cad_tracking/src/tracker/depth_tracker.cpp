@@ -16,6 +16,20 @@ disableRobustnessMeasures(TrackerOptions& options)
   options.max_free_space_violation_ratio = 1.0;
 }
 
+const char*
+trackingStateName(TrackingState state)
+{
+  switch (state) {
+  case TrackingState::tracking:
+    return "tracking";
+  case TrackingState::uncertain:
+    return "uncertain";
+  case TrackingState::lost:
+    return "lost";
+  }
+  return "lost";
+}
+
 TrackingReport
 DepthTracker::track(const DepthFrame& raw_depth)
 {

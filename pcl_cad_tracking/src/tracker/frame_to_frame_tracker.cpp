@@ -92,6 +92,7 @@ FrameToFrameTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   detail::TrackingStages::startReport(impl_->camera_from_model, report);
   auto fail = [&](const std::string& reason) {
     report.tracked = false;
+    report.state = TrackingState::lost;
     report.failure_reason = reason;
     report.times.total_ms = detail::millisecondsSince(start);
   };
@@ -123,6 +124,7 @@ FrameToFrameTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   impl_->has_reference = true;
   report.camera_from_model = impl_->camera_from_model;
   report.tracked = true;
+  report.state = TrackingState::tracking; // no model to judge the coverage of
   report.times.total_ms = detail::millisecondsSince(start);
 }
 

@@ -87,6 +87,7 @@ void
 TrackingStages::startReport(const Eigen::Isometry3d& camera_from_model, TrackingReport& report)
 {
   report.tracked = false;
+  report.state = TrackingState::lost;
   report.failure_reason.clear();
   report.free_space_violation_ratio = 0.0;
   report.model_inlier_ratio = 0.0;

@@ -27,6 +27,16 @@ struct FrameEvaluation
   std::string failure;
   /** The pose was reset to the ground truth after this frame (its error exceeded the reset limits). */
   bool reset = false;
+  /** The tracker's state (TrackingReport::state) and coverage (TrackingReport::model_inlier_ratio) on this frame; for
+   * a frame relocalized, those of the tracking step from the found pose. */
+  TrackingState state = TrackingState::lost;
+  double model_inlier_ratio = 0.0;
+  /** The tracker was lost and TrackingEvaluationOptions::relocalize found the pose on this frame (an automatic
+   * recovery, or the automatic initialization), counted apart from the ground-truth resets. */
+  bool relocalized = false;
+  /** The tracker had a pose on this frame: false only before TrackingEvaluationOptions::initialize_by_relocalization
+   * has found one (such frames have no error, metrics or trajectory line). */
+  bool has_estimate = true;
   /** The tracker's pose after this frame, before any reset: what the trajectory file records. */
   Eigen::Isometry3d estimated_camera_from_model = Eigen::Isometry3d::Identity();
   std::optional<Eigen::Isometry3d> ground_truth_camera_from_model; ///< where the sequence has ground truth
@@ -67,6 +77,7 @@ struct TrackingEvaluation
   DifferenceHistogram metric_a;        ///< metric A pooled over the frames with ground truth and depth
   DifferenceHistogram metric_b;        ///< metric B pooled over the frames with depth
   std::vector<int> reset_frames;       ///< frames after which the tracker was reset to the ground truth
+  std::vector<int> relocalized_frames; ///< frames on which TrackingEvaluationOptions::relocalize found the pose
   std::vector<int> failed_frames;      ///< frames the tracker did not use (FrameEvaluation::failure not empty)
   /** Error series over the frames with ground truth, in frame order (PoseError's measures; mm and degrees, the
    * units of the paper's tables). */
@@ -93,6 +104,13 @@ struct TrackingEvaluationOptions
   double reset_max_rotation_deg = 10.0; ///< reset limit on the rotation error, degrees (paper: 10 deg)
   /** Called after every frame with its record (e.g. to move a ProgressBar or to log failures); may be empty. */
   std::function<void(const FrameEvaluation&)> on_frame;
+  /** Relocalization without ground truth (e.g. GlobalPoseSearch::search): called with a frame on which the tracker
+   * is lost (TrackingState::lost, before any ground-truth reset); a pose it returns resets the tracker, which then
+   * tracks the frame again from it. Empty: no automatic recovery. */
+  std::function<std::optional<Eigen::Isometry3d>(const DepthFrame&)> relocalize;
+  /** Start lost: frames are relocalized until a pose is found (automatic initialization), and the initial pose given
+   * to evaluateTracking() is not used. Needs `relocalize`. */
+  bool initialize_by_relocalization = false;
 };
 
 /** \brief Tracks `sequence` with `tracker` and evaluates every frame in Korkalo & Kahn's terms (Section 4): pose

@@ -50,6 +50,15 @@ struct GlobalPoseSearchOptions
    * truth and 0.83 on castel's real SR300 frame 0, measured with pcl_cad_benchmark_init). */
   double depth_agreement_tolerance_m = 0.01;
   double min_depth_agreement = 0.75;
+  /** And the frame must show its silhouette: of the render's edge pixels with evidence, at least
+   * min_silhouette_agreement must have raw depth silhouette_offset_px beyond them that is missing or more than
+   * silhouette_tolerance_m behind the edge (see GlobalPoseSearchResult::silhouette_agreement). Off by default (0):
+   * measured with pcl_cad_benchmark_init it does not separate right from wrong poses: castel's real frame 0 gives
+   * 0.20 at the right pose (the scene's base, which the model lacks, continues the castle's lower edge), a wrong
+   * Target 1 pose 0.23, right simulated poses 0.58-0.74 and wrong cube poses 0.41-0.59. */
+  int silhouette_offset_px = 3;
+  double silhouette_tolerance_m = 0.02;
+  double min_silhouette_agreement = 0.0;
   /** Seed of the first attempt (attempt k uses seed + k): the same frame gives the same pose. */
   unsigned int seed = 1;
 };
@@ -63,6 +72,9 @@ struct GlobalPoseSearchResult
   double model_inlier_ratio = 0.0;        ///< verification: coverage of the model's visible surface (best attempt)
   double free_space_violation_ratio = 0.0; ///< verification: raw points behind the model (best attempt)
   double depth_agreement = 0.0; ///< verification: the depth agreement of the last refined hypothesis
+  /** verification: of the render's silhouette pixels with evidence, the fraction the frame shows as a silhouette
+   * (background behind or no depth beyond it), rather than a surface that goes on (last refined hypothesis) */
+  double silhouette_agreement = 0.0;
   double time_ms = 0.0;                    ///< the whole search, descriptors of the frame included
   int frame_descriptor_points = 0;         ///< points of the frame's descriptor cloud
   /** Why nothing was found (the last attempt's reason), or empty. */

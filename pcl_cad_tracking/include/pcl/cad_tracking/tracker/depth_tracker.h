@@ -83,6 +83,9 @@ struct TrackerOptions
    * the model does not have. FrameToFrameTracker applies it to its reference, the previous frame's points. 0 disables
    * the test. */
   double min_model_inlier_ratio = 0.3;
+  /** CadModelTracker: a tracked frame whose coverage (TrackingReport::model_inlier_ratio) is below this, or whose
+   * last step held a direction, is reported TrackingState::uncertain rather than tracking (see TrackingState). */
+  double min_confident_inlier_ratio = 0.6;
   /** CadModelTracker's free-space test of a converged pose: the frame is flagged when more than this fraction of the
    * raw points that land on the rendered model lie behind its surface by more than free_space_tolerance_m + 1 % of
    * the depth (the camera sees through where the model would be: a right pose cannot explain that, an occluder in
@@ -122,10 +125,21 @@ struct StageTimes
   double total_ms = 0.0;       ///< the whole track() call
 };
 
+/** \brief The tracker's own judgement of a frame, without ground truth (the lost-and-found issue's states).
+ * - tracking: the pose was updated and the model's visible surface is well covered by the frame's pairs
+ *   (TrackerOptions::min_confident_inlier_ratio) in all six directions;
+ * - uncertain: the pose was updated, but with less coverage or with held directions (the pose along them is the prior);
+ * - lost: the frame was not used (TrackingReport::tracked is false): the pose is kept, and may be wrong. */
+enum class TrackingState { tracking, uncertain, lost };
+
+/** \brief "tracking", "uncertain" or "lost" (for reports, frames.csv). */
+const char* trackingStateName(TrackingState state);
+
 /** \brief What track() did with one frame. */
 struct TrackingReport
 {
   bool tracked = false;                                                ///< the pose was updated from this frame
+  TrackingState state = TrackingState::lost;                           ///< see TrackingState
   std::string failure_reason;                                          ///< why not, when tracked is false
   Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity(); ///< the pose after this frame
   ProjectiveIcpResult icp; ///< iterations, inliers, residual per level, last 6x6 system and its held directions
