@@ -175,7 +175,6 @@ struct AssociationJob
   double min_cosine;
   bool keep_all_normals;
   int search_radius_px; ///< window half-size of the normal-compatible nearest-point search; 0 = the projected pixel
-  std::size_t window_stride; ///< with a window: only every window_stride-th source point is associated (1 = all)
   int target_width, target_height;
   float *pair_sx, *pair_sy, *pair_sz, *pair_nx, *pair_ny, *pair_nz; ///< compact inliers, per chunk
   double* pair_residual_m;
@@ -199,13 +198,6 @@ constexpr float kAcceptFootprints = 2.0f;
 constexpr double kWindowOffStepPx = 0.5;
 /** A level's windows switch on when its first (plain) step moves the image by this much or more, pixels. */
 constexpr double kWindowOnStepPx = 3.0;
-/** Source points on the model a windowed iteration uses: every k-th source point, k = floor(c / this) for the c
- * points of the plain probe that landed on the rendered model (at least 1). The windowed iterations only bring the
- * estimate into the plain association's basin, and the plain iterations after them use every point: a thousand
- * points on the model determine a step of a few pixels as well as four thousand, and the window searched for each of
- * Castle-simu's 4000 level-2 points cost 2 ms of the 6.4 ms pose update per frame on two cores. The stride follows
- * the points on the model, not all source points: a small object in a wide view (the bunny) keeps all of its own. */
-constexpr std::size_t kWindowModelPoints = 2048;
 
 /** The target pixel within search_radius_px (Chebyshev) of `projected` whose point is nearest to the moved source
  * point i among those whose normal passes the angle gate; `projected` itself when none does. */
@@ -308,12 +300,11 @@ std::size_t kept = begin;
   // front of the row in place (an inlier is written at or before the index it is read from).
   projectRow(sx + begin, sy + begin, sz + begin, end - begin, job.moved, job.fx, job.fy, job.cx, job.cy, job.width,
              job.height, pair_sx + begin, pair_sy + begin, pair_sz + begin, target_index + begin);
-  const bool windowed = job.search_radius_px > 0;
   for (std::size_t i = begin; i < end; ++i) {
-    if (target_index[i] < 0 || (windowed && i % job.window_stride != 0))
+    if (target_index[i] < 0)
       continue;
     std::size_t j = static_cast<std::size_t>(target_index[i]);
-    if (windowed)
+    if (job.search_radius_px > 0)
       j = searchWindow(job, i, j);
     // Plain scalars in Eigen's operation order for three-element vectors, ((x0 y0 + x1 y1) + x2 y2), which is how
     // CorrespondenceEstimationProjective, CorrespondenceRejectorNormalAngle and the Cholesky estimation compute
@@ -734,7 +725,6 @@ FusedProjectiveIcp::associate(const Level& source, const Level& target, const Ca
   job.min_cosine = min_cosine_;
   job.keep_all_normals = max_angle_deg_ >= 180.0;
   job.search_radius_px = search_radius_px_;
-  job.window_stride = window_stride_;
   job.target_width = target.width;
   job.target_height = target.height;
   job.pair_sx = pairs_.sx.data(), job.pair_sy = pairs_.sy.data(), job.pair_sz = pairs_.sz.data();
@@ -887,10 +877,9 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   search_radius_px_ = 0;
   bool window_probed = false;
   // Ends the probe with the window on: the caller then redoes the iteration (--iteration; continue).
-  const auto switchToWindow = [&](std::size_t probe_points_on_model) {
+  const auto switchToWindow = [&] {
     window_probed = true;
     search_radius_px_ = level_radius_px;
-    window_stride_ = std::max<std::size_t>(1, probe_points_on_model / kWindowModelPoints);
   };
   const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
   for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -904,7 +893,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     const bool probing = level_radius_px > 0 && !window_probed;
     if (statistics.inliers < min_inliers_) {
       if (probing) {
-        switchToWindow(statistics.correspondences);
+        switchToWindow();
         --iteration;
         continue;
       }
@@ -940,7 +929,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;
     if (degenerate && probing) {
-      switchToWindow(statistics.correspondences);
+      switchToWindow();
       --iteration;
       continue;
     }
@@ -964,7 +953,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
       if (probing) {
         window_probed = true;
         if (step_px >= kWindowOnStepPx) {
-          switchToWindow(statistics.correspondences);
+          switchToWindow();
           --iteration; // the plain probe does not count
           continue;
         }

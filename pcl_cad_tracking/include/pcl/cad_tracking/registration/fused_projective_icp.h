@@ -178,9 +178,7 @@ public:
    * is a compatible surface within two pixel footprints is kept without a search. A level probes first: its first
    * iteration associates plainly, and only when that step moves the image by 3 px or more, or fails, is it dropped
    * and redone with the window; the window is dropped again once a step moves the image by under half a pixel.
-   * Windowed iterations use every k-th source point, k = floor(c / 2048) for the c points of the probe that landed on
-   * the rendered model: they only bring the estimate into the plain association's basin, and the plain iterations
-   * after them use every point. A list shorter than the pyramid leaves the remaining (finer) levels at 0.
+   * A list shorter than the pyramid leaves the remaining (finer) levels at 0.
    * \throws std::invalid_argument for a radius outside [0, kMaxSearchRadiusPx] */
   void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine);
 
@@ -289,7 +287,6 @@ private:
   bool hold_unconstrained_directions_ = false;
   std::vector<int> search_radius_per_level_;
   int search_radius_px_ = 0; ///< the level being aligned
-  std::size_t window_stride_ = 1; ///< the level being aligned: every k-th source point while windowed
   std::size_t max_source_points_ = 0;
   std::size_t last_source_stride_ = 1;
   int tukey_max_level_ = std::numeric_limits<int>::max();
