@@ -220,6 +220,56 @@ TEST(HeldDirections, ACubeShowingTwoFacesHoldsItsEdgeDirectionAndCorrectsTheOthe
   }
 }
 
+TEST(HeldDirections, NearTheSolutionAWeaklyConstrainedDirectionIsHeldNotPushedByNoise)
+{
+  // The two-face cube seen with the camera at the height of its top face: the face is edge-on, the edge direction
+  // unconstrained at full resolution (eigenvalue ratio 1e-10) and only weakly constrained at the coarse levels, whose
+  // blurred silhouettes give it noise to work with. Started 3 mm off along the edge and 3 mm across it (near the
+  // solution: no window), the defaults hold it below 3e-4 of the largest eigenvalue in every such iteration and keep
+  // the start's 3 mm along it; with the one threshold of 1e-6 everywhere the coarse levels pushed it to 11 mm
+  // (measured). TrackerOptions::near_min_constrained_eigenvalue_ratio.
+  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.2));
+  CameraIntrinsics intrinsics;
+  intrinsics.width = 640;
+  intrinsics.height = 480;
+  intrinsics.fx = intrinsics.fy = 525.0;
+  intrinsics.cx = 319.5;
+  intrinsics.cy = 239.5;
+  const Eigen::Vector3d eye(0.55, 0.55, 0.2), target(0.0, 0.0, 0.1), up(0.0, 0.0, 1.0);
+  const Eigen::Vector3d z = (target - eye).normalized();
+  const Eigen::Vector3d y = (-up + up.dot(z) * z).normalized();
+  const Eigen::Vector3d x = y.cross(z);
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  truth.linear().row(0) = x.transpose();
+  truth.linear().row(1) = y.transpose();
+  truth.linear().row(2) = z.transpose();
+  truth.translation() = -truth.linear() * eye;
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setModel(cube);
+  renderer.setIntrinsics(intrinsics);
+  const DepthFrame raw = DepthSensorSimulator(depthSensorModel(DepthSensorPreset::kinect_v1), intrinsics)
+                             .simulate(renderer.render(truth), 3);
+  const Eigen::Isometry3d start = truth * Eigen::Translation3d(0.003, 0.0, 0.003);
+  double held_error_m[2] = {0.0, 0.0};
+  for (const int near : {0, 1}) {
+    TrackerOptions options = defaults();
+    if (near == 0)
+      options.near_min_constrained_eigenvalue_ratio = -1.0; // 1e-6 everywhere
+    CadModelTracker tracker(cube, intrinsics, options);
+    tracker.reset(start);
+    const TrackingReport report = tracker.track(raw);
+    ASSERT_TRUE(report.tracked) << report.failure_reason;
+    ASSERT_EQ(report.icp.last_constraints.held_directions, 1);
+    const ConstrainedPoseError split = splitPoseError(truth, tracker.pose(), report.icp.last_constraints);
+    std::printf("near threshold %s: constrained %.3f mm, held %.3f mm\n", near ? "3e-4" : "off", split.constrained_m * 1e3,
+                split.held_m * 1e3);
+    EXPECT_LT(split.constrained_m, 0.001);
+    held_error_m[near] = split.held_m;
+  }
+  EXPECT_LE(held_error_m[1], 0.0031) << "held at the start's 3 mm";
+  EXPECT_GT(held_error_m[0], 0.005) << "without the near threshold the coarse levels push it (measured 11 mm)";
+}
+
 TEST(SubspaceSolve, APlaneHoldsItsThreeInPlaneDirectionsAndSolvesTheOthers)
 {
   // Pairs on the plane z = 1 m (target normals (0, 0, -1)), source displaced by 4 mm along the normal and 10 mm in

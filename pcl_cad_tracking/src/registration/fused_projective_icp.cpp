@@ -647,6 +647,16 @@ FusedProjectiveIcp::setMinimumReciprocalConditionNumber(double min_reciprocal_co
   min_reciprocal_condition_ = min_reciprocal_condition;
 }
 
+void
+FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition)
+{
+  if (!(min_reciprocal_condition <= 1.0))
+    throw std::invalid_argument(
+        "FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber: must be at most 1, got " +
+        std::to_string(min_reciprocal_condition));
+  near_min_reciprocal_condition_ = min_reciprocal_condition;
+}
+
 bool
 FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
 {
@@ -882,6 +892,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     search_radius_px_ = level_radius_px;
   };
   const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
+
   for (int iteration = 0; iteration < iterations; ++iteration) {
     // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
     associate(compact_source, target, intrinsics, estimate, !tukey_here);
@@ -925,7 +936,10 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     const bool degenerate = !detail::solvePointToPlaneSystem(
         system_matrix, system_vector, statistics.inliers,
         Eigen::Vector3d(statistics.sum_source_m[0], statistics.sum_source_m[1], statistics.sum_source_m[2]),
-        statistics.sum_squared_source_norm_m2, min_reciprocal_condition_, hold_unconstrained_directions_, parameters,
+        statistics.sum_squared_source_norm_m2,
+        search_radius_px_ == 0 && near_min_reciprocal_condition_ >= 0.0 ? near_min_reciprocal_condition_
+                                                                          : min_reciprocal_condition_,
+        hold_unconstrained_directions_, parameters,
         reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;
     if (degenerate && probing) {

@@ -13,6 +13,7 @@ disableRobustnessMeasures(TrackerOptions& options)
   options.tukey_max_level = std::numeric_limits<int>::max();
   options.max_source_points = 0;
   options.hold_unconstrained_directions = false;
+  options.near_min_constrained_eigenvalue_ratio = -1.0;
   options.max_free_space_violation_ratio = 1.0;
 }
 

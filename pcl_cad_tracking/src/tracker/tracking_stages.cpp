@@ -53,6 +53,9 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   icp_.setTargetIntrinsics(intrinsics);
   icp_.setUseFusedPath(options.use_fused_path);
   icp_.setTukeyMaxLevel(options.tukey_max_level);
+  if (!(options.near_min_constrained_eigenvalue_ratio <= 1.0))
+    throw std::invalid_argument(std::string(who) + ": near_min_constrained_eigenvalue_ratio must be at most 1");
+  icp_.setNearMinimumReciprocalConditionNumber(options.near_min_constrained_eigenvalue_ratio);
   // The modular path has no window search: use_fused_path = false runs the paper's plain projective association.
   if (options.use_fused_path) {
     // Coarsest first, as the iteration counts: a shallower pyramid uses the first entries.

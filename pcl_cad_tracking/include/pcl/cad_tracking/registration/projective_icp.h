@@ -101,6 +101,14 @@ public:
     tukey_max_level_ = max_level;
   }
 
+  /** \brief The Cholesky estimation's reciprocal-condition threshold for iterations without an association window
+   * (FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber()); the modular path has no windows and uses it at
+   * every iteration. Negative (the default): the estimation's own value everywhere. */
+  void setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition)
+  {
+    near_min_reciprocal_condition_ = min_reciprocal_condition;
+  }
+
   /** \brief Distance of the default distance rejector, metres (default 0.05): pairs farther apart are rejected. */
   void setMaxCorrespondenceDistanceM(double max_distance_m);
 
@@ -194,6 +202,7 @@ private:
   std::vector<int> search_radius_per_level_;
   std::size_t max_source_points_ = 0;
   int tukey_max_level_ = std::numeric_limits<int>::max();
+  double near_min_reciprocal_condition_ = -1.0;
   double max_distance_m_ = 0.05;
   double max_angle_deg_ = 20.0;
   double epsilon_translation_m_ = 1e-6;

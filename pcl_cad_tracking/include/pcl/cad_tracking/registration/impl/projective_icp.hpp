@@ -208,6 +208,7 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::configureFused()
     fused_->setHoldUnconstrainedDirections(cholesky.getHoldUnconstrainedDirections());
     fused_->setTukeyWeighting(cholesky.getTukeyWeighting(), cholesky.getTukeyMinScaleM());
     fused_->setTukeyMaxLevel(tukey_max_level_);
+    fused_->setNearMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
     fused_->setSearchRadiusPerLevel(search_radius_per_level_);
     fused_->setMaxSourcePoints(max_source_points_);
   }
@@ -332,6 +333,23 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
         estimation->setTukeyWeighting(enabled, min_scale_m);
     }
   } tukey_scope;
+  // The conditioning threshold near the solution (setNearMinimumReciprocalConditionNumber: this path has no
+  // windows, so every iteration), restored after the level.
+  struct ConditionScope
+  {
+    TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>* estimation = nullptr;
+    double value = 0.0;
+    ~ConditionScope()
+    {
+      if (estimation != nullptr)
+        estimation->setMinimumReciprocalConditionNumber(value);
+    }
+  } condition_scope;
+  if (cholesky != nullptr && near_min_reciprocal_condition_ >= 0.0) {
+    condition_scope.estimation = cholesky;
+    condition_scope.value = cholesky->getMinimumReciprocalConditionNumber();
+    cholesky->setMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
+  }
   if (cholesky != nullptr && cholesky->getTukeyWeighting() && level > tukey_max_level_) {
     tukey_scope.estimation = cholesky;
     tukey_scope.enabled = true;
