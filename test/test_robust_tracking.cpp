@@ -225,7 +225,7 @@ TEST(HeldDirections, NearTheSolutionAWeaklyConstrainedDirectionIsHeldNotPushedBy
   // The two-face cube seen with the camera at the height of its top face: the face is edge-on, the edge direction
   // unconstrained at full resolution (eigenvalue ratio 1e-10) and only weakly constrained at the coarse levels, whose
   // blurred silhouettes give it noise to work with. Started 3 mm off along the edge and 3 mm across it (near the
-  // solution: no window), the defaults hold it below 3e-4 of the largest eigenvalue in every such iteration and keep
+  // solution: no window), the defaults hold it below 3e-4 of the largest eigenvalue at every level and keep
   // the start's 3 mm along it; with the one threshold of 1e-6 everywhere the coarse levels pushed it to 11 mm
   // (measured). TrackerOptions::near_min_constrained_eigenvalue_ratio.
   const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.2));

@@ -685,6 +685,7 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
     return fail(input_problem);
 
   Eigen::Matrix4f estimate = guess;
+  window_used_ = false;
   const int num_levels = static_cast<int>(source_levels_.size());
   for (int i = 0; i < num_levels; ++i) {
     const int level = num_levels - 1 - i; // coarsest first
@@ -890,6 +891,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   const auto switchToWindow = [&] {
     window_probed = true;
     search_radius_px_ = level_radius_px;
+    window_used_ = true;
   };
   const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
 
@@ -937,8 +939,8 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         system_matrix, system_vector, statistics.inliers,
         Eigen::Vector3d(statistics.sum_source_m[0], statistics.sum_source_m[1], statistics.sum_source_m[2]),
         statistics.sum_squared_source_norm_m2,
-        search_radius_px_ == 0 && near_min_reciprocal_condition_ >= 0.0 ? near_min_reciprocal_condition_
-                                                                          : min_reciprocal_condition_,
+        !window_used_ && near_min_reciprocal_condition_ >= 0.0 ? near_min_reciprocal_condition_
+                                                               : min_reciprocal_condition_,
         hold_unconstrained_directions_, parameters,
         reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;

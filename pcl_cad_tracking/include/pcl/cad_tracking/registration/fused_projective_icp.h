@@ -140,10 +140,11 @@ public:
    * \throws std::invalid_argument outside [0, 1] */
   void setMinimumReciprocalConditionNumber(double min_reciprocal_condition);
 
-  /** \brief The same threshold for the iterations that associate without a window (setSearchRadiusPerLevel()), the
-   * estimate then near the solution; negative (the default): setMinimumReciprocalConditionNumber()'s everywhere. Far
-   * off, a weakly constrained direction must move (the windowed iterations correct it); near the solution its step is
-   * mostly sensor noise, better held.
+  /** \brief The same threshold for an align() whose levels never switched an association window on
+   * (setSearchRadiusPerLevel()), the estimate then near the solution throughout; negative (the default):
+   * setMinimumReciprocalConditionNumber()'s everywhere. Far off, a weakly constrained direction must move (the
+   * windows correct it, and the rest of that align() keeps the low threshold); near the solution its step is mostly
+   * sensor noise, better held.
    * \throws std::invalid_argument above 1 */
   void setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition);
 
@@ -294,6 +295,7 @@ private:
   bool hold_unconstrained_directions_ = false;
   std::vector<int> search_radius_per_level_;
   double near_min_reciprocal_condition_ = -1.0; ///< negative: min_reciprocal_condition_
+  bool window_used_ = false; ///< some level of this align() switched its window on (the estimate was far off)
   int search_radius_px_ = 0; ///< the level being aligned
   std::size_t max_source_points_ = 0;
   std::size_t last_source_stride_ = 1;

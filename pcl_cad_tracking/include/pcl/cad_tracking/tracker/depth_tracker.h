@@ -59,12 +59,13 @@ struct TrackerOptions
    * about 1e-10) without holding the weakly constrained directions of a far start, which the windows then correct:
    * 1e-3 held them and left 10 of 20 Castle-simu starts at 30 mm / 5 deg off. */
   double min_constrained_eigenvalue_ratio = 1e-6;
-  /** The same threshold for the ICP iterations without an association window, the estimate near the solution
-   * (negative: min_constrained_eigenvalue_ratio there too). A direction the view barely constrains is then estimated
-   * from the sensor's noise, and holding it helps the noisy castle, the cube and Target 3 (docs/ACCURACY.md, "Weakly
-   * constrained directions"), Target 1, the bunny and Castle-simu unchanged. The windowed iterations (far off) keep
-   * min_constrained_eigenvalue_ratio for the reason above: 3e-4 there too left 5 of 100 Castle-simu starts at
-   * 30 mm / 5 deg off, against 1. Holding at the finest level only, or at the two finest, gained half as much. */
+  /** The same threshold for a frame whose ICP never switched an association window on (the estimate near the
+   * solution throughout; negative: min_constrained_eigenvalue_ratio there too). A direction the view barely
+   * constrains is then estimated from the sensor's noise, and holding it helps the noisy cube and castle
+   * (docs/ACCURACY.md, "Weakly constrained directions"); Target 1, the bunny and Castle-simu are unchanged. A frame
+   * that needed a window keeps min_constrained_eigenvalue_ratio for the rest of its ICP: applied per iteration (only
+   * the windowed ones exempt), it let 51 of 500 far starts on Kinect Sequence 1.1 be reported tracked while off,
+   * against 3. */
   double near_min_constrained_eigenvalue_ratio = 3e-4;
   /** Unconstrained directions are held at zero increment while the others are updated (the frame is tracked and the
    * report's icp.last_constraints says what was held); false flags such a frame as degenerate and drops it. */
