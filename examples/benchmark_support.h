@@ -50,6 +50,20 @@ percentile(std::vector<double> values, double fraction)
   return values[std::min(index, values.size() - 1)];
 }
 
+/** "a,b,,c" -> {"a", "b", "c"}: a -sequences list. */
+inline std::vector<std::string>
+splitCommaList(const std::string& list)
+{
+  std::vector<std::string> items;
+  for (std::size_t begin = 0; begin <= list.size();) {
+    const std::size_t end = std::min(list.find(',', begin), list.size());
+    if (end > begin)
+      items.push_back(list.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  return items;
+}
+
 } // namespace benchmark
 } // namespace cad_tracking
 } // namespace pcl

@@ -1,7 +1,9 @@
-// Automatic initialization from no prior (GlobalPoseSearch): success (within 5 mm / 2 deg of the ground truth after
-// refinement), poses a depth camera cannot tell from it (a symmetric model), false poses (verified but farther off)
-// and time per start, on Castle-simu (every 5th frame), castel
-// (frame 0, against ViSP's initial pose) and frame 0 of the simulated benchmark sequences. Prints a table.
+// pcl_cad_benchmark_init: automatic initialization from no prior (GlobalPoseSearch). Per sequence, every -every'th
+// frame with a reference pose (ground truth; castel: ViSP's initial pose for frame 0) is a start: success (verified and
+// within 5 mm / 2 deg after refinement), poses a depth camera cannot tell from it (a symmetric model), false poses
+// (verified but farther off), not found, and the time per start. Prints a table.
+#include "benchmark_support.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
@@ -94,13 +96,7 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-max_time", search_options.max_time_ms);
     pcl::console::parse_argument(argc, argv, "-min_depth_agreement", search_options.min_depth_agreement);
     pcl::console::parse_argument(argc, argv, "-min_silhouette_agreement", search_options.min_silhouette_agreement);
-    std::vector<std::string> specs;
-    for (std::size_t begin = 0; begin <= list.size();) {
-      const std::size_t end = std::min(list.find(',', begin), list.size());
-      if (end > begin)
-        specs.push_back(list.substr(begin, end - begin));
-      begin = end + 1;
-    }
+    const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_init: GlobalPoseSearch defaults (FPFH + SampleConsensusPrerejective + the tracker's "
                 "ICP and verification), software renderer; success = verified and within 5 mm / 2 deg\n\n");
     std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric equivalent | "

@@ -5,6 +5,8 @@
 // compared with the ground truth's verdict, lost = error over 20 mm or 5 deg: precision and recall of "lost"
 // (and of "lost or uncertain"). With relocalization (GlobalPoseSearch on every lost frame) it also counts the frames
 // from each event's end to re-acquired tracking (within 5 mm / 2 deg and state tracking). No ground-truth resets.
+#include "benchmark_support.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
@@ -109,13 +111,7 @@ main(int argc, char** argv)
     std::string list = "castle-simu,out/simulated/seq1.1_kinect_v1,out/simulated/bunny_realsense_d435";
     pcl::console::parse_argument(argc, argv, "-sequences", list);
     const bool relocalize = !pcl::console::find_switch(argc, argv, "-no_relocalize");
-    std::vector<std::string> specs;
-    for (std::size_t begin = 0; begin <= list.size();) {
-      const std::size_t end = std::min(list.find(',', begin), list.size());
-      if (end > begin)
-        specs.push_back(list.substr(begin, end - begin));
-      begin = end + 1;
-    }
+    const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_loss: induced losses, no ground-truth resets, relocalization %s; lost (truth) = "
                 "error over 20 mm or 5 deg; software renderer\n\n",
                 relocalize ? "on (GlobalPoseSearch on every lost frame)" : "off");

@@ -162,32 +162,48 @@ TEST_F(CastleSimuFrameZero, RandomStartsOfThirtyMillimetresAndFiveDegreesConverg
   EXPECT_LT(converged_before, converged);
 }
 
+/** A 20 cm cube seen from 45 deg in azimuth by a VGA camera with the eye at `eye_height_m` (the cube spans 0-0.2 m in
+ * height): below 0.2 m it shows two faces, at 0.2 m its top face is edge-on. Kinect v1 noise, seed 3. */
+struct TwoFaceCube
+{
+  explicit TwoFaceCube(double eye_height_m)
+      : mesh(makeBoxMesh(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.2)))
+  {
+    intrinsics.width = 640;
+    intrinsics.height = 480;
+    intrinsics.fx = intrinsics.fy = 525.0;
+    intrinsics.cx = 319.5;
+    intrinsics.cy = 239.5;
+    const Eigen::Vector3d eye(0.55, 0.55, eye_height_m), target(0.0, 0.0, 0.1), up(0.0, 0.0, 1.0);
+    const Eigen::Vector3d z = (target - eye).normalized();
+    const Eigen::Vector3d y = (-up + up.dot(z) * z).normalized();
+    const Eigen::Vector3d x = y.cross(z);
+    truth.linear().row(0) = x.transpose();
+    truth.linear().row(1) = y.transpose();
+    truth.linear().row(2) = z.transpose();
+    truth.translation() = -truth.linear() * eye;
+    DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+    renderer.setModel(mesh);
+    renderer.setIntrinsics(intrinsics);
+    raw = DepthSensorSimulator(depthSensorModel(DepthSensorPreset::kinect_v1), intrinsics)
+              .simulate(renderer.render(truth), 3);
+  }
+  TriangleMesh mesh;
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  DepthFrame raw;
+};
+
 TEST(HeldDirections, ACubeShowingTwoFacesHoldsItsEdgeDirectionAndCorrectsTheOthers)
 {
   // A 20 cm cube seen from 45 deg at its mid-height shows two faces: nothing in view measures translation along their
   // common (vertical) edge. Started 3 mm off along the edge and 3 mm off across it, a step corrects the second and
   // holds the first at full resolution, and says so; before the robustness issue the frame was dropped as degenerate.
-  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.2));
-  CameraIntrinsics intrinsics;
-  intrinsics.width = 640;
-  intrinsics.height = 480;
-  intrinsics.fx = intrinsics.fy = 525.0;
-  intrinsics.cx = 319.5;
-  intrinsics.cy = 239.5;
-  const Eigen::Vector3d eye(0.55, 0.55, 0.1), target(0.0, 0.0, 0.1), up(0.0, 0.0, 1.0);
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d y = (-up + up.dot(z) * z).normalized();
-  const Eigen::Vector3d x = y.cross(z);
-  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
-  truth.linear().row(0) = x.transpose();
-  truth.linear().row(1) = y.transpose();
-  truth.linear().row(2) = z.transpose();
-  truth.translation() = -truth.linear() * eye;
-  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
-  renderer.setModel(cube);
-  renderer.setIntrinsics(intrinsics);
-  const DepthFrame raw = DepthSensorSimulator(depthSensorModel(DepthSensorPreset::kinect_v1), intrinsics)
-                             .simulate(renderer.render(truth), 3);
+  const TwoFaceCube scene(0.1);
+  const TriangleMesh& cube = scene.mesh;
+  const CameraIntrinsics& intrinsics = scene.intrinsics;
+  const Eigen::Isometry3d& truth = scene.truth;
+  const DepthFrame& raw = scene.raw;
   // The model moved by 3 mm up its edge (z) and 3 mm along x, in the model frame.
   const Eigen::Isometry3d start = truth * Eigen::Translation3d(0.003, 0.0, 0.003);
 
@@ -214,8 +230,9 @@ TEST(HeldDirections, ACubeShowingTwoFacesHoldsItsEdgeDirectionAndCorrectsTheOthe
     const Eigen::Vector3d edge_in_camera = truth.linear() * Eigen::Vector3d::UnitZ();
     EXPECT_GT(std::abs(held.tail<3>().dot(edge_in_camera)), 0.95);
     EXPECT_LT(split.constrained_m, 0.001) << "the constrained directions are corrected";
-    // Along the held direction the full-resolution step moves nothing; the coarse levels, whose blurred silhouette
-    // rows give the edge direction a little support, took it from 3 mm to 0.74 mm (measured). Never a jump.
+    // Along the held direction the full-resolution step moves nothing, and near the solution the coarse levels hold
+    // it too (TrackerOptions::near_min_constrained_eigenvalue_ratio): measured 3.0 mm, the start's (0.74 mm when
+    // their blurred silhouette rows were allowed to move it). Never a jump.
     EXPECT_LE(split.held_m, 0.003) << "no worse than the start along the held direction";
   }
 }
@@ -228,27 +245,11 @@ TEST(HeldDirections, NearTheSolutionAWeaklyConstrainedDirectionIsHeldNotPushedBy
   // solution: no window), the defaults hold it below 3e-4 of the largest eigenvalue at every level and keep
   // the start's 3 mm along it; with the one threshold of 1e-6 everywhere the coarse levels pushed it to 11 mm
   // (measured). TrackerOptions::near_min_constrained_eigenvalue_ratio.
-  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.1, -0.1, 0.0), Eigen::Vector3d(0.1, 0.1, 0.2));
-  CameraIntrinsics intrinsics;
-  intrinsics.width = 640;
-  intrinsics.height = 480;
-  intrinsics.fx = intrinsics.fy = 525.0;
-  intrinsics.cx = 319.5;
-  intrinsics.cy = 239.5;
-  const Eigen::Vector3d eye(0.55, 0.55, 0.2), target(0.0, 0.0, 0.1), up(0.0, 0.0, 1.0);
-  const Eigen::Vector3d z = (target - eye).normalized();
-  const Eigen::Vector3d y = (-up + up.dot(z) * z).normalized();
-  const Eigen::Vector3d x = y.cross(z);
-  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
-  truth.linear().row(0) = x.transpose();
-  truth.linear().row(1) = y.transpose();
-  truth.linear().row(2) = z.transpose();
-  truth.translation() = -truth.linear() * eye;
-  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
-  renderer.setModel(cube);
-  renderer.setIntrinsics(intrinsics);
-  const DepthFrame raw = DepthSensorSimulator(depthSensorModel(DepthSensorPreset::kinect_v1), intrinsics)
-                             .simulate(renderer.render(truth), 3);
+  const TwoFaceCube scene(0.2);
+  const TriangleMesh& cube = scene.mesh;
+  const CameraIntrinsics& intrinsics = scene.intrinsics;
+  const Eigen::Isometry3d& truth = scene.truth;
+  const DepthFrame& raw = scene.raw;
   const Eigen::Isometry3d start = truth * Eigen::Translation3d(0.003, 0.0, 0.003);
   double held_error_m[2] = {0.0, 0.0};
   for (const int near : {0, 1}) {
