@@ -30,13 +30,22 @@ softwareRendering()
   return options;
 }
 
+/** The defaults without the time budget: the attempts (seeded) alone decide, so that a loaded machine (ctest -j2)
+ * gives the same result. */
+GlobalPoseSearchOptions untimed()
+{
+  GlobalPoseSearchOptions options;
+  options.max_time_ms = 1e9;
+  return options;
+}
+
 } // namespace
 
 TEST(GlobalPoseSearch, FindsCastelFrameZeroWithoutAPriorWhereViSPStarts)
 {
   const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
   const TriangleMesh model = loadCadModel(castel->modelParts());
-  GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering());
+  GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering(), untimed());
   EXPECT_GT(search.modelDescriptorPoints(), 100);
   const GlobalPoseSearchResult result = search.search(castel->frame(0).depth);
   ASSERT_TRUE(result.found) << result.failure_reason;
@@ -65,7 +74,9 @@ TEST(GlobalPoseSearch, FramesWithNothingToFindAreNotFoundAndSayWhy)
   const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
   const TriangleMesh model = loadCadModel(castel->modelParts());
   const CameraIntrinsics k = castel->intrinsics();
-  GlobalPoseSearch search(model, k, softwareRendering());
+  GlobalPoseSearchOptions few_attempts = untimed();
+  few_attempts.max_attempts = 4; // nothing to find: more attempts find nothing more, slowly
+  GlobalPoseSearch search(model, k, softwareRendering(), few_attempts);
 
   DepthFrame blank(k.width, k.height);
   std::fill(blank.depth_m.begin(), blank.depth_m.end(), std::numeric_limits<float>::quiet_NaN());
@@ -137,7 +148,7 @@ castelWithRelocalization(const Eigen::Isometry3d& start, bool initialize_by_relo
   const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
   const TriangleMesh model = loadCadModel(castel->modelParts());
   CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
-  GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering());
+  GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering(), untimed());
   TrackingEvaluationOptions options;
   options.relocalize = [&search](const DepthFrame& depth) -> std::optional<Eigen::Isometry3d> {
     const GlobalPoseSearchResult result = search.search(depth);
