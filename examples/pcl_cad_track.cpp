@@ -259,12 +259,7 @@ main(int argc, char** argv)
       TrackerOptions search_tracker_options = options;
       search_tracker_options.renderer_backend = DepthRendererBackend::SOFTWARE; // its own renderer; needs no display
       search = std::make_unique<GlobalPoseSearch>(model, intrinsics, search_tracker_options);
-      evaluation_options.relocalize = [&search](const DepthFrame& depth) -> std::optional<Eigen::Isometry3d> {
-        const GlobalPoseSearchResult result = search->search(depth);
-        if (!result.found)
-          return std::nullopt;
-        return result.camera_from_model;
-      };
+      evaluation_options.relocalize = [&search](const DepthFrame& depth) { return search->findPose(depth); };
       evaluation_options.initialize_by_relocalization = auto_init;
     }
     ProgressBar progress("tracking " + sequence->name(), num_frames);
@@ -314,16 +309,16 @@ main(int argc, char** argv)
     int state_counts[3] = {0, 0, 0};
     for (const FrameEvaluation& record : evaluation.frames)
       ++state_counts[static_cast<int>(record.state)];
-    std::printf("states: tracking %d, uncertain %d, lost %d%s", state_counts[0], state_counts[1], state_counts[2],
-                relocalize ? "" : "\n");
+    std::string relocalization;
     if (relocalize)
-      std::printf("; relocalized (GlobalPoseSearch, no ground truth) on %zu frame(s)%s\n",
-                  evaluation.relocalized_frames.size(),
-                  auto_init ? (evaluation.relocalized_frames.empty()
-                                   ? ", never initialized"
-                                   : (", initialized on frame " + std::to_string(evaluation.relocalized_frames.front()))
-                                         .c_str())
-                            : "");
+      relocalization = "; relocalized (GlobalPoseSearch, no ground truth) on " +
+                       std::to_string(evaluation.relocalized_frames.size()) + " frame(s)";
+    if (auto_init)
+      relocalization += evaluation.relocalized_frames.empty()
+                            ? ", never initialized"
+                            : ", initialized on frame " + std::to_string(evaluation.relocalized_frames.front());
+    std::printf("states: tracking %d, uncertain %d, lost %d%s\n", state_counts[0], state_counts[1], state_counts[2],
+                relocalization.c_str());
     if (!evaluation.held_frames_constrained_error_mm.empty())
       std::printf("frames with held directions: %zu (error in the constrained directions %.2f mm mean, along the held "
                   "ones %.2f mm; frames.csv has them per frame)\n",

@@ -11,6 +11,8 @@
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 #include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
 
+#include "tracker_test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -26,13 +28,7 @@ using namespace pcl::cad_tracking;
 
 namespace {
 
-TrackerOptions
-softwareRendering()
-{
-  TrackerOptions options;
-  options.renderer_backend = DepthRendererBackend::SOFTWARE;
-  return options;
-}
+using test::softwareRendering;
 
 /** Another sequence's frames, changed by loadFrame() in the subclasses below. */
 class SequenceWrapper : public DepthSequence

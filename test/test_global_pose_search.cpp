@@ -8,6 +8,8 @@
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
+#include "tracker_test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -22,13 +24,7 @@ using namespace pcl::cad_tracking;
 
 namespace {
 
-TrackerOptions
-softwareRendering()
-{
-  TrackerOptions options;
-  options.renderer_backend = DepthRendererBackend::SOFTWARE;
-  return options;
-}
+using test::softwareRendering;
 
 /** The defaults without the time budget: the attempts (seeded) alone decide, so that a loaded machine (ctest -j2)
  * gives the same result. */
@@ -150,10 +146,7 @@ castelWithRelocalization(const Eigen::Isometry3d& start, bool initialize_by_relo
   CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
   GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering(), untimed());
   TrackingEvaluationOptions options;
-  options.relocalize = [&search](const DepthFrame& depth) -> std::optional<Eigen::Isometry3d> {
-    const GlobalPoseSearchResult result = search.search(depth);
-    return result.found ? std::optional<Eigen::Isometry3d>(result.camera_from_model) : std::nullopt;
-  };
+  options.relocalize = [&search](const DepthFrame& depth) { return search.findPose(depth); };
   options.initialize_by_relocalization = initialize_by_relocalization;
   return evaluateTracking(*castel, tracker, tracker.renderer(), start, options);
 }

@@ -12,6 +12,8 @@
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
+#include "tracker_test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,21 +24,18 @@ using namespace pcl::cad_tracking;
 
 namespace {
 
+TrackerOptions
+defaults()
+{
+  return test::softwareRendering();
+}
+
 /** The tracker as it was before the robustness issue (disableRobustnessMeasures), software renderer. */
 TrackerOptions
 beforeRobustness()
 {
-  TrackerOptions options;
-  options.renderer_backend = DepthRendererBackend::SOFTWARE;
+  TrackerOptions options = defaults();
   disableRobustnessMeasures(options);
-  return options;
-}
-
-TrackerOptions
-defaults()
-{
-  TrackerOptions options;
-  options.renderer_backend = DepthRendererBackend::SOFTWARE;
   return options;
 }
 

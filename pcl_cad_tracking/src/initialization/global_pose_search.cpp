@@ -6,6 +6,8 @@
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
+#include "../common/elapsed_time.h"
+
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
@@ -26,13 +28,8 @@ namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointNormal>;
 using Features = pcl::PointCloud<pcl::FPFHSignature33>;
-using Clock = std::chrono::steady_clock;
-
-double
-millisecondsSince(Clock::time_point start)
-{
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using Clock = detail::TrackingClock;
+using detail::millisecondsSince;
 
 /** Appends the points of `map` that have a point and a normal, mapped by `model_from_camera` (points and normals). */
 void
@@ -304,6 +301,13 @@ GlobalPoseSearch::GlobalPoseSearch(const TriangleMesh& model, const CameraIntrin
 }
 
 GlobalPoseSearch::~GlobalPoseSearch() = default;
+
+std::optional<Eigen::Isometry3d>
+GlobalPoseSearch::findPose(const DepthFrame& raw_depth)
+{
+  const GlobalPoseSearchResult result = search(raw_depth);
+  return result.found ? std::optional<Eigen::Isometry3d>(result.camera_from_model) : std::nullopt;
+}
 
 int
 GlobalPoseSearch::modelDescriptorPoints() const

@@ -1,6 +1,7 @@
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/renderer/offscreen_display.h>
 
+#include "../common/elapsed_time.h"
 #include "../common/text_parsing.h"
 #include "software_depth_rasterizer.h"
 
@@ -31,15 +32,7 @@
 namespace pcl {
 namespace cad_tracking {
 
-namespace {
-
-double
-millisecondsSince(std::chrono::steady_clock::time_point start)
-{
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-
-} // namespace
+using detail::millisecondsSince;
 
 std::string
 toString(DepthRendererBackend backend)

@@ -91,8 +91,7 @@ FrameToFrameTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   detail::TrackingStages& stages = impl_->stages;
   detail::TrackingStages::startReport(impl_->camera_from_model, report);
   auto fail = [&](const std::string& reason) {
-    report.tracked = false;
-    report.state = TrackingState::lost;
+    report.tracked = false; // and TrackingState::lost, as startReport() left it
     report.failure_reason = reason;
     report.times.total_ms = detail::millisecondsSince(start);
   };

@@ -9,6 +9,8 @@
 #include <pcl/cad_tracking/registration/projective_icp.h>
 #include <pcl/cad_tracking/tracker/depth_tracker.h>
 
+#include "../common/elapsed_time.h"
+
 #include <Eigen/Geometry>
 
 #include <chrono>
@@ -21,14 +23,6 @@
 namespace pcl {
 namespace cad_tracking {
 namespace detail {
-
-using TrackingClock = std::chrono::steady_clock;
-
-inline double
-millisecondsSince(TrackingClock::time_point start)
-{
-  return std::chrono::duration<double, std::milli>(TrackingClock::now() - start).count();
-}
 
 /** Sets the OpenMP thread count of TrackerOptions::num_threads (0 = leave it) and restores the caller's on every way
  * out of track(). */

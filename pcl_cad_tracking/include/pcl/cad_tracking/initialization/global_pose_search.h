@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace pcl {
@@ -102,6 +103,9 @@ public:
   /** \brief Searches one raw frame (metres, NaN = missing, the intrinsics' size). Never throws for the frame's
    * content: an empty frame or a model out of view is a result with found == false and the reason. */
   GlobalPoseSearchResult search(const DepthFrame& raw_depth);
+
+  /** \brief search() reduced to its pose, when found: what TrackingEvaluationOptions::relocalize takes. */
+  std::optional<Eigen::Isometry3d> findPose(const DepthFrame& raw_depth);
 
   /** \brief Points of the model's descriptor cloud (the offline views, voxelized). */
   int modelDescriptorPoints() const;

@@ -321,40 +321,32 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
 
   auto* cholesky = dynamic_cast<TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>*>(
       transformation_estimation_.get());
-  // Tukey's weighting per level (setTukeyMaxLevel): switched on the estimation for this level, restored after it.
-  struct TukeyScope
+  // The estimation's per-level settings, set for this level and restored after it however it ends: Tukey's weighting
+  // (setTukeyMaxLevel) and the conditioning threshold near the solution (setNearMinimumReciprocalConditionNumber;
+  // this path has no windows, so every iteration).
+  struct EstimationSettingsScope
   {
     TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>* estimation = nullptr;
-    bool enabled = false;
-    double min_scale_m = 0.0;
-    ~TukeyScope()
+    bool tukey = false;
+    double tukey_min_scale_m = 0.0;
+    double min_reciprocal_condition = 0.0;
+    ~EstimationSettingsScope()
     {
-      if (estimation != nullptr)
-        estimation->setTukeyWeighting(enabled, min_scale_m);
+      if (estimation == nullptr)
+        return;
+      estimation->setTukeyWeighting(tukey, tukey_min_scale_m);
+      estimation->setMinimumReciprocalConditionNumber(min_reciprocal_condition);
     }
-  } tukey_scope;
-  // The conditioning threshold near the solution (setNearMinimumReciprocalConditionNumber: this path has no
-  // windows, so every iteration), restored after the level.
-  struct ConditionScope
-  {
-    TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>* estimation = nullptr;
-    double value = 0.0;
-    ~ConditionScope()
-    {
-      if (estimation != nullptr)
-        estimation->setMinimumReciprocalConditionNumber(value);
-    }
-  } condition_scope;
-  if (cholesky != nullptr && near_min_reciprocal_condition_ >= 0.0) {
-    condition_scope.estimation = cholesky;
-    condition_scope.value = cholesky->getMinimumReciprocalConditionNumber();
-    cholesky->setMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
-  }
-  if (cholesky != nullptr && cholesky->getTukeyWeighting() && level > tukey_max_level_) {
-    tukey_scope.estimation = cholesky;
-    tukey_scope.enabled = true;
-    tukey_scope.min_scale_m = cholesky->getTukeyMinScaleM();
-    cholesky->setTukeyWeighting(false, tukey_scope.min_scale_m);
+  } settings_scope;
+  if (cholesky != nullptr) {
+    settings_scope.estimation = cholesky;
+    settings_scope.tukey = cholesky->getTukeyWeighting();
+    settings_scope.tukey_min_scale_m = cholesky->getTukeyMinScaleM();
+    settings_scope.min_reciprocal_condition = cholesky->getMinimumReciprocalConditionNumber();
+    if (settings_scope.tukey && level > tukey_max_level_)
+      cholesky->setTukeyWeighting(false, settings_scope.tukey_min_scale_m);
+    if (near_min_reciprocal_condition_ >= 0.0)
+      cholesky->setMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
   }
   typename PointCloudSource::Ptr source_transformed(new PointCloudSource);
   pcl::Correspondences pairs;
