@@ -72,7 +72,10 @@ main(int argc, char** argv)
                              "Usage: %s [-sequences castle-simu,castel,out/simulated/NAME,...] [-every N (default 5)]\n"
                              "  GlobalPoseSearchOptions: [-voxel_fraction F] [-feature_radius VOXELS] [-views N]\n"
                              "  [-ransac_iterations N] [-randomness K] [-similarity S] [-inlier_fraction F]\n"
-                             "  [-attempts N] [-max_time MS] [-min_depth_agreement F] [-min_silhouette_agreement F]\n",
+                             "  [-attempts N] [-max_time MS] [-min_depth_agreement F] [-min_silhouette_agreement F]\n"
+                             "  [-method view_templates|fpfh_ransac] [-directions N] [-rolls N] [-template_points N]\n"
+                             "  [-prescore_points N] [-seed_spacing F] [-max_seeds N] [-icp_hypotheses N]\n"
+                             "  [-icp_iterations N] [-ranked_candidates N] [-candidates N] [-accept_agreement F]\n",
                              argv[0]);
     return 0;
   }
@@ -96,9 +99,27 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-max_time", search_options.max_time_ms);
     pcl::console::parse_argument(argc, argv, "-min_depth_agreement", search_options.min_depth_agreement);
     pcl::console::parse_argument(argc, argv, "-min_silhouette_agreement", search_options.min_silhouette_agreement);
+    std::string method = globalPoseSearchMethodName(search_options.method);
+    pcl::console::parse_argument(argc, argv, "-method", method);
+    if (method == "fpfh_ransac")
+      search_options.method = GlobalPoseSearchMethod::fpfh_ransac;
+    else if (method != "view_templates")
+      throw std::invalid_argument("-method must be view_templates or fpfh_ransac, not '" + method + "'");
+    pcl::console::parse_argument(argc, argv, "-directions", search_options.template_directions);
+    pcl::console::parse_argument(argc, argv, "-rolls", search_options.template_rolls);
+    pcl::console::parse_argument(argc, argv, "-template_points", search_options.template_points);
+    pcl::console::parse_argument(argc, argv, "-prescore_points", search_options.template_prescore_points);
+    pcl::console::parse_argument(argc, argv, "-seed_spacing", search_options.template_seed_spacing);
+    pcl::console::parse_argument(argc, argv, "-max_seeds", search_options.template_max_seeds);
+    pcl::console::parse_argument(argc, argv, "-icp_hypotheses", search_options.template_icp_hypotheses);
+    pcl::console::parse_argument(argc, argv, "-icp_iterations", search_options.template_icp_iterations);
+    pcl::console::parse_argument(argc, argv, "-candidates", search_options.template_candidates);
+    pcl::console::parse_argument(argc, argv, "-ranked_candidates", search_options.template_ranked_candidates);
+    pcl::console::parse_argument(argc, argv, "-accept_agreement", search_options.template_accept_depth_agreement);
     const std::vector<std::string> specs = benchmark::splitCommaList(list);
-    std::printf("pcl_cad_benchmark_init: GlobalPoseSearch defaults (FPFH + SampleConsensusPrerejective + the tracker's "
-                "ICP and verification), software renderer; success = verified and within 5 mm / 2 deg\n\n");
+    std::printf("pcl_cad_benchmark_init: GlobalPoseSearch, method %s, then the tracker's ICP and verification; "
+                "software renderer; success = verified and within 5 mm / 2 deg\n\n",
+                globalPoseSearchMethodName(search_options.method));
     std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric equivalent | "
                 "verified but wrong | not found | median ms | max ms | least depth / silhouette agreement of a "
                 "success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");

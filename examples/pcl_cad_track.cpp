@@ -49,11 +49,14 @@ printHelp(const char* program)
       "                       sequence's own model (ViSP datasets)\n"
       "  -intrinsics FILE     ROS YAML or ViSP XML intrinsics (required for PCD folders and TUM folders without\n"
       "                       a depth_camera.yaml, which pcl_cad_simulate writes)\n"
-      "  -initial_pose NUMS   camera_from_model, 16 or 6 numbers; default: the sequence's known initial pose\n"
-      "  -auto_init           find the first pose without a prior (GlobalPoseSearch: FPFH + RANSAC, refined and\n"
-      "                       verified by the tracker), ignoring the sequence's initial pose; implies -relocalize\n"
-      "  -relocalize          run the same search on every frame the tracker is lost on (automatic recovery,\n"
-      "                       counted apart from the ground-truth resets)\n"
+      "  -initial_pose NUMS   camera_from_model, 16 or 6 numbers; default: found in the first frames without a\n"
+      "                       prior (GlobalPoseSearch: views of the model placed on the frame, refined and\n"
+      "                       verified by the tracker), ignoring any initial pose the sequence knows\n"
+      "  -no_auto_init        no search at all, as before: the first pose from -initial_pose or the sequence's\n"
+      "                       known initial pose, and no relocalization\n"
+      "  -no_relocalize       do not run the search on the frames the tracker is lost on (by default it does:\n"
+      "                       automatic recovery, counted apart from the ground-truth resets)\n"
+      "  -relocalize          relocalize even with -no_auto_init\n"
       "  -iterations L2,L1,L0 ICP iterations per level, coarsest first (default 10,5,4)\n"
       "  -max_distance M      pair rejection distance in metres (default 0.05)\n"
       "  -max_angle DEG       pair rejection angle between normals in degrees (default 20)\n"
@@ -215,22 +218,26 @@ main(int argc, char** argv)
       throw std::invalid_argument("no -model given and the sequence has no known model (see -h)");
     const TriangleMesh model = loadCadModel(parts);
 
-    // -auto_init: the first pose from GlobalPoseSearch, not from the user or the dataset; -relocalize: the same search
-    // on every frame the tracker is lost on (automatic recovery). Opt-in until the search meets its targets
-    // (docs/ACCURACY.md, "Automatic initialization").
-    const bool auto_init = pcl::console::find_switch(argc, argv, "-auto_init");
-    const bool relocalize = auto_init || pcl::console::find_switch(argc, argv, "-relocalize");
-    if (auto_init && !initial_pose_text.empty())
-      throw std::invalid_argument("-auto_init and -initial_pose exclude each other");
-    if (relocalize && method != "model")
-      throw std::invalid_argument("-auto_init and -relocalize need -method model (the search needs the model)");
+    // By default the model-based tracker needs no prior: the first pose comes from GlobalPoseSearch (unless the user
+    // gives -initial_pose), and the same search runs on every frame the tracker is lost on (automatic recovery).
+    // -no_auto_init keeps the program as it was before the search: the dataset's or the user's pose, no search.
+    const bool no_auto_init = pcl::console::find_switch(argc, argv, "-no_auto_init");
+    const bool search_possible = method == "model";
+    if (pcl::console::find_switch(argc, argv, "-auto_init"))
+      throw std::invalid_argument("-auto_init is the default now (and -no_auto_init turns it off)");
+    if (pcl::console::find_switch(argc, argv, "-relocalize") && !search_possible)
+      throw std::invalid_argument("-relocalize needs -method model (the search needs the model)");
+    const bool relocalize = search_possible && !pcl::console::find_switch(argc, argv, "-no_relocalize") &&
+                            (!no_auto_init || pcl::console::find_switch(argc, argv, "-relocalize"));
+    const bool auto_init = search_possible && !no_auto_init && initial_pose_text.empty();
     Eigen::Isometry3d initial_pose = Eigen::Isometry3d::Identity();
     if (!initial_pose_text.empty())
       initial_pose = parsePoseText(initial_pose_text, "-initial_pose");
     else if (sequence->initialCameraFromModel() && !auto_init)
       initial_pose = *sequence->initialCameraFromModel();
     else if (!auto_init)
-      throw std::invalid_argument("no -initial_pose given and the sequence has no known initial pose (try -auto_init)");
+      throw std::invalid_argument("no -initial_pose given and the sequence has no known initial pose" +
+                                  std::string(search_possible ? " (drop -no_auto_init to search for it)" : ""));
 
     const CameraIntrinsics intrinsics = sequence->intrinsics();
     // The model-based tracker renders with its own renderer, which also serves the metrics; the baseline has no

@@ -14,9 +14,53 @@
 namespace pcl {
 namespace cad_tracking {
 
+/** \brief How GlobalPoseSearch makes its hypotheses. */
+enum class GlobalPoseSearchMethod
+{
+  /** Views of the model rendered offline (directions x rolls about the line of sight) placed on seed pixels of the
+   * frame, ranked by how well their sparse points agree with the raw depth, the best refined by a sparse projective
+   * point-to-plane ICP and ranked again: many hypotheses, each cheap, none depending on local descriptors. */
+  view_templates,
+  /** FPFH descriptors of the frame and of the offline views, pcl::SampleConsensusPrerejective between them: one
+   * hypothesis per attempt. Fails on models made of planes (the castle, the cube): their descriptors look alike. */
+  fpfh_ransac,
+};
+
+/** \brief "view_templates" or "fpfh_ransac". */
+const char* globalPoseSearchMethodName(GlobalPoseSearchMethod method);
+
 /** \brief Settings of GlobalPoseSearch. Lengths scale with the model: the voxel is a fraction of its diameter. */
 struct GlobalPoseSearchOptions
 {
+  GlobalPoseSearchMethod method = GlobalPoseSearchMethod::view_templates;
+  /** view_templates: directions of the offline views (a Fibonacci sphere) and rolls about each line of sight, so
+   * directions x rolls camera rotations; the sparse ICP has to close at most half the spacing (about 14 deg between
+   * 100 directions, 15 deg of roll with 12). */
+  int template_directions = 100;
+  int template_rolls = 12;
+  /** view_templates: points of each view (model frame, spread over the visible surface) that score and align a
+   * hypothesis; the first template_prescore_points of them score it before the sparse ICP. */
+  int template_points = 128;
+  int template_prescore_points = 32;
+  /** view_templates: a view whose normals spread less than this (the middle eigenvalue of their scatter matrix: 0
+   * for one plane, 0.5 for two faces at right angles) shows one plane and makes no hypotheses: it would fit every
+   * plane of the background and cannot be verified (three degrees of freedom unconstrained). */
+  double template_min_normal_spread = 0.03;
+  /** view_templates: the frame's pixels (at pyramid level 2) a view's centroid is put on: a grid whose spacing is
+   * template_seed_spacing of the model's projected diameter at the frame's median depth, at most template_max_seeds
+   * (the spacing grows until they fit). */
+  double template_seed_spacing = 0.15;
+  int template_max_seeds = 300;
+  /** view_templates: hypotheses of best score refined by the sparse ICP (template_icp_iterations each); the
+   * template_ranked_candidates best distinct ones ranked again by the model's whole render at level 2 against the
+   * frame; the template_candidates best of those refined and verified by the tracker as below. */
+  int template_icp_hypotheses = 3000;
+  int template_icp_iterations = 12;
+  int template_ranked_candidates = 48;
+  int template_candidates = 8;
+  /** view_templates: a verified candidate whose depth agreement reaches this ends the search; below it, every
+   * candidate is verified and the best agreement wins. */
+  double template_accept_depth_agreement = 0.9;
   /** Voxel of the clouds the descriptors are computed on, as a fraction of the model's bounding-box diagonal (a
    * 0.3 m object: 12 mm). Finer costs time (descriptors, matching) and brings in more of the sensor's noise. */
   double voxel_fraction_of_diameter = 0.04;
@@ -53,13 +97,14 @@ struct GlobalPoseSearchOptions
   double min_depth_agreement = 0.75;
   /** And the frame must show its silhouette: of the render's edge pixels with evidence, at least
    * min_silhouette_agreement must have raw depth silhouette_offset_px beyond them that is missing or more than
-   * silhouette_tolerance_m behind the edge (see GlobalPoseSearchResult::silhouette_agreement). Off by default (0):
-   * measured with pcl_cad_benchmark_init it does not separate right from wrong poses: castel's real frame 0 gives
-   * 0.20 at the right pose (the scene's base, which the model lacks, continues the castle's lower edge), a wrong
-   * Target 1 pose 0.23, right simulated poses 0.58-0.74 and wrong cube poses 0.41-0.59. */
+   * silhouette_tolerance_m behind the edge (see GlobalPoseSearchResult::silhouette_agreement). 0.1 because, measured
+   * with pcl_cad_benchmark_init, a model pressed into a larger surface (the bunny into the wall behind it, verified
+   * 200-300 mm off with depth agreement 0.82-0.91) scores 0.00-0.03, while right poses score 0.20 on castel's real
+   * frame 0 (the scene's base, which the model lacks, continues the castle's lower edge) and 0.38-0.74 on the
+   * simulated sequences. */
   int silhouette_offset_px = 3;
   double silhouette_tolerance_m = 0.02;
-  double min_silhouette_agreement = 0.0;
+  double min_silhouette_agreement = 0.1;
   /** Seed of the first attempt (attempt k uses seed + k): the same frame gives the same pose. */
   unsigned int seed = 1;
 };
@@ -69,7 +114,9 @@ struct GlobalPoseSearchResult
 {
   bool found = false;                                             ///< a hypothesis passed the verification
   Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity(); ///< the verified pose, when found
-  int attempts = 0;                                               ///< RANSAC attempts run
+  int attempts = 0; ///< fpfh_ransac: RANSAC attempts run; view_templates: candidates refined by the tracker
+  long long hypotheses_scored = 0; ///< view_templates: view x roll x seed hypotheses scored
+  int seeds = 0;                   ///< view_templates: seed pixels of the frame
   double model_inlier_ratio = 0.0;        ///< verification: coverage of the model's visible surface (best attempt)
   double free_space_violation_ratio = 0.0; ///< verification: raw points behind the model (best attempt)
   double depth_agreement = 0.0; ///< verification: the depth agreement of the last refined hypothesis
@@ -83,12 +130,14 @@ struct GlobalPoseSearchResult
 };
 
 /** \brief Finds camera_from_model in one raw depth frame with no prior (the first paper's "future work": automatic
- * initialization), from PCL's parts: FPFH descriptors (pcl::FPFHEstimationOMP) of the frame and of the model's views
- * rendered offline, pcl::SampleConsensusPrerejective between them, then the tracker's own projective ICP refining each
- * hypothesis, accepted only when the refined pose passes the tracker's verification (coverage of the rendered
- * surface, free-space violations, a converged last step), none of which uses ground truth.
+ * initialization). Hypotheses come from views of the model rendered offline with the project's renderer, placed on
+ * the frame and aligned by a sparse projective ICP (GlobalPoseSearchMethod::view_templates, the default), or from PCL's
+ * FPFH descriptors and pcl::SampleConsensusPrerejective (fpfh_ransac). The tracker's own projective ICP then refines
+ * each candidate, accepted only when the refined pose passes a verification that uses no ground truth: the tracker's
+ * gates (coverage of the rendered surface, free-space violations), a converged last step and the depth agreement
+ * between the render at the pose and the frame.
  *
- * The model's descriptors are computed once, in the constructor (about 0.1-0.5 s). Not thread-safe. */
+ * The model's views (and descriptors) are computed once, in the constructor (about 0.1-0.5 s). Not thread-safe. */
 class GlobalPoseSearch
 {
 public:
