@@ -98,6 +98,7 @@ main(int argc, char** argv)
     pcl::console::parse_argument(argc, argv, "-attempts", search_options.max_attempts);
     pcl::console::parse_argument(argc, argv, "-max_time", search_options.max_time_ms);
     pcl::console::parse_argument(argc, argv, "-min_depth_agreement", search_options.min_depth_agreement);
+    pcl::console::parse_argument(argc, argv, "-max_occluded", search_options.max_occluded_ratio);
     pcl::console::parse_argument(argc, argv, "-min_silhouette_agreement", search_options.min_silhouette_agreement);
     std::string method = globalPoseSearchMethodName(search_options.method);
     pcl::console::parse_argument(argc, argv, "-method", method);
@@ -121,8 +122,8 @@ main(int argc, char** argv)
                 "software renderer; success = verified and within 5 mm / 2 deg\n\n",
                 globalPoseSearchMethodName(search_options.method));
     std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric equivalent | "
-                "verified but wrong | not found | median ms | max ms | least depth / silhouette agreement of a "
-                "success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+                "verified but wrong | not found | median ms | max ms | least depth / silhouette agreement, most occluded "
+                "of a success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& spec : specs) {
       const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
       const TriangleMesh model = loadCadModel(sequence->modelParts());
@@ -141,7 +142,7 @@ main(int argc, char** argv)
         else if (i == 0 && sequence->initialCameraFromModel())
           starts.push_back({0, *sequence->initialCameraFromModel()});
       }
-      double min_success_agreement = 1.0, min_success_silhouette = 1.0;
+      double min_success_agreement = 1.0, min_success_silhouette = 1.0, max_success_occluded = 0.0;
       int successes = 0, equivalents = 0, wrong = 0, not_found = 0, large = 0, large_successes = 0;
       std::vector<double> times_ms;
       ProgressBar progress(spec, static_cast<int>(starts.size()));
@@ -163,6 +164,7 @@ main(int argc, char** argv)
           if (close) {
             min_success_agreement = std::min(min_success_agreement, result.depth_agreement);
             min_success_silhouette = std::min(min_success_silhouette, result.silhouette_agreement);
+            max_success_occluded = std::max(max_success_occluded, result.occluded_ratio);
           }
           large_successes += close && is_large ? 1 : 0;
           const double disagreement = close ? 0.0 : renderDisagreement(renderer, start.truth, result.camera_from_model);
@@ -181,10 +183,11 @@ main(int argc, char** argv)
       progress.finish();
       std::sort(times_ms.begin(), times_ms.end());
       const int n = static_cast<int>(starts.size());
-      std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %.0f | %.0f | %.2f / %.2f |\n", spec.c_str(), n, large,
+      std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %.0f | %.0f | %.2f / %.2f, %.3f |\n", spec.c_str(), n, large,
                   successes, n > 0 ? 100.0 * successes / n : 0.0, large_successes, large, equivalents, wrong, not_found,
                   times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2], times_ms.empty() ? 0.0 : times_ms.back(),
-                  successes > 0 ? min_success_agreement : 0.0, successes > 0 ? min_success_silhouette : 0.0);
+                  successes > 0 ? min_success_agreement : 0.0, successes > 0 ? min_success_silhouette : 0.0,
+                  max_success_occluded);
       std::fflush(stdout);
     }
     return 0;

@@ -2,8 +2,10 @@
 // from its first pose while losses are induced: blank frames, the object leaving the view (its pixels removed for a
 // while, the background kept), a 20 cm jump (the tracker's pose displaced by 20 cm between two frames, as a camera
 // that jumped), and an occluder covering 80 % of the object. Per frame, the tracker's state (TrackingReport::state) is
-// compared with the ground truth's verdict, lost = error over 20 mm or 5 deg: precision and recall of "lost"
-// (and of "lost or uncertain"). With relocalization (GlobalPoseSearch on every lost frame) it also counts the frames
+// compared with the ground truth's verdict: precision and recall of "lost" (and of "lost or uncertain") against two
+// verdicts, the pose's error over 20 mm or 5 deg alone, and that or the object not observable (under a quarter of the
+// model's pixels at the true pose have raw depth within 10 mm of the render: blank, gone, mostly occluded), where no
+// tracker can stand behind any pose, right or not. With relocalization (GlobalPoseSearch on every lost frame) it also counts the frames
 // from each event's end to re-acquired tracking (within 5 mm / 2 deg and state tracking). No ground-truth resets.
 #include "benchmark_support.h"
 
@@ -116,8 +118,9 @@ main(int argc, char** argv)
                 "error over 20 mm or 5 deg; software renderer\n\n",
                 relocalize ? "on (GlobalPoseSearch on every lost frame)" : "off");
     std::printf("| sequence | frames | truly lost | lost: precision / recall | lost or uncertain: precision / recall | "
-                "relocalized | frames to re-acquire after each event (blank, gone, jump, occluder) | final error mm "
-                "|\n|---|---:|---:|---:|---:|---:|---|---:|\n");
+                "not observable | lost: precision / recall, truth counting not observable as lost | lost or uncertain: "
+                "the same | relocalized | frames to re-acquire after each event (blank, gone, jump, occluder) | final "
+                "error mm |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|\n");
     for (const std::string& spec : specs) {
       const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
       if (!sequence->hasGroundTruth())
@@ -134,8 +137,8 @@ main(int argc, char** argv)
       const int n = sequence->size();
       const Schedule schedule(n);
       tracker.reset(*sequence->initialCameraFromModel());
-      Counts lost_counts, doubt_counts;
-      int truly_lost = 0, relocalized = 0;
+      Counts lost_counts, doubt_counts, lost_observable_counts, doubt_observable_counts;
+      int truly_lost = 0, relocalized = 0, unobservable_frames = 0;
       std::vector<int> reacquire_frames(schedule.windows.size(), -1);
       TrackingReport report;
       double final_error_mm = 0.0;
@@ -179,6 +182,19 @@ main(int argc, char** argv)
         truly_lost += actually_lost ? 1 : 0;
         lost_counts.add(report.state == TrackingState::lost, actually_lost);
         doubt_counts.add(report.state != TrackingState::tracking, actually_lost);
+        // Observable: the object's pixels at the true pose that the frame (as modified by the event) shows.
+        const DepthFrame object = truth_renderer.render(truth);
+        std::size_t on_object = 0, seen = 0;
+        for (std::size_t p = 0; p < object.depth_m.size(); ++p) {
+          if (!std::isfinite(object.depth_m[p]))
+            continue;
+          ++on_object;
+          seen += std::isfinite(frame.depth.depth_m[p]) && std::abs(frame.depth.depth_m[p] - object.depth_m[p]) <= 0.01f;
+        }
+        const bool unobservable = on_object == 0 || seen < on_object / 4;
+        unobservable_frames += unobservable ? 1 : 0;
+        lost_observable_counts.add(report.state == TrackingState::lost, actually_lost || unobservable);
+        doubt_observable_counts.add(report.state != TrackingState::tracking, actually_lost || unobservable);
         // Re-acquired: after an event's end, the first frame within 5 mm / 2 deg in state tracking.
         for (std::size_t w = 0; w < schedule.windows.size(); ++w) {
           const Schedule::Window& window = schedule.windows[w];
@@ -192,8 +208,10 @@ main(int argc, char** argv)
       std::string reacquire;
       for (const int frames : reacquire_frames)
         reacquire += (reacquire.empty() ? "" : ", ") + (frames < 0 ? std::string("never") : std::to_string(frames));
-      std::printf("| %s | %d | %d | %.2f / %.2f | %.2f / %.2f | %d | %s | %.1f |\n", spec.c_str(), n, truly_lost,
-                  lost_counts.precision(), lost_counts.recall(), doubt_counts.precision(), doubt_counts.recall(),
+      std::printf("| %s | %d | %d | %.2f / %.2f | %.2f / %.2f | %d | %.2f / %.2f | %.2f / %.2f | %d | %s | %.1f |\n",
+                  spec.c_str(), n, truly_lost, lost_counts.precision(), lost_counts.recall(), doubt_counts.precision(),
+                  doubt_counts.recall(), unobservable_frames, lost_observable_counts.precision(),
+                  lost_observable_counts.recall(), doubt_observable_counts.precision(), doubt_observable_counts.recall(),
                   relocalized, reacquire.c_str(), final_error_mm);
       std::fflush(stdout);
     }

@@ -1,11 +1,14 @@
-// GlobalPoseSearch (automatic initialization from no prior) on real data: castel's first SR300 frame against ViSP's
-// initial pose, and frames that hold nothing to find. What it does not yet do (most Castle-simu and simulated starts;
-// docs/ACCURACY.md "Automatic initialization") is measured by pcl_cad_benchmark_init, not asserted here.
+// GlobalPoseSearch (automatic initialization from no prior) on real data, castel's first SR300 frame against ViSP's
+// initial pose; on frames rendered from random poses with exact ground truth; on frames that hold nothing to find.
+// The states and the recovery of evaluateTracking: lost on a blank frame and a model out of view, a wrong start
+// detected and corrected. The simulated sequences' rates (docs/ACCURACY.md "Automatic initialization") are measured
+// by pcl_cad_benchmark_init, not asserted here.
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
 #include "tracker_test_support.h"
@@ -17,6 +20,7 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -65,6 +69,62 @@ TEST(GlobalPoseSearch, FindsCastelFrameZeroWithoutAPriorWhereViSPStarts)
   EXPECT_TRUE(result.failure_reason.empty());
 }
 
+TEST(GlobalPoseSearch, FindsTheCastleRenderedFromRandomPosesAndReportsNoWrongOne)
+{
+  // Castle-simu's model and camera; the castle turned about its centre by up to 60 deg about a random axis from the
+  // dataset's first pose, rendered exactly (the software renderer): every start has exact ground truth.
+  const std::unique_ptr<DepthSequence> castle = openDepthSequence("castle-simu");
+  const TriangleMesh model = loadCadModel(castle->modelParts());
+  const CameraIntrinsics k = castle->intrinsics();
+  Eigen::Vector3f min_m, max_m;
+  ASSERT_TRUE(model.bounds(min_m, max_m));
+  const Eigen::Vector3d centre = 0.5 * (min_m + max_m).cast<double>();
+  const Eigen::Isometry3d first = *castle->initialCameraFromModel();
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setModel(model);
+  renderer.setIntrinsics(k);
+  GlobalPoseSearch search(model, k, softwareRendering(), untimed());
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  const int starts = 12;
+  int found_right = 0, found_wrong = 0;
+  for (int i = 0; i < starts; ++i) {
+    Eigen::Vector3d axis(uniform(random), uniform(random), uniform(random));
+    axis.normalize();
+    const double angle_rad = 60.0 * M_PI / 180.0 * std::abs(uniform(random));
+    const Eigen::Isometry3d turn =
+        Eigen::Translation3d(centre) * Eigen::AngleAxisd(angle_rad, axis) * Eigen::Translation3d(-centre);
+    const Eigen::Isometry3d truth = first * turn;
+    const GlobalPoseSearchResult result = search.search(renderer.render(truth));
+    if (!result.found)
+      continue;
+    const PoseError error = computePoseError(truth, result.camera_from_model);
+    const bool right = error.translation_m < 0.005 && error.rotation_deg < 2.0;
+    // A pose whose render is the truth's (a symmetry of the model seen from there) is as right as depth can tell.
+    const DepthFrame at_truth = renderer.render(truth), at_found = renderer.render(result.camera_from_model);
+    std::size_t either = 0, differ = 0;
+    for (std::size_t p = 0; p < at_truth.depth_m.size(); ++p) {
+      const bool a = std::isfinite(at_truth.depth_m[p]), b = std::isfinite(at_found.depth_m[p]);
+      either += a || b;
+      differ += (a != b) || (a && b && std::abs(at_truth.depth_m[p] - at_found.depth_m[p]) > 0.005f);
+    }
+    const double disagreement = either > 0 ? static_cast<double>(differ) / static_cast<double>(either) : 1.0;
+    const bool equivalent = !right && disagreement < 0.02;
+    found_right += right || equivalent ? 1 : 0;
+    found_wrong += right || equivalent ? 0 : 1;
+    if (!right)
+      std::printf("start %d: verified %.1f mm / %.2f deg off, renders disagree on %.1f %% of the pixels\n", i,
+                  error.translation_m * 1e3, error.rotation_deg, 100.0 * disagreement);
+  }
+  std::printf("castle rendered from %d random poses: %d found within 5 mm / 2 deg or a symmetric equivalent, %d wrong\n",
+              starts, found_right, found_wrong);
+  // Measured: 8 of 12 right, 3 not found and 1 verified wrong (start 2: 120 deg off, the renders disagreeing on 62 %
+  // of the pixels). That wrong pose is a defect of the search's verification (docs/ACCURACY.md), not an accepted
+  // result: these bounds catch it getting worse, and must be tightened when it is fixed.
+  EXPECT_GE(found_right, 8);
+  EXPECT_LE(found_wrong, 1);
+}
+
 TEST(GlobalPoseSearch, FramesWithNothingToFindAreNotFoundAndSayWhy)
 {
   const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
@@ -102,6 +162,12 @@ TEST(GlobalPoseSearch, RefusesOptionsOutOfRangeAndAnEmptyModel)
   EXPECT_THROW(GlobalPoseSearch(model, castel->intrinsics(), softwareRendering(), options), std::invalid_argument);
   options = GlobalPoseSearchOptions();
   options.ransac_samples = 2;
+  EXPECT_THROW(GlobalPoseSearch(model, castel->intrinsics(), softwareRendering(), options), std::invalid_argument);
+  options = GlobalPoseSearchOptions();
+  options.template_rolls = 0;
+  EXPECT_THROW(GlobalPoseSearch(model, castel->intrinsics(), softwareRendering(), options), std::invalid_argument);
+  options = GlobalPoseSearchOptions();
+  options.template_prescore_points = options.template_points + 1;
   EXPECT_THROW(GlobalPoseSearch(model, castel->intrinsics(), softwareRendering(), options), std::invalid_argument);
   options = GlobalPoseSearchOptions();
   options.min_depth_agreement = 1.5;
@@ -174,7 +240,8 @@ TEST(TrackingStates, CastelInitializesItselfAndRecoversFromA20cmJumpToTheSamePos
   EXPECT_LT(computePoseError(reference.final_camera_from_model, automatic.final_camera_from_model).translation_m,
             1e-4);
 
-  // A start 20 cm off (a camera that jumped): frame 0 is lost, relocalized and tracked, and so is the rest.
+  // A deliberately wrong start, 20 cm off (or a camera that jumped): frame 0 is detected as lost, relocalized and
+  // tracked, and so is the rest.
   Eigen::Isometry3d jump = Eigen::Isometry3d::Identity();
   jump.translation() = Eigen::Vector3d(0.2, 0.0, 0.0);
   const TrackingEvaluation recovered = castelWithRelocalization(jump * visp_start, false);

@@ -188,6 +188,7 @@ checkOptions(const GlobalPoseSearchOptions& o)
   require(o.template_candidates >= 1 && o.template_candidates <= 1000, "template_candidates must be in [1, 1000]");
   require(o.template_ranked_candidates >= o.template_candidates && o.template_ranked_candidates <= 10000,
           "template_ranked_candidates must be in [template_candidates, 10000]");
+  require(o.max_occluded_ratio >= 0.0 && o.max_occluded_ratio <= 1.0, "max_occluded_ratio must be in [0, 1]");
   require(o.template_min_normal_spread >= 0.0 && o.template_min_normal_spread < 0.5,
           "template_min_normal_spread must be in [0, 0.5)");
   require(o.template_accept_depth_agreement >= 0.0 && o.template_accept_depth_agreement <= 1.0,
@@ -208,6 +209,22 @@ depthAgreement(const DepthFrame& raw, const DepthFrame& rendered, double toleran
     agree += std::isfinite(r) && std::abs(r - m) <= tolerance_m ? 1 : 0;
   }
   return on_model > 0 ? static_cast<double>(agree) / static_cast<double>(on_model) : 0.0;
+}
+
+/** Of the pixels where the model rendered at the pose has depth, the fraction where the frame's surface lies more than
+ * `tolerance_m` in front of it: the model hidden inside or behind what the camera sees. */
+double
+occludedRatio(const DepthFrame& raw, const DepthFrame& rendered, double tolerance_m)
+{
+  std::size_t on_model = 0, hidden = 0;
+  for (std::size_t i = 0; i < rendered.depth_m.size() && i < raw.depth_m.size(); ++i) {
+    const float r = raw.depth_m[i], m = rendered.depth_m[i];
+    if (!std::isfinite(m))
+      continue;
+    ++on_model;
+    hidden += std::isfinite(r) && r < m - tolerance_m ? 1 : 0;
+  }
+  return on_model > 0 ? static_cast<double>(hidden) / static_cast<double>(on_model) : 0.0;
 }
 
 /** Whether the frame shows the render's silhouette: for each rendered pixel next to one without the model (4-
@@ -450,6 +467,7 @@ struct GlobalPoseSearch::Impl
   TrackingReport report;
   double last_depth_agreement = 0.0;      // of the last hypothesis refineAndVerify() rendered
   double last_silhouette_agreement = 0.0;
+  double last_occluded_ratio = 0.0;
 };
 
 bool
@@ -482,6 +500,13 @@ GlobalPoseSearch::Impl::refineAndVerify(const DepthFrame& raw_depth, const Eigen
   const double agreement = depthAgreement(tracker.lastPinholeRawDepth(), rendered, o.depth_agreement_tolerance_m);
   last_depth_agreement = agreement;
   last_silhouette_agreement = 0.0;
+  last_occluded_ratio = occludedRatio(tracker.lastPinholeRawDepth(), rendered, o.depth_agreement_tolerance_m);
+  if (last_occluded_ratio > o.max_occluded_ratio) {
+    reason = "the refined hypothesis lies behind the frame's surface on " +
+             std::to_string(static_cast<int>(100.0 * last_occluded_ratio)) + " % of its pixels (maximum " +
+             std::to_string(static_cast<int>(100.0 * o.max_occluded_ratio)) + " %)";
+    return false;
+  }
   if (agreement < o.min_depth_agreement) {
     reason = "the refined hypothesis' depth agrees with the frame on only " +
              std::to_string(static_cast<int>(100.0 * agreement)) + " % of the pixels (minimum " +
@@ -789,6 +814,7 @@ GlobalPoseSearch::search(const DepthFrame& raw_depth)
       hypothesis.translation() = candidate.translation_m.cast<double>();
       const bool verified = s.refineAndVerify(raw_depth, hypothesis, result, reason);
       if (!result.found) {
+        result.occluded_ratio = s.last_occluded_ratio;
         result.depth_agreement = s.last_depth_agreement;
         result.silhouette_agreement = s.last_silhouette_agreement;
       }
@@ -798,6 +824,7 @@ GlobalPoseSearch::search(const DepthFrame& raw_depth)
         result.camera_from_model = s.tracker.pose();
         result.depth_agreement = s.last_depth_agreement;
         result.silhouette_agreement = s.last_silhouette_agreement;
+        result.occluded_ratio = s.last_occluded_ratio;
         result.model_inlier_ratio = s.report.model_inlier_ratio;
         result.free_space_violation_ratio = s.report.free_space_violation_ratio;
       }
@@ -849,6 +876,7 @@ GlobalPoseSearch::search(const DepthFrame& raw_depth)
     const bool verified = s.refineAndVerify(raw_depth, hypothesis, result, reason);
     result.depth_agreement = s.last_depth_agreement;
     result.silhouette_agreement = s.last_silhouette_agreement;
+    result.occluded_ratio = s.last_occluded_ratio;
     if (!verified)
       continue;
     result.found = true;

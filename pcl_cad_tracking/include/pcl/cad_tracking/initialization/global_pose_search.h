@@ -95,6 +95,13 @@ struct GlobalPoseSearchOptions
    * truth and 0.83 on castel's real SR300 frame 0, measured with pcl_cad_benchmark_init). */
   double depth_agreement_tolerance_m = 0.01;
   double min_depth_agreement = 0.75;
+  /** And at most this fraction of those pixels may have raw depth more than depth_agreement_tolerance_m in front of
+   * the render: a model sunk into a larger surface (the castel castle's front into a wall) agrees on its flat part
+   * and hides the rest inside it. Initialization needs the object mostly unoccluded. 0.07 because, measured with
+   * pcl_cad_benchmark_init and test_global_pose_search, right poses give 0.000-0.048 (castel's real frame 0: 0.048),
+   * the castel castle sunk into a flat wall 0.088 (depth agreement 0.80, silhouette 0.17: every other test passed
+   * it), wrong Target 2 poses 0.068-0.098. */
+  double max_occluded_ratio = 0.07;
   /** And the frame must show its silhouette: of the render's edge pixels with evidence, at least
    * min_silhouette_agreement must have raw depth silhouette_offset_px beyond them that is missing or more than
    * silhouette_tolerance_m behind the edge (see GlobalPoseSearchResult::silhouette_agreement). 0.1 because, measured
@@ -120,6 +127,8 @@ struct GlobalPoseSearchResult
   double model_inlier_ratio = 0.0;        ///< verification: coverage of the model's visible surface (best attempt)
   double free_space_violation_ratio = 0.0; ///< verification: raw points behind the model (best attempt)
   double depth_agreement = 0.0; ///< verification: the depth agreement of the last refined hypothesis
+  /** verification: of the rendered pixels, the fraction the frame's surface lies in front of (last refined) */
+  double occluded_ratio = 0.0;
   /** verification: of the render's silhouette pixels with evidence, the fraction the frame shows as a silhouette
    * (background behind or no depth beyond it), rather than a surface that goes on (last refined hypothesis) */
   double silhouette_agreement = 0.0;
