@@ -122,8 +122,8 @@ main(int argc, char** argv)
                 "software renderer; success = verified and within 5 mm / 2 deg\n\n",
                 globalPoseSearchMethodName(search_options.method));
     std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric equivalent | "
-                "verified but wrong | not found | median ms | max ms | least depth / silhouette agreement, most occluded "
-                "of a success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+                "verified 5-20 mm / 2-5 deg off | verified farther off | not found | median ms | max ms | least depth / silhouette agreement, most occluded "
+                "of a success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& spec : specs) {
       const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
       const TriangleMesh model = loadCadModel(sequence->modelParts());
@@ -143,7 +143,7 @@ main(int argc, char** argv)
           starts.push_back({0, *sequence->initialCameraFromModel()});
       }
       double min_success_agreement = 1.0, min_success_silhouette = 1.0, max_success_occluded = 0.0;
-      int successes = 0, equivalents = 0, wrong = 0, not_found = 0, large = 0, large_successes = 0;
+      int successes = 0, equivalents = 0, wrong = 0, near = 0, not_found = 0, large = 0, large_successes = 0;
       std::vector<double> times_ms;
       ProgressBar progress(spec, static_cast<int>(starts.size()));
       for (std::size_t k = 0; k < starts.size(); ++k) {
@@ -170,7 +170,11 @@ main(int argc, char** argv)
           const double disagreement = close ? 0.0 : renderDisagreement(renderer, start.truth, result.camera_from_model);
           const bool equivalent = !close && disagreement < 0.02;
           equivalents += equivalent ? 1 : 0;
-          wrong += close || equivalent ? 0 : 1;
+          // Off by more than the success tolerance but within 20 mm / 5 deg: inside the tracker's basin and its own
+          // "lost" verdict, where tracking from it converges as from the truth (a noisy frame's tracker accuracy).
+          const bool within_basin = !close && !equivalent && error.translation_m < 0.02 && error.rotation_deg < 5.0;
+          near += within_basin ? 1 : 0;
+          wrong += close || equivalent || within_basin ? 0 : 1;
           if (!close)
             pcl::console::print_warn("\n%s frame %d: verified %.1f mm / %.2f deg from the reference (depth "
                                      "agreement %.2f, silhouette %.2f); renders disagree on %.1f %% of the pixels%s\n",
@@ -183,8 +187,9 @@ main(int argc, char** argv)
       progress.finish();
       std::sort(times_ms.begin(), times_ms.end());
       const int n = static_cast<int>(starts.size());
-      std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %.0f | %.0f | %.2f / %.2f, %.3f |\n", spec.c_str(), n, large,
-                  successes, n > 0 ? 100.0 * successes / n : 0.0, large_successes, large, equivalents, wrong, not_found,
+      std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %d | %.0f | %.0f | %.2f / %.2f, %.3f |\n",
+                  spec.c_str(), n, large, successes, n > 0 ? 100.0 * successes / n : 0.0, large_successes, large,
+                  equivalents, near, wrong, not_found,
                   times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2], times_ms.empty() ? 0.0 : times_ms.back(),
                   successes > 0 ? min_success_agreement : 0.0, successes > 0 ? min_success_silhouette : 0.0,
                   max_success_occluded);

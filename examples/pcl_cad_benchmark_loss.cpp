@@ -105,7 +105,8 @@ main(int argc, char** argv)
 {
   if (pcl::console::find_switch(argc, argv, "-h")) {
     pcl::console::print_info("Loss detection and recovery on sequences with induced losses.\n"
-                             "Usage: %s [-sequences castle-simu,out/simulated/NAME,...] [-no_relocalize]\n",
+                             "Usage: %s [-sequences castle-simu,out/simulated/NAME,...] [-no_relocalize]\n"
+                             "  [-relocalize_uncertain N (default 5: search after N uncertain frames; 0 = off)]\n",
                              argv[0]);
     return 0;
   }
@@ -113,6 +114,8 @@ main(int argc, char** argv)
     std::string list = "castle-simu,out/simulated/seq1.1_kinect_v1,out/simulated/bunny_realsense_d435";
     pcl::console::parse_argument(argc, argv, "-sequences", list);
     const bool relocalize = !pcl::console::find_switch(argc, argv, "-no_relocalize");
+    int uncertain_after = 5;
+    pcl::console::parse_argument(argc, argv, "-relocalize_uncertain", uncertain_after);
     const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_loss: induced losses, no ground-truth resets, relocalization %s; lost (truth) = "
                 "error over 20 mm or 5 deg; software renderer\n\n",
@@ -138,7 +141,7 @@ main(int argc, char** argv)
       const Schedule schedule(n);
       tracker.reset(*sequence->initialCameraFromModel());
       Counts lost_counts, doubt_counts, lost_observable_counts, doubt_observable_counts;
-      int truly_lost = 0, relocalized = 0, unobservable_frames = 0;
+      int truly_lost = 0, relocalized = 0, unobservable_frames = 0, uncertain_run = 0;
       std::vector<int> reacquire_frames(schedule.windows.size(), -1);
       TrackingReport report;
       double final_error_mm = 0.0;
@@ -174,6 +177,26 @@ main(int argc, char** argv)
             ++relocalized;
             tracker.reset(found.camera_from_model);
             tracker.track(frame.depth, report);
+          }
+        }
+        // As evaluateTracking's relocalize_after_uncertain_frames (pcl_cad_track's default 5): after a run of
+        // uncertain frames, a pose found 20 mm / 5 deg away replaces the tracker's if the frame tracks confidently.
+        uncertain_run = report.tracked && report.state == TrackingState::uncertain ? uncertain_run + 1 : 0;
+        if (relocalize && uncertain_after > 0 && uncertain_run >= uncertain_after) {
+          uncertain_run = 0;
+          const Eigen::Isometry3d kept = tracker.pose();
+          const GlobalPoseSearchResult found = search.search(frame.depth);
+          const PoseError change = computePoseError(kept, found.camera_from_model);
+          if (found.found && (change.translation_m >= 0.02 || change.rotation_deg >= 5.0)) {
+            TrackingReport from_found;
+            tracker.reset(found.camera_from_model);
+            tracker.track(frame.depth, from_found);
+            if (from_found.tracked && from_found.state == TrackingState::tracking) {
+              report = from_found;
+              ++relocalized;
+            } else {
+              tracker.reset(kept);
+            }
           }
         }
         const PoseError error = computePoseError(truth, tracker.pose());

@@ -118,11 +118,10 @@ TEST(GlobalPoseSearch, FindsTheCastleRenderedFromRandomPosesAndReportsNoWrongOne
   }
   std::printf("castle rendered from %d random poses: %d found within 5 mm / 2 deg or a symmetric equivalent, %d wrong\n",
               starts, found_right, found_wrong);
-  // Measured: 8 of 12 right, 3 not found and 1 verified wrong (start 2: 120 deg off, the renders disagreeing on 62 %
-  // of the pixels). That wrong pose is a defect of the search's verification (docs/ACCURACY.md), not an accepted
-  // result: these bounds catch it getting worse, and must be tightened when it is fixed.
+  // Measured: 8 of 12 right, 4 not found, none wrong (with every view's seeds given their share of the sparse ICP;
+  // before, one start was verified 120 deg off, the renders disagreeing on 62 % of the pixels).
   EXPECT_GE(found_right, 8);
-  EXPECT_LE(found_wrong, 1);
+  EXPECT_EQ(found_wrong, 0);
 }
 
 TEST(GlobalPoseSearch, FramesWithNothingToFindAreNotFoundAndSayWhy)
@@ -259,6 +258,10 @@ TEST(TrackingStates, AutomaticInitializationNeedsARelocalization)
   CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
   TrackingEvaluationOptions options;
   options.initialize_by_relocalization = true;
+  EXPECT_THROW(evaluateTracking(*castel, tracker, tracker.renderer(), Eigen::Isometry3d::Identity(), options),
+               std::invalid_argument);
+  options.initialize_by_relocalization = false;
+  options.relocalize_after_uncertain_frames = 5; // also needs the relocalization
   EXPECT_THROW(evaluateTracking(*castel, tracker, tracker.renderer(), Eigen::Isometry3d::Identity(), options),
                std::invalid_argument);
 }

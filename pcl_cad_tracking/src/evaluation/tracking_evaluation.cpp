@@ -30,7 +30,12 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
   tracker.reset(initial_camera_from_model);
   DepthFrame rendered_at_estimate, rendered_at_truth;
   TrackingReport report; // reused: the tracker then allocates nothing of its own per frame
+  if (options.relocalize_after_uncertain_frames < 0 ||
+      (options.relocalize_after_uncertain_frames > 0 && !options.relocalize))
+    throw std::invalid_argument("evaluateTracking: relocalize_after_uncertain_frames must be non-negative and needs a "
+                                "relocalize function");
   bool initialized = !options.initialize_by_relocalization;
+  int uncertain_run = 0; // consecutive uncertain frames
   for (int i = 0; i < num_frames; ++i) {
     FrameEvaluation record;
     record.frame = i;
@@ -54,6 +59,26 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
           evaluation.relocalized_frames.push_back(i);
         } else {
           report.failure_reason = lost_reason + "; relocalization found no pose";
+        }
+      }
+      uncertain_run = report.tracked && report.state == TrackingState::uncertain ? uncertain_run + 1 : 0;
+      if (options.relocalize_after_uncertain_frames > 0 && uncertain_run >= options.relocalize_after_uncertain_frames) {
+        uncertain_run = 0; // the next try after as many frames again
+        const Eigen::Isometry3d kept = tracker.pose();
+        if (const std::optional<Eigen::Isometry3d> found = options.relocalize(frame.depth)) {
+          const PoseError change = computePoseError(kept, *found);
+          if (change.translation_m >= 0.02 || change.rotation_deg >= 5.0) {
+            TrackingReport from_found;
+            tracker.reset(*found);
+            tracker.track(frame.depth, from_found);
+            if (from_found.tracked && from_found.state == TrackingState::tracking) {
+              report = from_found;
+              record.relocalized = true;
+              evaluation.relocalized_frames.push_back(i);
+            } else {
+              tracker.reset(kept); // the tracker's own pose after this frame, as if the search had not run
+            }
+          }
         }
       }
       record.failure = report.failure_reason;

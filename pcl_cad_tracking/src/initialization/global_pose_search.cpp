@@ -417,6 +417,7 @@ angleBetweenDeg(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b)
   return std::acos(cos_angle) * 180.0f / static_cast<float>(M_PI);
 }
 
+
 } // namespace
 
 const char*
@@ -586,16 +587,27 @@ GlobalPoseSearch::Impl::templateCandidates(GlobalPoseSearchResult& result, std::
         scoreHypothesis(frame, view, rotation, translation, o.template_prescore_points, loose_m, loose_m);
   }
 
-  // The best of them aligned by the sparse ICP and scored again, finely, on all their points.
-  std::vector<long long> order(static_cast<std::size_t>(num_hypotheses));
-  for (long long i = 0; i < num_hypotheses; ++i)
-    order[static_cast<std::size_t>(i)] = i;
-  const std::size_t keep = std::min<std::size_t>(order.size(), static_cast<std::size_t>(o.template_icp_hypotheses));
+  // The best of them aligned by the sparse ICP and scored again, finely, on all their points: the best rotations of
+  // every seed, not the best hypotheses overall, which the planes of a background fill (the seeds on the object
+  // would get none).
+  const std::size_t per_seed = std::max<std::size_t>(
+      1, static_cast<std::size_t>(o.template_icp_hypotheses) / std::max<std::size_t>(1, seeds.size()));
+  std::vector<long long> order;
+  order.reserve(per_seed * seeds.size());
+  std::vector<long long> of_seed(static_cast<std::size_t>(num_rotations));
   const auto by_prescore = [&prescores](long long a, long long b) {
     const float sa = prescores[static_cast<std::size_t>(a)], sb = prescores[static_cast<std::size_t>(b)];
     return sa != sb ? sa > sb : a < b; // ties by index: the same frame gives the same candidates
   };
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(keep), order.end(), by_prescore);
+  for (std::size_t seed = 0; seed < seeds.size(); ++seed) {
+    for (int r = 0; r < num_rotations; ++r)
+      of_seed[static_cast<std::size_t>(r)] = static_cast<long long>(seed) * num_rotations + r;
+    const std::size_t take = std::min(per_seed, of_seed.size());
+    std::partial_sort(of_seed.begin(), of_seed.begin() + static_cast<std::ptrdiff_t>(take), of_seed.end(),
+                      by_prescore);
+    order.insert(order.end(), of_seed.begin(), of_seed.begin() + static_cast<std::ptrdiff_t>(take));
+  }
+  const std::size_t keep = order.size();
   std::vector<TemplateHypothesis> aligned(keep);
 #pragma omp parallel for schedule(dynamic, 8) num_threads(std::max(1, num_threads))
   for (long long k = 0; k < static_cast<long long>(keep); ++k) {

@@ -111,6 +111,11 @@ struct TrackingEvaluationOptions
   /** Start lost: frames are relocalized until a pose is found (automatic initialization), and the initial pose given
    * to evaluateTracking() is not used. Needs `relocalize`. */
   bool initialize_by_relocalization = false;
+  /** Also relocalize after this many consecutive `uncertain` frames (0: never): a pose left off by a jump or an
+   * occluder can track the wrong surface with low coverage for ever without being lost. A pose found there replaces
+   * the tracker's only if it is at least 20 mm or 5 deg from it and the frame tracked from it is `tracking`
+   * (confident); otherwise the tracker keeps its own. Needs `relocalize`. */
+  int relocalize_after_uncertain_frames = 0;
 };
 
 /** \brief Tracks `sequence` with `tracker` and evaluates every frame in Korkalo & Kahn's terms (Section 4): pose

@@ -49,12 +49,13 @@ struct GlobalPoseSearchOptions
   /** view_templates: the frame's pixels (at pyramid level 2) a view's centroid is put on: a grid whose spacing is
    * template_seed_spacing of the model's projected diameter at the frame's median depth, at most template_max_seeds
    * (the spacing grows until they fit). */
-  double template_seed_spacing = 0.15;
-  int template_max_seeds = 300;
-  /** view_templates: hypotheses of best score refined by the sparse ICP (template_icp_iterations each); the
+  double template_seed_spacing = 0.1;
+  int template_max_seeds = 400;
+  /** view_templates: template_icp_hypotheses / seeds rotations of best score on every seed (not the best hypotheses
+   * overall, which the planes of a background fill) refined by the sparse ICP (template_icp_iterations each); the
    * template_ranked_candidates best distinct ones ranked again by the model's whole render at level 2 against the
    * frame; the template_candidates best of those refined and verified by the tracker as below. */
-  int template_icp_hypotheses = 3000;
+  int template_icp_hypotheses = 4000;
   int template_icp_iterations = 12;
   int template_ranked_candidates = 48;
   int template_candidates = 8;
