@@ -195,36 +195,38 @@ checkOptions(const GlobalPoseSearchOptions& o)
           "template_accept_depth_agreement must be in [0, 1]");
 }
 
-/** Of the pixels where the model rendered at the pose has depth, the fraction where the frame has depth within
- * `tolerance_m` of it: the model's visible surface explained by the frame (missing raw depth counts against). */
-double
-depthAgreement(const DepthFrame& raw, const DepthFrame& rendered, double tolerance_m)
+/** The frame's depth against the model rendered at a pose, over the pixels where the render has depth: how many have
+ * raw depth within `agree_m` of it (the model's visible surface explained by the frame; missing raw depth counts
+ * against), more than `agree_m` in front of it (the model hidden inside or behind what the camera sees), and more than
+ * `beyond_m` behind it (the sensor saw through the model). */
+struct RenderComparison
 {
-  std::size_t on_model = 0, agree = 0;
-  for (std::size_t i = 0; i < rendered.depth_m.size() && i < raw.depth_m.size(); ++i) {
-    const float r = raw.depth_m[i], m = rendered.depth_m[i];
-    if (!std::isfinite(m))
-      continue;
-    ++on_model;
-    agree += std::isfinite(r) && std::abs(r - m) <= tolerance_m ? 1 : 0;
-  }
-  return on_model > 0 ? static_cast<double>(agree) / static_cast<double>(on_model) : 0.0;
-}
+  std::size_t on_model = 0, agree = 0, in_front = 0, beyond = 0;
 
-/** Of the pixels where the model rendered at the pose has depth, the fraction where the frame's surface lies more than
- * `tolerance_m` in front of it: the model hidden inside or behind what the camera sees. */
-double
-occludedRatio(const DepthFrame& raw, const DepthFrame& rendered, double tolerance_m)
+  double agreement() const { return fraction(agree); }
+  double occludedRatio() const { return fraction(in_front); }
+  double fraction(std::size_t count) const
+  {
+    return on_model > 0 ? static_cast<double>(count) / static_cast<double>(on_model) : 0.0;
+  }
+};
+
+RenderComparison
+compareWithRender(const DepthFrame& raw, const DepthFrame& rendered, double agree_m, double beyond_m)
 {
-  std::size_t on_model = 0, hidden = 0;
+  RenderComparison c;
   for (std::size_t i = 0; i < rendered.depth_m.size() && i < raw.depth_m.size(); ++i) {
     const float r = raw.depth_m[i], m = rendered.depth_m[i];
     if (!std::isfinite(m))
       continue;
-    ++on_model;
-    hidden += std::isfinite(r) && r < m - tolerance_m ? 1 : 0;
+    ++c.on_model;
+    if (!std::isfinite(r))
+      continue;
+    c.agree += std::abs(r - m) <= agree_m ? 1 : 0;
+    c.in_front += r < m - agree_m ? 1 : 0;
+    c.beyond += r > m + beyond_m ? 1 : 0;
   }
-  return on_model > 0 ? static_cast<double>(hidden) / static_cast<double>(on_model) : 0.0;
+  return c;
 }
 
 /** Whether the frame shows the render's silhouette: for each rendered pixel next to one without the model (4-
@@ -498,10 +500,12 @@ GlobalPoseSearch::Impl::refineAndVerify(const DepthFrame& raw_depth, const Eigen
     return false;
   }
   tracker.renderer().render(tracker.pose(), rendered);
-  const double agreement = depthAgreement(tracker.lastPinholeRawDepth(), rendered, o.depth_agreement_tolerance_m);
+  const RenderComparison comparison = compareWithRender(tracker.lastPinholeRawDepth(), rendered,
+                                                       o.depth_agreement_tolerance_m, o.depth_agreement_tolerance_m);
+  const double agreement = comparison.agreement();
   last_depth_agreement = agreement;
   last_silhouette_agreement = 0.0;
-  last_occluded_ratio = occludedRatio(tracker.lastPinholeRawDepth(), rendered, o.depth_agreement_tolerance_m);
+  last_occluded_ratio = comparison.occludedRatio();
   if (last_occluded_ratio > o.max_occluded_ratio) {
     reason = "the refined hypothesis lies behind the frame's surface on " +
              std::to_string(static_cast<int>(100.0 * last_occluded_ratio)) + " % of its pixels (maximum " +
@@ -645,19 +649,8 @@ GlobalPoseSearch::Impl::templateCandidates(GlobalPoseSearchResult& result, std::
     pose.linear() = h.rotation.cast<double>();
     pose.translation() = h.translation_m.cast<double>();
     coarse_renderer->render(pose, coarse_rendered);
-    std::size_t on_model = 0;
-    int sum = 0;
-    for (std::size_t i = 0; i < coarse_rendered.depth_m.size(); ++i) {
-      const float m = coarse_rendered.depth_m[i];
-      if (!std::isfinite(m))
-        continue;
-      ++on_model;
-      const float r = level.depth.depth_m[i];
-      if (!std::isfinite(r))
-        continue;
-      sum += std::abs(r - m) <= fine_m ? 1 : (r - m > loose_m ? -1 : 0);
-    }
-    h.score = on_model > 0 ? static_cast<float>(sum) / static_cast<float>(on_model) : -1.0f;
+    const RenderComparison c = compareWithRender(level.depth, coarse_rendered, fine_m, loose_m);
+    h.score = c.on_model > 0 ? static_cast<float>(c.agreement() - c.fraction(c.beyond)) : -1.0f;
   }
   std::stable_sort(distinct_hypotheses.begin(), distinct_hypotheses.end(),
                    [](const TemplateHypothesis& a, const TemplateHypothesis& b) { return a.score > b.score; });
