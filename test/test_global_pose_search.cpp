@@ -251,6 +251,43 @@ TEST(TrackingStates, CastelInitializesItselfAndRecoversFromA20cmJumpToTheSamePos
             1e-4);
 }
 
+TEST(TrackingStates, AJumpInTheMiddleOfCastelIsLostThenFoundAndTrackingResumes)
+{
+  // castel frame by frame; before frame 15 the tracker's pose is thrown 20 cm sideways (a camera that jumped between
+  // two frames): that frame is lost, GlobalPoseSearch finds the pose on it, and the rest tracks to the final pose of
+  // the run without the jump.
+  const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
+  const TriangleMesh model = loadCadModel(castel->modelParts());
+  CadModelTracker reference(model, castel->intrinsics(), softwareRendering());
+  CadModelTracker tracker(model, castel->intrinsics(), softwareRendering());
+  GlobalPoseSearch search(model, castel->intrinsics(), softwareRendering(), untimed());
+  reference.reset(*castel->initialCameraFromModel());
+  tracker.reset(*castel->initialCameraFromModel());
+  int lost_frames = 0, found_frames = 0;
+  for (int i = 0; i < castel->size(); ++i) {
+    const DepthFrame depth = castel->frame(i).depth;
+    ASSERT_TRUE(reference.track(depth).tracked);
+    if (i == 15) {
+      Eigen::Isometry3d jump = Eigen::Isometry3d::Identity();
+      jump.translation() = Eigen::Vector3d(0.2, 0.0, 0.0);
+      tracker.reset(jump * tracker.pose());
+    }
+    TrackingReport report = tracker.track(depth);
+    if (report.state == TrackingState::lost) {
+      ++lost_frames;
+      const std::optional<Eigen::Isometry3d> found = search.findPose(depth);
+      ASSERT_TRUE(found.has_value()) << "frame " << i;
+      ++found_frames;
+      tracker.reset(*found);
+      report = tracker.track(depth);
+    }
+    EXPECT_EQ(report.state, TrackingState::tracking) << "frame " << i << ": " << report.failure_reason;
+  }
+  EXPECT_EQ(lost_frames, 1); // frame 15 only
+  EXPECT_EQ(found_frames, 1);
+  EXPECT_LT(computePoseError(reference.pose(), tracker.pose()).translation_m, 1e-4);
+}
+
 TEST(TrackingStates, AutomaticInitializationNeedsARelocalization)
 {
   const std::unique_ptr<DepthSequence> castel = openDepthSequence("castel");
