@@ -494,6 +494,17 @@ GlobalPoseSearch::Impl::refineAndVerify(const DepthFrame& raw_depth, const Eigen
     reason = "the refined hypothesis failed verification: " + report.failure_reason;
     return false;
   }
+  // A pose that leaves a sliding (mostly translational) direction unconstrained is held there, not measured: it cannot
+  // be verified. Measured with pcl_cad_benchmark_loss: Target 1's model slid onto the rest of the car while its own
+  // pixels were removed passed every other test (1.37 m off; depth agreement 0.89-0.95, silhouette 0.00-0.37). The
+  // price: Target 3's views, which leave such a direction, are never found (pcl_cad_benchmark_init). A held rotation
+  // (a symmetry axis of what the camera sees) is accepted.
+  const PointToPlaneConstraints& constraints = report.icp.last_constraints;
+  for (int d = 0; d < constraints.held_directions && d < 6; ++d)
+    if (constraints.directions.col(d).tail<3>().squaredNorm() > 0.5) {
+      reason = "the refined hypothesis can slide along a direction the depth does not constrain";
+      return false;
+    }
   const double last_step_m = (tracker.pose().translation() - before.translation()).norm();
   if (last_step_m > o.max_last_step_m) {
     reason = "the refined hypothesis still moved " + std::to_string(last_step_m * 1e3) + " mm in its last step";

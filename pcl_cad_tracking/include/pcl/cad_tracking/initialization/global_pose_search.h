@@ -85,7 +85,8 @@ struct GlobalPoseSearchOptions
   int max_attempts = 20;
   double max_time_ms = 1000.0;
   /** Tracking steps of the projective ICP that refine a hypothesis (each renders the model at the current estimate);
-   * the last must be reported tracked, which is the verification: coverage of the model's visible surface
+   * the last must be reported tracked and hold no sliding direction (one the depth does not constrain), which is the
+   * verification: coverage of the model's visible surface
    * (TrackerOptions::min_model_inlier_ratio), the free-space test, enough inliers at every level. */
   int refinement_steps = 3;
   /** A verified pose must also move by less than this in its last refinement step (converged, not sliding). */
