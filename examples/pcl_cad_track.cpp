@@ -385,9 +385,15 @@ main(int argc, char** argv)
     const Eigen::Isometry3d& final_pose = evaluation.final_camera_from_model;
     const Eigen::AngleAxisd final_rotation(final_pose.linear());
     const Eigen::Vector3d final_axis_angle = final_rotation.axis() * final_rotation.angle();
-    std::printf("final camera_from_model: translation (%.5f, %.5f, %.5f) m, axis-angle (%.5f, %.5f, %.5f) rad\n",
-                final_pose.translation().x(), final_pose.translation().y(), final_pose.translation().z(),
-                final_axis_angle.x(), final_axis_angle.y(), final_axis_angle.z());
+    const bool any_estimate = std::any_of(evaluation.frames.begin(), evaluation.frames.end(),
+                                          [](const FrameEvaluation& record) { return record.has_estimate; });
+    if (any_estimate)
+      std::printf("final camera_from_model: translation (%.5f, %.5f, %.5f) m, axis-angle (%.5f, %.5f, %.5f) rad\n",
+                  final_pose.translation().x(), final_pose.translation().y(), final_pose.translation().z(),
+                  final_axis_angle.x(), final_axis_angle.y(), final_axis_angle.z());
+    else
+      std::printf("final camera_from_model: none (the search verified no pose on any frame; give -initial_pose, or "
+                  "-no_auto_init for the sequence's own)\n");
 
     // Plots for people.
     if (!translation_mm.empty()) {
