@@ -106,7 +106,7 @@ main(int argc, char** argv)
   if (pcl::console::find_switch(argc, argv, "-h")) {
     pcl::console::print_info("Loss detection and recovery on sequences with induced losses.\n"
                              "Usage: %s [-sequences castle-simu,out/simulated/NAME,...] [-no_relocalize]\n"
-                             "  [-relocalize_uncertain N (default 5: search after N uncertain frames; 0 = off)]\n",
+                             "  [-relocalize_uncertain N (default 2: search after N uncertain frames; 0 = off)]\n",
                              argv[0]);
     return 0;
   }
@@ -114,7 +114,7 @@ main(int argc, char** argv)
     std::string list = "castle-simu,out/simulated/seq1.1_kinect_v1,out/simulated/bunny_realsense_d435";
     pcl::console::parse_argument(argc, argv, "-sequences", list);
     const bool relocalize = !pcl::console::find_switch(argc, argv, "-no_relocalize");
-    int uncertain_after = 5;
+    int uncertain_after = 2;
     pcl::console::parse_argument(argc, argv, "-relocalize_uncertain", uncertain_after);
     const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_loss: induced losses, no ground-truth resets, relocalization %s; lost (truth) = "
@@ -179,7 +179,7 @@ main(int argc, char** argv)
             tracker.track(frame.depth, report);
           }
         }
-        // As evaluateTracking's relocalize_after_uncertain_frames (pcl_cad_track's default 5): after a run of
+        // As evaluateTracking's relocalize_after_uncertain_frames (pcl_cad_track's default 2): after a run of
         // uncertain frames, a pose found 20 mm / 5 deg away replaces the tracker's if the frame tracks confidently.
         uncertain_run = report.tracked && report.state == TrackingState::uncertain ? uncertain_run + 1 : 0;
         if (relocalize && uncertain_after > 0 && uncertain_run >= uncertain_after) {

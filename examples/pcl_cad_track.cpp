@@ -58,7 +58,7 @@ printHelp(const char* program)
       "                       automatic recovery, counted apart from the ground-truth resets)\n"
       "  -relocalize          relocalize even with -no_auto_init\n"
       "  -relocalize_uncertain N  also search after N consecutive uncertain frames, and take a pose found 20 mm\n"
-      "                       or 5 deg away if the frame then tracks confidently (default 5; 0 = off)\n"
+      "                       or 5 deg away if the frame then tracks confidently (default 2; 0 = off)\n"
       "  -iterations L2,L1,L0 ICP iterations per level, coarsest first (default 10,5,4)\n"
       "  -max_distance M      pair rejection distance in metres (default 0.05)\n"
       "  -max_angle DEG       pair rejection angle between normals in degrees (default 20)\n"
@@ -270,7 +270,9 @@ main(int argc, char** argv)
       search = std::make_unique<GlobalPoseSearch>(model, intrinsics, search_tracker_options);
       evaluation_options.relocalize = [&search](const DepthFrame& depth) { return search->findPose(depth); };
       evaluation_options.initialize_by_relocalization = auto_init;
-      evaluation_options.relocalize_after_uncertain_frames = 5;
+      // 2: pcl_cad_benchmark_loss's recall of lost frames 0.95 on Target 1 (0.86 with 5, 1.00 with 1), at the cost of a
+      // search every second frame of a long uncertain run (the cube's).
+      evaluation_options.relocalize_after_uncertain_frames = 2;
       pcl::console::parse_argument(argc, argv, "-relocalize_uncertain",
                                    evaluation_options.relocalize_after_uncertain_frames);
     }
