@@ -121,9 +121,9 @@ main(int argc, char** argv)
     std::printf("pcl_cad_benchmark_init: GlobalPoseSearch, method %s, then the tracker's ICP and verification; "
                 "software renderer; success = verified and within 5 mm / 2 deg\n\n",
                 globalPoseSearchMethodName(search_options.method));
-    std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric equivalent | "
-                "verified 5-20 mm / 2-5 deg off | verified farther off | not found | median ms | max ms | least depth / silhouette agreement, most occluded "
-                "of a success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric "
+                "equivalent | verified 5-20 mm / 2-5 deg off | verified farther off | not found | median ms | max ms | "
+                "least depth / silhouette agreement, most occluded of a success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& spec : specs) {
       const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
       const TriangleMesh model = loadCadModel(sequence->modelParts());

@@ -5,12 +5,14 @@
 // compared with the ground truth's verdict: precision and recall of "lost" (and of "lost or uncertain") against two
 // verdicts, the pose's error over 20 mm or 5 deg alone, and that or the object not observable (under a quarter of the
 // model's pixels at the true pose have raw depth within 10 mm of the render: blank, gone, mostly occluded), where no
-// tracker can stand behind any pose, right or not. With relocalization (GlobalPoseSearch on every lost frame) it also counts the frames
-// from each event's end to re-acquired tracking (within 5 mm / 2 deg and state tracking). No ground-truth resets.
+// tracker can stand behind any pose, right or not. With relocalization (GlobalPoseSearch on every lost frame and after
+// runs of uncertain ones) it also counts the frames from each event's end to re-acquired tracking (within 5 mm / 2 deg
+// and state tracking). No ground-truth resets.
 #include "benchmark_support.h"
 
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
+#include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
@@ -150,10 +152,10 @@ main(int argc, char** argv)
         SequenceFrame frame = sequence->frame(i);
         const Eigen::Isometry3d truth = *frame.ground_truth_camera_from_model;
         const Event event = schedule.at(i);
+        const DepthFrame object = truth_renderer.render(truth); // the object's pixels, for the events and the truth
         if (event == Event::blank) {
           std::fill(frame.depth.depth_m.begin(), frame.depth.depth_m.end(), std::numeric_limits<float>::quiet_NaN());
         } else if (event == Event::object_gone || event == Event::occluder) {
-          const DepthFrame object = truth_renderer.render(truth);
           std::size_t on_object = 0;
           for (std::size_t p = 0; p < object.depth_m.size(); ++p) {
             if (!std::isfinite(object.depth_m[p]))
@@ -184,20 +186,9 @@ main(int argc, char** argv)
         uncertain_run = report.tracked && report.state == TrackingState::uncertain ? uncertain_run + 1 : 0;
         if (relocalize && uncertain_after > 0 && uncertain_run >= uncertain_after) {
           uncertain_run = 0;
-          const Eigen::Isometry3d kept = tracker.pose();
           const GlobalPoseSearchResult found = search.search(frame.depth);
-          const PoseError change = computePoseError(kept, found.camera_from_model);
-          if (found.found && (change.translation_m >= 0.02 || change.rotation_deg >= 5.0)) {
-            TrackingReport from_found;
-            tracker.reset(found.camera_from_model);
-            tracker.track(frame.depth, from_found);
-            if (from_found.tracked && from_found.state == TrackingState::tracking) {
-              report = from_found;
-              ++relocalized;
-            } else {
-              tracker.reset(kept);
-            }
-          }
+          if (found.found && adoptRelocalizedPose(tracker, frame.depth, found.camera_from_model, report))
+            ++relocalized;
         }
         const PoseError error = computePoseError(truth, tracker.pose());
         final_error_mm = error.translation_m * 1e3;
@@ -206,13 +197,13 @@ main(int argc, char** argv)
         lost_counts.add(report.state == TrackingState::lost, actually_lost);
         doubt_counts.add(report.state != TrackingState::tracking, actually_lost);
         // Observable: the object's pixels at the true pose that the frame (as modified by the event) shows.
-        const DepthFrame object = truth_renderer.render(truth);
         std::size_t on_object = 0, seen = 0;
         for (std::size_t p = 0; p < object.depth_m.size(); ++p) {
           if (!std::isfinite(object.depth_m[p]))
             continue;
           ++on_object;
-          seen += std::isfinite(frame.depth.depth_m[p]) && std::abs(frame.depth.depth_m[p] - object.depth_m[p]) <= 0.01f;
+          const float raw_m = frame.depth.depth_m[p];
+          seen += std::isfinite(raw_m) && std::abs(raw_m - object.depth_m[p]) <= 0.01f;
         }
         const bool unobservable = on_object == 0 || seen < on_object / 4;
         unobservable_frames += unobservable ? 1 : 0;
@@ -234,7 +225,8 @@ main(int argc, char** argv)
       std::printf("| %s | %d | %d | %.2f / %.2f | %.2f / %.2f | %d | %.2f / %.2f | %.2f / %.2f | %d | %s | %.1f |\n",
                   spec.c_str(), n, truly_lost, lost_counts.precision(), lost_counts.recall(), doubt_counts.precision(),
                   doubt_counts.recall(), unobservable_frames, lost_observable_counts.precision(),
-                  lost_observable_counts.recall(), doubt_observable_counts.precision(), doubt_observable_counts.recall(),
+                  lost_observable_counts.recall(), doubt_observable_counts.precision(),
+                  doubt_observable_counts.recall(),
                   relocalized, reacquire.c_str(), final_error_mm);
       std::fflush(stdout);
     }

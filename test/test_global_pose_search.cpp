@@ -116,7 +116,8 @@ TEST(GlobalPoseSearch, FindsTheCastleRenderedFromRandomPosesAndReportsNoWrongOne
       std::printf("start %d: verified %.1f mm / %.2f deg off, renders disagree on %.1f %% of the pixels\n", i,
                   error.translation_m * 1e3, error.rotation_deg, 100.0 * disagreement);
   }
-  std::printf("castle rendered from %d random poses: %d found within 5 mm / 2 deg or a symmetric equivalent, %d wrong\n",
+  std::printf("castle rendered from %d random poses: %d found within 5 mm / 2 deg or a symmetric equivalent, %d "
+              "wrong\n",
               starts, found_right, found_wrong);
   // Measured: 8 of 12 right, 4 not found, none wrong (with every view's seeds given their share of the sparse ICP;
   // before, one start was verified 120 deg off, the renders disagreeing on 62 % of the pixels).

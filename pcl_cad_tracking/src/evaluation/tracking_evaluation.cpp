@@ -9,6 +9,25 @@
 namespace pcl {
 namespace cad_tracking {
 
+bool
+adoptRelocalizedPose(DepthTracker& tracker, const DepthFrame& raw_depth, const Eigen::Isometry3d& found,
+                     TrackingReport& report)
+{
+  const Eigen::Isometry3d kept = tracker.pose();
+  const PoseError change = computePoseError(kept, found);
+  if (change.translation_m < 0.02 && change.rotation_deg < 5.0)
+    return false; // the tracker's own pose, as good as found
+  TrackingReport from_found;
+  tracker.reset(found);
+  tracker.track(raw_depth, from_found);
+  if (!from_found.tracked || from_found.state != TrackingState::tracking) {
+    tracker.reset(kept); // the tracker's own pose after this frame, as if the search had not run
+    return false;
+  }
+  report = from_found;
+  return true;
+}
+
 TrackingEvaluation
 evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRenderer& model_renderer,
                  const Eigen::Isometry3d& initial_camera_from_model, const TrackingEvaluationOptions& options)
@@ -64,21 +83,10 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       uncertain_run = report.tracked && report.state == TrackingState::uncertain ? uncertain_run + 1 : 0;
       if (options.relocalize_after_uncertain_frames > 0 && uncertain_run >= options.relocalize_after_uncertain_frames) {
         uncertain_run = 0; // the next try after as many frames again
-        const Eigen::Isometry3d kept = tracker.pose();
-        if (const std::optional<Eigen::Isometry3d> found = options.relocalize(frame.depth)) {
-          const PoseError change = computePoseError(kept, *found);
-          if (change.translation_m >= 0.02 || change.rotation_deg >= 5.0) {
-            TrackingReport from_found;
-            tracker.reset(*found);
-            tracker.track(frame.depth, from_found);
-            if (from_found.tracked && from_found.state == TrackingState::tracking) {
-              report = from_found;
-              record.relocalized = true;
-              evaluation.relocalized_frames.push_back(i);
-            } else {
-              tracker.reset(kept); // the tracker's own pose after this frame, as if the search had not run
-            }
-          }
+        const std::optional<Eigen::Isometry3d> found = options.relocalize(frame.depth);
+        if (found && adoptRelocalizedPose(tracker, frame.depth, *found, report)) {
+          record.relocalized = true;
+          evaluation.relocalized_frames.push_back(i);
         }
       }
       record.failure = report.failure_reason;

@@ -419,7 +419,6 @@ angleBetweenDeg(const Eigen::Matrix3f& a, const Eigen::Matrix3f& b)
   return std::acos(cos_angle) * 180.0f / static_cast<float>(M_PI);
 }
 
-
 } // namespace
 
 const char*
@@ -462,7 +461,6 @@ struct GlobalPoseSearch::Impl
   std::vector<ViewTemplate> views;  // view_templates: one per direction
   std::unique_ptr<DepthRenderer> coarse_renderer; // view_templates: the model at pyramid level 2, to rank candidates
   DepthFrame coarse_rendered;
-  int flat_views = 0; // view_templates: directions left out as one plane
   std::vector<Eigen::Matrix3f> view_rotations; // view_templates: camera_from_model of direction d, roll r at d*rolls+r
   DepthPyramidOptions raw_pyramid_options;
   DepthPyramid raw_pyramid;
@@ -694,7 +692,8 @@ GlobalPoseSearch::GlobalPoseSearch(const TriangleMesh& model, const CameraIntrin
   // coarser than a level-1 pixel for any object a camera can track, and level 1 costs a quarter of full
   // resolution), the view templates at level 2 (the sparse ICP's basin is the coarse level's).
   s.raw_pyramid_options = DepthPyramidOptions::forRawDepth();
-  s.raw_pyramid_options.num_levels = 3;
+  const bool templates = options.method == GlobalPoseSearchMethod::view_templates;
+  s.raw_pyramid_options.num_levels = templates ? 3 : 2;
   s.raw_pyramid_options.normals.smoothing_radius_px = tracker_options.raw_normal_smoothing_px;
   s.raw_pyramid_options.build_point_clouds = false;
 
@@ -712,7 +711,6 @@ GlobalPoseSearch::GlobalPoseSearch(const TriangleMesh& model, const CameraIntrin
   view_options.build_point_clouds = false;
   DepthPyramid view_pyramid;
   DepthFrame view_depth;
-  const bool templates = options.method == GlobalPoseSearchMethod::view_templates;
   const int num_views = templates ? options.template_directions : options.num_model_views;
   Cloud::Ptr views(new Cloud);
   for (const Eigen::Vector3d& direction : sphereDirections(num_views)) {
@@ -734,10 +732,8 @@ GlobalPoseSearch::GlobalPoseSearch(const TriangleMesh& model, const CameraIntrin
       scatter += n * n.transpose();
     scatter /= static_cast<float>(std::max<std::size_t>(1, view.normals_model.size()));
     const Eigen::Vector3f eigenvalues = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f>(scatter).eigenvalues();
-    if (eigenvalues(1) < options.template_min_normal_spread) {
-      ++s.flat_views;
+    if (eigenvalues(1) < options.template_min_normal_spread)
       continue;
-    }
     s.views.push_back(std::move(view));
     // The view's camera rolled about its line of sight: camera_from_model rotations Rz(roll) * R_view.
     for (int r = 0; r < options.template_rolls; ++r) {

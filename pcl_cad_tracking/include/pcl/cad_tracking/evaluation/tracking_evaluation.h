@@ -118,6 +118,13 @@ struct TrackingEvaluationOptions
   int relocalize_after_uncertain_frames = 0;
 };
 
+/** \brief The rule TrackingEvaluationOptions::relocalize_after_uncertain_frames applies to a pose `found` by a
+ * relocalization on a frame the tracker tracked as `uncertain`: if `found` lies at least 20 mm or 5 deg from the
+ * tracker's pose, the frame is tracked again from it, and kept (true, `report` replaced) only if that is `tracking`;
+ * otherwise the tracker is put back on its own pose and `report` is untouched (false). */
+bool adoptRelocalizedPose(DepthTracker& tracker, const DepthFrame& raw_depth, const Eigen::Isometry3d& found,
+                          TrackingReport& report);
+
 /** \brief Tracks `sequence` with `tracker` and evaluates every frame in Korkalo & Kahn's terms (Section 4): pose
  * errors against the ground truth with resets, 3D reprojection metrics A and B, the tracker's stage times.
  *
