@@ -290,7 +290,7 @@ TEST(ProjectiveIcpThresholds, AngleThresholdMeansTwentyDegreesAndAntiParallelIsR
 TEST(ProjectiveIcpThresholds, ThresholdsAreOptions)
 {
   Icp wider;
-  wider.setMaxCorrespondenceDistanceM(0.06);
+  wider.setMaxCorrespondenceDistance(0.06);
   const std::size_t possible_pairs = planePair(1.051, 0.0, false, wider);
   ASSERT_EQ(wider.getResult().levels.size(), 1u);
   EXPECT_EQ(wider.getResult().levels[0].inliers, possible_pairs);

@@ -894,6 +894,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     window_used_ = true;
   };
   const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
+  double previous_mse_m2 = -1.0; // of the last iteration that composed its increment
 
   for (int iteration = 0; iteration < iterations; ++iteration) {
     // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
@@ -975,8 +976,11 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         }
       }
     }
+    const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
     const bool converged =
-        detail::composeIncrement<float>(increment, estimate, epsilon_translation_m_, epsilon_rotation_deg_);
+        detail::composeIncrement<float>(increment, estimate, epsilon_translation_m_, epsilon_rotation_deg_) ||
+        detail::relativeMseConverged(previous_mse_m2, mse_m2, relative_mse_epsilon_);
+    previous_mse_m2 = mse_m2;
     ++report.iterations;
     if (search_radius_px_ > 0 && step_px < kWindowOffStepPx)
       search_radius_px_ = 0;

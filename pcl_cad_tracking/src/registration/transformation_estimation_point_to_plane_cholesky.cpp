@@ -2,12 +2,13 @@
 
 #ifndef PCL_NO_PRECOMPILE
 #include <pcl/cad_tracking/registration/impl/transformation_estimation_point_to_plane_cholesky.hpp>
-
+#include <pcl/cad_tracking/registration/point_types.h>
+#include <pcl/impl/instantiate.hpp>
 #include <pcl/point_types.h>
 
-// The point type of the tracker's clouds (points with normals); other types need PCL_NO_PRECOMPILE.
-template class PCL_EXPORTS
-    pcl::cad_tracking::TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal, float>;
-template class PCL_EXPORTS
-    pcl::cad_tracking::TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal, double>;
+// Source and target of one type, as ProjectiveIcp, which owns it.
+#define PCL_INSTANTIATE_TransformationEstimationPointToPlaneCholesky(T)                                             \
+  template class PCL_EXPORTS pcl::cad_tracking::TransformationEstimationPointToPlaneCholesky<T, T, float>;        \
+  template class PCL_EXPORTS pcl::cad_tracking::TransformationEstimationPointToPlaneCholesky<T, T, double>;
+PCL_INSTANTIATE(TransformationEstimationPointToPlaneCholesky, PCL_CAD_TRACKING_POINT_NORMAL_TYPES)
 #endif // PCL_NO_PRECOMPILE

@@ -48,7 +48,7 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   if (raw_pyramid_options_.num_levels < 1)
     throw std::invalid_argument(std::string(who) + ": iterations_per_level must list at least one level");
   icp_.setIterationsPerLevel(options.iterations_per_level);
-  icp_.setMaxCorrespondenceDistanceM(options.max_distance_m);
+  icp_.setMaxCorrespondenceDistance(options.max_distance_m);
   icp_.setMaxNormalAngleDeg(options.max_angle_deg);
   icp_.setTargetIntrinsics(intrinsics);
   icp_.setUseFusedPath(options.use_fused_path);

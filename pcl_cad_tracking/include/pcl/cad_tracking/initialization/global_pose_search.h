@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
@@ -152,6 +153,9 @@ struct GlobalPoseSearchResult
 class GlobalPoseSearch
 {
 public:
+  using Ptr = pcl::shared_ptr<GlobalPoseSearch>;
+  using ConstPtr = pcl::shared_ptr<const GlobalPoseSearch>;
+
   /** \throws std::invalid_argument for an empty model, invalid intrinsics or options out of range */
   GlobalPoseSearch(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
                    const TrackerOptions& tracker_options = TrackerOptions(),

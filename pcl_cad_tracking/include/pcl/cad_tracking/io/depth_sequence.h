@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
@@ -105,6 +106,9 @@ ForwardDistortionFit fitForwardBrownConrady(const SensorDistortion& sensor, cons
 class DepthSequence
 {
 public:
+  using Ptr = pcl::shared_ptr<DepthSequence>;
+  using ConstPtr = pcl::shared_ptr<const DepthSequence>;
+
   virtual ~DepthSequence() = default;
 
   /** \brief A short label for tables and file names, e.g. "castle-simu". */

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/vertex_normal_map.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
@@ -59,6 +60,9 @@ class DepthPyramid;
 class PCL_EXPORTS FusedProjectiveIcp
 {
 public:
+  using Ptr = pcl::shared_ptr<FusedProjectiveIcp>;
+  using ConstPtr = pcl::shared_ptr<const FusedProjectiveIcp>;
+
   using Cloud = pcl::PointCloud<pcl::PointNormal>;
 
   /** \brief ProjectiveIcp's defaults: 50 mm and 20 degree gates, iterations {10, 5, 4}, least squares. */
@@ -127,6 +131,14 @@ public:
   {
     epsilon_translation_m_ = translation_m;
     epsilon_rotation_deg_ = rotation_deg;
+  }
+
+  /** \brief PCL's relative-MSE criterion (ProjectiveIcp maps setEuclideanFitnessEpsilon() here): a level also stops
+   * when the inliers' mean squared point-to-plane residual changes by less than this fraction between two
+   * iterations. <= 0 (the default): off. */
+  void setRelativeMseEpsilon(double relative_epsilon)
+  {
+    relative_mse_epsilon_ = relative_epsilon;
   }
 
   /** \brief Minimum inliers per iteration (default 30); fewer makes the result invalid. */
@@ -290,6 +302,7 @@ private:
   double min_cosine_ = 0.0; ///< cos(max_angle_deg_), set by setMaxNormalAngleDeg()
   double epsilon_translation_m_ = 1e-6;
   double epsilon_rotation_deg_ = 1e-5;
+  double relative_mse_epsilon_ = 0.0;
   std::size_t min_inliers_ = 30;
   double min_reciprocal_condition_ = 1e-6;
   bool hold_unconstrained_directions_ = false;

@@ -6,11 +6,12 @@
 #include <memory>
 
 #include <pcl/registration/registration.h>
+#include <pcl/search/kdtree.h>
 
 #include <Eigen/Core>
 
-#include <string>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace pcl {
@@ -34,11 +35,26 @@ class FusedProjectiveIcp;
  * clearCorrespondenceRejectors, setTransformationEstimation); with the defaults every threshold means exactly what its
  * name says.
  *
+ * PCL's settings keep their meaning (the tests pin each):
+ * - setMaxCorrespondenceDistance() (metres; default 0.05, the paper's 50 mm) is the distance gate: it sets the
+ *   default CorrespondenceRejectorDistance, and without one it is the correspondence estimation's cut-off.
+ * - setTransformationEpsilon() (squared metres) and setTransformationRotationEpsilon() (the cosine of the angle)
+ *   stop a level when an increment is below both, with PCL's rule (a rotation epsilon <= 0 means 1 -
+ *   transformation epsilon); setIncrementEpsilons() sets the same two in metres and degrees (defaults 1e-6 m,
+ *   1e-5 deg). setEuclideanFitnessEpsilon() stops a level when the mean squared point-to-plane residual of the
+ *   inliers changes by less than that fraction between two iterations (PCL's relative MSE; off by default).
+ *   Both paths read these the same way.
+ * - getFitnessScore() is PCL's: the mean squared distance from the aligned source points to their nearest target
+ *   points, NaN points skipped on both sides (see its documentation).
+ *
  * Pyramids: setInputSourcePyramid / setInputTargetPyramid take one cloud per level (0 = full resolution, each level
  * half the size of the one before, see DepthPyramid); setInputSource / setInputTarget alone give a single level.
  * The iterations per level run coarsest first ({10, 5, 4} by default).
  *
- * \tparam PointSource, PointTarget point types with x, y, z and normal_x, normal_y, normal_z (pcl::PointNormal) */
+ * \tparam PointSource, PointTarget point types with x, y, z and normal_x, normal_y, normal_z. Compiled into the library
+ *   for pcl::PointNormal, pcl::PointXYZINormal and pcl::PointXYZRGBNormal, source and target of the same type, Scalar
+ *   float (PCL_CAD_TRACKING_POINT_NORMAL_TYPES); other types need PCL_NO_PRECOMPILE. Only pcl::PointNormal takes the
+ *   fused path. */
 template <typename PointSource, typename PointTarget, typename Scalar = float>
 class ProjectiveIcp : public pcl::Registration<PointSource, PointTarget, Scalar>
 {
@@ -109,16 +125,32 @@ public:
     near_min_reciprocal_condition_ = min_reciprocal_condition;
   }
 
-  /** \brief Distance of the default distance rejector, metres (default 0.05): pairs farther apart are rejected. */
-  void setMaxCorrespondenceDistanceM(double max_distance_m);
-
   /** \brief Angle of the default normal rejector, degrees (default 20): pairs whose normals differ more are
    * rejected, anti-parallel ones included. */
   void setMaxNormalAngleDeg(double max_angle_deg);
 
-  /** \brief Convergence: a level stops early when the increment's translation is below `translation_m` and its
-   * rotation below `rotation_deg` (defaults 1e-6 m and 1e-5 degrees). */
+  /** \brief Convergence in units: a level stops early when the increment's translation is below `translation_m` and
+   * its rotation below `rotation_deg` (defaults 1e-6 m and 1e-5 degrees). Sets PCL's transformation epsilon to
+   * translation_m^2 and its rotation epsilon to cos(rotation_deg), which is what the run reads.
+   * \throws std::invalid_argument for negative or non-finite values or an angle above 180 degrees */
   void setIncrementEpsilons(double translation_m, double rotation_deg);
+
+  /** \brief PCL's fitness score of the last align(): the mean of the squared distances (square metres) from each
+   * finite source point, moved by getFinalTransformation(), to its nearest finite target point, over the pairs
+   * closer than sqrt(max_range); NaN source and target points are skipped (the clouds are organized). Returns
+   * std::numeric_limits<double>::max(), as PCL does, when no pair qualifies, when either cloud has no finite point
+   * and after alignPyramidsInPlace(), which is given no clouds to score.
+   *
+   * The target's kd-tree is built on the first call after a new target (projective association needs none).
+   * pcl::Registration::getFitnessScore() is not virtual: called through a base reference it is PCL's own loop over
+   * the same tree, which gives the same value for a source without NaN points and is undefined for one with them
+   * (it reads a neighbour that a NaN query does not have). */
+  double getFitnessScore(double max_range = std::numeric_limits<double>::max());
+
+  /** \brief Aligns as pcl::Registration::align() does, after checking the inputs so that a missing one is named
+   * with this class's namespace (PCL's own check names pcl::registration::). */
+  void align(PointCloudSource& output);
+  void align(PointCloudSource& output, const Matrix4& guess);
 
   /** \brief Minimum inliers per level (default 30); fewer makes the result invalid and leaves the estimate as it was
    * before that level. */
@@ -163,7 +195,9 @@ public:
 
 protected:
   using Base::converged_;
+  using Base::corr_dist_threshold_;
   using Base::correspondence_estimation_;
+  using Base::euclidean_fitness_epsilon_;
   using Base::correspondence_rejectors_;
   using Base::final_transformation_;
   using Base::input_;
@@ -172,11 +206,26 @@ protected:
   using Base::reg_name_;
   using Base::target_;
   using Base::transformation_;
+  using Base::transformation_epsilon_;
   using Base::transformation_estimation_;
+  using Base::transformation_rotation_epsilon_;
+  using Base::tree_;
 
   void computeTransformation(PointCloudSource& output, const Matrix4& guess) override;
 
 private:
+  /** \brief The convergence settings as the run reads them, from PCL's members (see the class documentation). */
+  struct Convergence
+  {
+    double translation_m = 0.0;
+    double rotation_deg = 0.0;
+    double relative_mse = 0.0; ///< <= 0: off
+  };
+  Convergence convergence() const;
+
+  /** Gives PCL's max correspondence distance to the default distance rejectors when it changed since the last run. */
+  void syncMaxCorrespondenceDistance();
+
   /** Runs the ICP iterations of one level; returns false (with result_.failure_reason set) if it failed. */
   bool alignLevel(int level, int iterations, Matrix4& estimate);
 
@@ -203,14 +252,13 @@ private:
   std::size_t max_source_points_ = 0;
   int tukey_max_level_ = std::numeric_limits<int>::max();
   double near_min_reciprocal_condition_ = -1.0;
-  double max_distance_m_ = 0.05;
+  double synced_max_distance_m_ = 0.05; // corr_dist_threshold_ as last given to the distance rejectors
   double max_angle_deg_ = 20.0;
-  double epsilon_translation_m_ = 1e-6;
-  double epsilon_rotation_deg_ = 1e-5;
   std::size_t min_inliers_ = 30;
   ProjectiveIcpResult result_;
   bool use_fused_path_ = true;
   bool last_run_was_fused_ = false;
+  bool last_run_had_clouds_ = false; // false after alignPyramidsInPlace(): nothing for getFitnessScore() to score
   std::shared_ptr<FusedProjectiveIcp> fused_; // created on first use; keeps its buffers between frames
 };
 

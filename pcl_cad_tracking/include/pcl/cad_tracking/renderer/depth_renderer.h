@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
@@ -52,7 +53,8 @@ DepthRendererBackend parseDepthRendererBackend(const std::string& name);
 class DepthRenderer
 {
 public:
-  using Ptr = std::shared_ptr<DepthRenderer>;
+  using Ptr = pcl::shared_ptr<DepthRenderer>;
+  using ConstPtr = pcl::shared_ptr<const DepthRenderer>;
 
   /** \brief Per-render timing, in milliseconds of wall time. */
   struct Timing

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <memory>
 #include <string>
 
@@ -18,7 +19,8 @@ namespace cad_tracking {
 class OffscreenDisplay
 {
 public:
-  using Ptr = std::shared_ptr<OffscreenDisplay>;
+  using Ptr = pcl::shared_ptr<OffscreenDisplay>;
+  using ConstPtr = pcl::shared_ptr<const OffscreenDisplay>;
 
   /** \brief Returns the process-wide display, starting Xvfb if there is no DISPLAY and no live one.
    * \throws std::runtime_error naming the problem if Xvfb is missing or does not come up within 10 s. */

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/depth_tracker.h>
@@ -28,6 +29,9 @@ namespace cad_tracking {
 class CadModelTracker : public DepthTracker
 {
 public:
+  using Ptr = pcl::shared_ptr<CadModelTracker>;
+  using ConstPtr = pcl::shared_ptr<const CadModelTracker>;
+
   /** \throws std::invalid_argument for an empty model or intrinsics that fail CameraIntrinsics::validate(). */
   CadModelTracker(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
                   const TrackerOptions& options = TrackerOptions());

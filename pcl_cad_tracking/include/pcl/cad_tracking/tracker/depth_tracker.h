@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_filters.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
@@ -166,6 +167,9 @@ struct TrackingReport
 class DepthTracker
 {
 public:
+  using Ptr = pcl::shared_ptr<DepthTracker>;
+  using ConstPtr = pcl::shared_ptr<const DepthTracker>;
+
   virtual ~DepthTracker() = default;
   DepthTracker(const DepthTracker&) = delete;
   DepthTracker& operator=(const DepthTracker&) = delete;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/memory.h>
 #include <pcl/cad_tracking/tracker/depth_tracker.h>
 
 #include <Eigen/Geometry>
@@ -37,6 +38,9 @@ namespace cad_tracking {
 class FrameToFrameTracker : public DepthTracker
 {
 public:
+  using Ptr = pcl::shared_ptr<FrameToFrameTracker>;
+  using ConstPtr = pcl::shared_ptr<const FrameToFrameTracker>;
+
   /** \throws std::invalid_argument for intrinsics that fail CameraIntrinsics::validate() or no pyramid level. */
   explicit FrameToFrameTracker(const CameraIntrinsics& intrinsics, const TrackerOptions& options = TrackerOptions());
   ~FrameToFrameTracker() override;

@@ -4,6 +4,7 @@
 #include <pcl/cad_tracking/registration/correspondence_rejector_normal_angle.h>
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
 #include <pcl/cad_tracking/registration/impl/projective_icp_steps.hpp>
+#include <pcl/cad_tracking/registration/on_demand_kdtree.h>
 #include <pcl/cad_tracking/registration/projective_icp.h>
 #include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
 
@@ -15,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <stdexcept>
 #include <type_traits>
 #include <typeinfo>
 
@@ -25,12 +27,14 @@ template <typename PointSource, typename PointTarget, typename Scalar>
 ProjectiveIcp<PointSource, PointTarget, Scalar>::ProjectiveIcp()
 {
   reg_name_ = "ProjectiveIcp";
-  // Projective association needs no kd-tree; without this, Registration::initCompute() would build one on every
-  // new target (tens of milliseconds per frame for nothing).
-  this->setSearchMethodTarget(typename Base::KdTreePtr(new typename Base::KdTree), true);
+  // Projective association needs no kd-tree; Registration::initCompute() hands every new target to this one, which
+  // builds its index only if something searches it (getFitnessScore()), not tens of milliseconds per frame.
+  this->setSearchMethodTarget(typename Base::KdTreePtr(new OnDemandKdTree<PointTarget>), false);
   correspondence_estimation_.reset(new CorrespondenceEstimationProjective<PointSource, PointTarget, Scalar>);
+  corr_dist_threshold_ = synced_max_distance_m_;
+  setIncrementEpsilons(1e-6, 1e-5);
   auto distance_rejector = std::make_shared<pcl::registration::CorrespondenceRejectorDistance>();
-  distance_rejector->setMaximumDistance(static_cast<float>(max_distance_m_));
+  distance_rejector->setMaximumDistance(static_cast<float>(corr_dist_threshold_));
   this->addCorrespondenceRejector(distance_rejector);
   auto angle_rejector = std::make_shared<CorrespondenceRejectorNormalAngle>();
   angle_rejector->setMaximumAngleDeg(max_angle_deg_);
@@ -87,12 +91,31 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::setIterationsPerLevel(
 
 template <typename PointSource, typename PointTarget, typename Scalar>
 void
-ProjectiveIcp<PointSource, PointTarget, Scalar>::setMaxCorrespondenceDistanceM(double max_distance_m)
+ProjectiveIcp<PointSource, PointTarget, Scalar>::syncMaxCorrespondenceDistance()
 {
-  max_distance_m_ = max_distance_m;
+  // pcl::Registration::setMaxCorrespondenceDistance() is not virtual: the new value is picked up here, at the start
+  // of a run, so that the one setter PCL users know is the distance gate.
+  if (corr_dist_threshold_ == synced_max_distance_m_)
+    return;
   for (const auto& rejector : correspondence_rejectors_)
     if (auto distance = std::dynamic_pointer_cast<pcl::registration::CorrespondenceRejectorDistance>(rejector))
-      distance->setMaximumDistance(static_cast<float>(max_distance_m));
+      distance->setMaximumDistance(static_cast<float>(corr_dist_threshold_));
+  synced_max_distance_m_ = corr_dist_threshold_;
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+typename ProjectiveIcp<PointSource, PointTarget, Scalar>::Convergence
+ProjectiveIcp<PointSource, PointTarget, Scalar>::convergence() const
+{
+  // PCL's DefaultConvergenceCriteria: the translation epsilon bounds the squared translation; the rotation epsilon is
+  // a cosine, and when it is not positive, 1 - transformation epsilon stands in for it (pcl::IterativeClosestPoint).
+  Convergence c;
+  c.translation_m = std::sqrt(std::max(0.0, transformation_epsilon_));
+  const double cos_threshold =
+      transformation_rotation_epsilon_ > 0.0 ? transformation_rotation_epsilon_ : 1.0 - transformation_epsilon_;
+  c.rotation_deg = std::acos(std::min(1.0, std::max(-1.0, cos_threshold))) * 180.0 / 3.14159265358979323846;
+  c.relative_mse = euclidean_fitness_epsilon_;
+  return c;
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -109,8 +132,75 @@ template <typename PointSource, typename PointTarget, typename Scalar>
 void
 ProjectiveIcp<PointSource, PointTarget, Scalar>::setIncrementEpsilons(double translation_m, double rotation_deg)
 {
-  epsilon_translation_m_ = translation_m;
-  epsilon_rotation_deg_ = rotation_deg;
+  if (!(translation_m >= 0.0 && translation_m < 1e100) || !(rotation_deg >= 0.0 && rotation_deg <= 180.0))
+    throw std::invalid_argument("pcl::cad_tracking::ProjectiveIcp::setIncrementEpsilons: need a translation >= 0 m "
+                                "and a rotation in [0, 180] degrees, got " +
+                                std::to_string(translation_m) + " m and " + std::to_string(rotation_deg) + " deg");
+  transformation_epsilon_ = translation_m * translation_m;
+  transformation_rotation_epsilon_ = std::cos(rotation_deg * 3.14159265358979323846 / 180.0);
+  // cos(0) = 1 is a valid threshold (only an exact zero rotation converges); PCL reads <= 0 as "derive it", so keep
+  // a tiny positive cosine for 180 degrees.
+  if (transformation_rotation_epsilon_ <= 0.0)
+    transformation_rotation_epsilon_ = std::numeric_limits<double>::min();
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::align(PointCloudSource& output)
+{
+  align(output, Matrix4::Identity());
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::align(PointCloudSource& output, const Matrix4& guess)
+{
+  if (!input_ || !target_) {
+    PCL_ERROR("[pcl::cad_tracking::%s::align] No input %s was given (setInputSource / setInputSourcePyramid, "
+              "setInputTarget / setInputTargetPyramid).\n",
+              reg_name_.c_str(), !input_ ? "source" : "target");
+    converged_ = false;
+    result_ = ProjectiveIcpResult();
+    result_.failure_reason = std::string("no input ") + (!input_ ? "source" : "target") + " was given";
+    return;
+  }
+  Base::align(output, guess);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+double
+ProjectiveIcp<PointSource, PointTarget, Scalar>::getFitnessScore(double max_range)
+{
+  if (!last_run_had_clouds_ || !input_ || !target_ || !tree_)
+    return std::numeric_limits<double>::max();
+  // Registration::initCompute() gave the target to the on-demand tree; a user's replacement tree may not have it.
+  if (tree_->getInputCloud() != target_)
+    tree_->setInputCloud(target_);
+  double sum_squared_m2 = 0.0;
+  std::size_t pairs = 0;
+  pcl::Indices nearest(1);
+  std::vector<float> nearest_squared_m2(1);
+  const Eigen::Matrix<Scalar, 4, 4> target_from_source = final_transformation_;
+  for (const PointSource& point : input_->points) {
+    if (!pcl::isFinite(point))
+      continue;
+    PointSource moved = point;
+    moved.getVector3fMap() =
+        (target_from_source.template topLeftCorner<3, 3>() * point.getVector3fMap().template cast<Scalar>() +
+         target_from_source.template topRightCorner<3, 1>())
+            .template cast<float>();
+    PointTarget query;
+    query.x = moved.x;
+    query.y = moved.y;
+    query.z = moved.z;
+    if (!pcl::isFinite(query) || tree_->nearestKSearch(query, 1, nearest, nearest_squared_m2) < 1)
+      continue;
+    if (nearest_squared_m2[0] <= max_range) {
+      sum_squared_m2 += nearest_squared_m2[0];
+      ++pairs;
+    }
+  }
+  return pairs > 0 ? sum_squared_m2 / static_cast<double>(pairs) : std::numeric_limits<double>::max();
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -122,6 +212,8 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeTransformation(PointClou
   converged_ = false;
   final_transformation_ = guess;
   last_run_was_fused_ = false;
+  last_run_had_clouds_ = true;
+  syncMaxCorrespondenceDistance();
   if (computeFused(output, guess))
     return;
 
@@ -177,8 +269,7 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::fusedPathApplies() const
            typeid(*correspondence_estimation_) == typeid(Estimation) && transformation_estimation_ &&
            typeid(*transformation_estimation_) == typeid(Cholesky) && correspondence_rejectors_.size() == 2 &&
            typeid(*correspondence_rejectors_[0]) == typeid(pcl::registration::CorrespondenceRejectorDistance) &&
-           typeid(*correspondence_rejectors_[1]) == typeid(CorrespondenceRejectorNormalAngle) &&
-           this->corr_dist_threshold_ >= std::sqrt(std::numeric_limits<double>::max());
+           typeid(*correspondence_rejectors_[1]) == typeid(CorrespondenceRejectorNormalAngle);
   } else {
     return false;
   }
@@ -200,9 +291,14 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::configureFused()
     fused_->setTargetIntrinsics(target_intrinsics_);
     fused_->setIterationsPerLevel(iterations_per_level_);
     fused_->setMaximumIterations(this->max_iterations_);
-    fused_->setMaxCorrespondenceDistanceM(distance.getMaximumDistance());
+    // The estimation's cut-off and the rejector's gate both apply; after syncMaxCorrespondenceDistance() they agree
+    // unless the rejector was set directly.
+    fused_->setMaxCorrespondenceDistanceM(
+        std::min(corr_dist_threshold_, static_cast<double>(distance.getMaximumDistance())));
     fused_->setMaxNormalAngleDeg(angle.getMaximumAngleDeg());
-    fused_->setIncrementEpsilons(epsilon_translation_m_, epsilon_rotation_deg_);
+    const Convergence c = convergence();
+    fused_->setIncrementEpsilons(c.translation_m, c.rotation_deg);
+    fused_->setRelativeMseEpsilon(c.relative_mse);
     fused_->setMinInliers(min_inliers_);
     fused_->setMinimumReciprocalConditionNumber(cholesky.getMinimumReciprocalConditionNumber());
     fused_->setHoldUnconstrainedDirections(cholesky.getHoldUnconstrainedDirections());
@@ -263,8 +359,10 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignPyramidsInPlace(const Dept
 {
   if constexpr (std::is_same<Scalar, float>::value) {
     last_run_was_fused_ = false;
+    syncMaxCorrespondenceDistance();
     if (!fusedPathApplies())
       return false;
+    last_run_had_clouds_ = false;
     configureFused();
     fused_->setInputSourcePyramid(source);
     fused_->setInputTargetPyramid(target);
@@ -348,12 +446,22 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
     if (near_min_reciprocal_condition_ >= 0.0)
       cholesky->setMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
   }
+  // With a distance rejector in the chain it is the gate (syncMaxCorrespondenceDistance() gave it PCL's distance) and
+  // the estimation reports every pair, as the fused path counts them; without one PCL's distance cuts the estimation.
+  bool has_distance_rejector = false;
+  for (const auto& rejector : correspondence_rejectors_)
+    has_distance_rejector = has_distance_rejector ||
+                            std::dynamic_pointer_cast<pcl::registration::CorrespondenceRejectorDistance>(rejector);
+  const double estimation_cutoff_m =
+      has_distance_rejector ? std::numeric_limits<double>::max() : static_cast<double>(corr_dist_threshold_);
+  const Convergence convergence_settings = convergence();
+  double previous_mse_m2 = -1.0;
   typename PointCloudSource::Ptr source_transformed(new PointCloudSource);
   pcl::Correspondences pairs;
   for (int iteration = 0; iteration < iterations; ++iteration) {
     pcl::transformPointCloudWithNormals(*source, *source_transformed, estimate);
     correspondence_estimation_->setInputSource(source_transformed);
-    correspondence_estimation_->determineCorrespondences(pairs, this->corr_dist_threshold_);
+    correspondence_estimation_->determineCorrespondences(pairs, estimation_cutoff_m);
     report.correspondences = pairs.size();
     applyRejectors(source_transformed, target, pairs);
     report.inliers = pairs.size();
@@ -385,8 +493,12 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
       return failLevel(detail::nonFiniteIncrementMessage());
 
     previous_transformation_ = estimate;
+    const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
     const bool converged =
-        detail::composeIncrement<Scalar>(transformation_, estimate, epsilon_translation_m_, epsilon_rotation_deg_);
+        detail::composeIncrement<Scalar>(transformation_, estimate, convergence_settings.translation_m,
+                                         convergence_settings.rotation_deg) ||
+        detail::relativeMseConverged(previous_mse_m2, mse_m2, convergence_settings.relative_mse);
+    previous_mse_m2 = mse_m2;
     ++report.iterations;
     ++nr_iterations_;
     if (converged) {

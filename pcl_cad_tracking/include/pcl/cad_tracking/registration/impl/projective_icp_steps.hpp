@@ -99,6 +99,19 @@ composeIncrement(const Eigen::Matrix<Scalar, 4, 4>& increment, Eigen::Matrix<Sca
   return increment_translation_m < epsilon_translation_m && increment_rotation_deg < epsilon_rotation_deg;
 }
 
+/** \brief PCL's relative-MSE convergence (DefaultConvergenceCriteria, setEuclideanFitnessEpsilon()): whether the mean
+ * squared residual changed by less than `relative_epsilon` of the previous iteration's. Off for a non-positive
+ * epsilon and on a level's first iteration (`previous_mse_m2` < 0). */
+inline bool
+relativeMseConverged(double previous_mse_m2, double mse_m2, double relative_epsilon)
+{
+  if (!(relative_epsilon > 0.0) || previous_mse_m2 < 0.0)
+    return false;
+  if (previous_mse_m2 == 0.0)
+    return mse_m2 == 0.0;
+  return std::abs(mse_m2 - previous_mse_m2) / previous_mse_m2 < relative_epsilon;
+}
+
 } // namespace detail
 } // namespace cad_tracking
 } // namespace pcl
