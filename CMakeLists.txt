@@ -18,6 +18,12 @@ option(PCL_CAD_TRACKING_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_CAD_TRACKING_BUILD_EXAMPLES "Build the example programs and benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+# Headers install beside PCL's own versioned folder (include/pcl-1.13/pcl/...): include/pcl_cad_tracking-0.1/pcl/...
+set(PCL_CAD_TRACKING_INSTALL_INCLUDEDIR
+    ${CMAKE_INSTALL_INCLUDEDIR}/pcl_cad_tracking-${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# Installed programs find the installed library wherever the prefix is (a .deb's /usr or a user's folder).
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 include(PclCadTrackingDependencies)
 include(PclCadTrackingWarnings)
 
@@ -29,3 +35,5 @@ if(PCL_CAD_TRACKING_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)
 endif()
+
+include(PclCadTrackingPackaging)

@@ -17,7 +17,12 @@ find_package(VTK 9.1 REQUIRED COMPONENTS
 # PCL's config calls find_package(VTK) with its own, shorter module list and overwrites VTK_LIBRARIES: keep ours.
 set(PCL_CAD_TRACKING_VTK_LIBRARIES ${VTK_LIBRARIES})
 
-find_package(PCL 1.13 REQUIRED COMPONENTS common io registration filters features search kdtree)
-find_package(FLANN QUIET)
-find_package(OpenNI2 REQUIRED)
+# The components the library uses, also named by the installed package's config (pcl_cad_trackingConfig.cmake.in).
+set(PCL_CAD_TRACKING_PCL_COMPONENTS common io registration filters features search kdtree)
+find_package(PCL 1.13 REQUIRED COMPONENTS ${PCL_CAD_TRACKING_PCL_COMPONENTS})
+set(PCL_CAD_TRACKING_PCL_TARGETS)
+foreach(component ${PCL_CAD_TRACKING_PCL_COMPONENTS})
+  list(APPEND PCL_CAD_TRACKING_PCL_TARGETS pcl_${component})
+endforeach()
 find_package(PNG REQUIRED) # 16-bit depth PNGs, read and written with libpng directly for exact error reporting
+find_package(yaml-cpp REQUIRED) # calibration YAML and JSON (camera_intrinsics_io.cpp); Debian's 0.7 defines target yaml-cpp

@@ -9,4 +9,8 @@ file(GLOB PCL_CAD_TRACKING_PROGRAMS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 foreach(source ${PCL_CAD_TRACKING_PROGRAMS})
   get_filename_component(name ${source} NAME_WE)
   pcl_cad_tracking_add_program(${name} ${source})
+  # Every program and benchmark is installed; a developer's local scratch_*.cpp files (never committed) are not.
+  if(name MATCHES "^pcl_cad_")
+    install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
 endforeach()

@@ -9,7 +9,7 @@ build_dir=${PCL_CAD_TRACKING_BUILD_DIR:-$repo_root/build}
 
 packages=(
   build-essential cmake ninja-build pkg-config git
-  libpcl-dev libvtk9-dev libeigen3-dev libboost-filesystem-dev libflann-dev libopenni2-dev libpng-dev
+  libpcl-dev libvtk9-dev libeigen3-dev libboost-filesystem-dev libflann-dev libpng-dev libyaml-cpp-dev
   libgtest-dev
   xvfb xauth
   visp-images-data

@@ -15,3 +15,9 @@ foreach(source ${PCL_CAD_TRACKING_TEST_SOURCES})
   pcl_cad_tracking_strict_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# The installed package as an outside project sees it: cmake --install, find_package(pcl_cad_tracking), pkg-config and
+# the .deb (see consumer/run_consumer_test.sh). Needs the whole build (the programs are installed too).
+add_test(NAME package_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(package_consumer PROPERTIES TIMEOUT 1800)
