@@ -3,6 +3,7 @@
 // Shared by the benchmark programs: what they print about the machine and how they summarize timings.
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 
 #include <algorithm>
 #include <cmath>
@@ -48,6 +49,16 @@ percentile(std::vector<double> values, double fraction)
   std::sort(values.begin(), values.end());
   const std::size_t index = static_cast<std::size_t>(fraction * static_cast<double>(values.size() - 1) + 0.5);
   return values[std::min(index, values.size() - 1)];
+}
+
+/** The names of every sensor preset, for checking a -sensor list ("ideal", "kinect_v1", ...). */
+inline std::vector<std::string>
+sensorPresetNames()
+{
+  std::vector<std::string> names;
+  for (const DepthSensorPreset preset : allDepthSensorPresets())
+    names.push_back(toString(preset));
+  return names;
 }
 
 /** "a,b,,c" -> {"a", "b", "c"}: a -sequences list. */

@@ -9,6 +9,8 @@
 // GCC 12 reports -Warray-bounds inside Eigen's SSE loads when it inlines PCL's ICP templates (the false positive
 // pcl_cad_benchmark_tracking.cpp also silences); our own code is checked with it everywhere else.
 #pragma GCC diagnostic ignored "-Warray-bounds"
+#include "command_line.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -19,7 +21,6 @@
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 #include <pcl/cad_tracking/visualization/plots.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 #include <pcl/registration/correspondence_estimation_organized_projection.h>
 #include <pcl/registration/correspondence_rejection_distance.h>
@@ -117,10 +118,13 @@ levelCloud(const DepthFrame& depth, const CameraIntrinsics& k, bool rendered, in
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_basin");
+  if (command_line.helpRequested()) {
     pcl::console::print_info("Convergence basin of one tracking step, ours against stock PCL.\n"
-                             "Usage: %s [-trials N (default 100)] [-stock_level L (default 2)] [-out DIR]\n"
-                             "          [-defaults_only: only the tracker's defaults, a quick check of a change]\n",
+                             "Usage: %s [-trials N (default 100, at least 1)] [-stock_level L (default 2, 0 to 2)]\n"
+                             "          [-out DIR] [-defaults_only: only the tracker's defaults, a quick check of a\n"
+                             "          change; not with -stock_level]\n"
+                             "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
                              argv[0]);
     return 0;
   }
@@ -129,11 +133,13 @@ main(int argc, char** argv)
   try {
     int trials = 100, stock_level = 2;
     std::string out_dir = "out/benchmark_basin";
-    pcl::console::parse_argument(argc, argv, "-trials", trials);
-    pcl::console::parse_argument(argc, argv, "-stock_level", stock_level);
-    pcl::console::parse_argument(argc, argv, "-out", out_dir);
-    if (trials < 1 || stock_level < 0 || stock_level > 2)
-      throw std::invalid_argument("-trials must be positive and -stock_level in 0..2");
+    command_line.value("-trials", trials, examples::Quantity{"the number of trials", "100"}.atLeast(1));
+    command_line.value("-stock_level", stock_level, examples::Quantity{"a pyramid level", "2"}.atLeast(0).atMost(2));
+    command_line.text("-out", out_dir, "an output folder");
+    const bool defaults_only = command_line.flag("-defaults_only");
+    command_line.finish();
+    if (defaults_only && command_line.given("-stock_level"))
+      command_line.fail("-stock_level applies to the stock PCL rows, which -defaults_only leaves out");
     boost::filesystem::create_directories(out_dir);
 
     const std::vector<BasinScene> scenes = {castleSimuScene(), simulatedScene("seq1.1", DepthSensorPreset::kinect_v1),
@@ -144,7 +150,7 @@ main(int argc, char** argv)
                                    {"ours before the robustness issue", 0, false, true},
                                    {"stock PCL ICPWithNormals + rejectors", 1, false, false},
                                    {"stock PCL organized projection + rejectors", 2, false, false}};
-    if (pcl::console::find_switch(argc, argv, "-defaults_only"))
+    if (defaults_only)
       methods.resize(1);
 
     std::printf("pcl_cad_benchmark_basin: %d random displacements per magnitude (translation in a uniform random "
@@ -252,8 +258,11 @@ main(int argc, char** argv)
     }
     std::printf("\nplots: %s/basin_<scene>.png\n", out_dir.c_str());
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
-    pcl::console::print_error("%s\n", error.what());
+    // Not print_error: the verbosity set above silences it, and the program would exit 2 without a word.
+    std::fprintf(stderr, "pcl_cad_benchmark_basin: %s\n", error.what());
     return 2;
   }
 }

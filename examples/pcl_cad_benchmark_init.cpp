@@ -3,6 +3,7 @@
 // within 5 mm / 2 deg after refinement), poses a depth camera cannot tell from it (a symmetric model), false poses
 // (verified but farther off), not found, and the time per start. Prints a table.
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -11,7 +12,6 @@
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <boost/filesystem.hpp>
@@ -67,56 +67,87 @@ renderDisagreement(DepthRenderer& renderer, const Eigen::Isometry3d& a, const Ei
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_init");
+  if (command_line.helpRequested()) {
     pcl::console::print_info("Automatic initialization from no prior, against the ground truth.\n"
                              "Usage: %s [-sequences castle-simu,castel,out/simulated/NAME,...] [-every N (default 5)]\n"
-                             "  GlobalPoseSearchOptions: [-voxel_fraction F] [-feature_radius VOXELS] [-views N]\n"
-                             "  [-ransac_iterations N] [-randomness K] [-similarity S] [-inlier_fraction F]\n"
-                             "  [-attempts N] [-max_time MS] [-min_depth_agreement F] [-min_silhouette_agreement F]\n"
-                             "  [-method view_templates|fpfh_ransac] [-directions N] [-rolls N] [-template_points N]\n"
+                             "  GlobalPoseSearchOptions, both methods: [-max_time MS] [-min_depth_agreement F]\n"
+                             "  [-max_occluded F] [-min_silhouette_agreement F]\n"
+                             "  [-method view_templates|fpfh_ransac (default view_templates)]\n"
+                             "  view_templates only: [-directions N] [-rolls N] [-template_points N]\n"
                              "  [-prescore_points N] [-seed_spacing F] [-max_seeds N] [-icp_hypotheses N]\n"
-                             "  [-icp_iterations N] [-ranked_candidates N] [-candidates N] [-accept_agreement F]\n",
+                             "  [-icp_iterations N] [-ranked_candidates N] [-candidates N] [-accept_agreement F]\n"
+                             "  fpfh_ransac only: [-voxel_fraction F] [-feature_radius VOXELS] [-views N]\n"
+                             "  [-ransac_iterations N] [-randomness K] [-similarity S] [-inlier_fraction F]\n"
+                             "  [-attempts N]\n"
+                             "Fractions are in [0, 1], counts at least 1. Unknown options, stray arguments, values\n"
+                             "that are not numbers and options of the other method are refused (exit status 2).\n",
                              argv[0]);
     return 0;
   }
   try {
+    using examples::Quantity;
     std::string list = "castle-simu,castel";
     int every = 5;
-    pcl::console::parse_argument(argc, argv, "-sequences", list);
-    pcl::console::parse_argument(argc, argv, "-every", every);
-    if (every < 1)
-      throw std::invalid_argument("-every must be positive");
-    // GlobalPoseSearchOptions from the command line, for measuring other settings than the defaults.
+    command_line.text("-sequences", list, "comma-separated sequences");
+    command_line.value("-every", every, Quantity{"the frame step", "5"}.atLeast(1));
+    // GlobalPoseSearchOptions from the command line, for measuring other settings than the defaults; the ranges
+    // are GlobalPoseSearch's own.
     GlobalPoseSearchOptions search_options;
-    pcl::console::parse_argument(argc, argv, "-voxel_fraction", search_options.voxel_fraction_of_diameter);
-    pcl::console::parse_argument(argc, argv, "-feature_radius", search_options.feature_radius_voxels);
-    pcl::console::parse_argument(argc, argv, "-views", search_options.num_model_views);
-    pcl::console::parse_argument(argc, argv, "-ransac_iterations", search_options.ransac_iterations);
-    pcl::console::parse_argument(argc, argv, "-randomness", search_options.correspondence_randomness);
-    pcl::console::parse_argument(argc, argv, "-similarity", search_options.similarity_threshold);
-    pcl::console::parse_argument(argc, argv, "-inlier_fraction", search_options.inlier_fraction);
-    pcl::console::parse_argument(argc, argv, "-attempts", search_options.max_attempts);
-    pcl::console::parse_argument(argc, argv, "-max_time", search_options.max_time_ms);
-    pcl::console::parse_argument(argc, argv, "-min_depth_agreement", search_options.min_depth_agreement);
-    pcl::console::parse_argument(argc, argv, "-max_occluded", search_options.max_occluded_ratio);
-    pcl::console::parse_argument(argc, argv, "-min_silhouette_agreement", search_options.min_silhouette_agreement);
+    const Quantity fraction = Quantity{"a fraction", "0.5"}.atLeast(0).atMost(1);
+    const Quantity count = Quantity{"a count", "10"}.atLeast(1);
+    command_line.value("-max_time", search_options.max_time_ms, Quantity{"milliseconds", "1000"}.above(0));
+    command_line.value("-min_depth_agreement", search_options.min_depth_agreement, fraction);
+    command_line.value("-max_occluded", search_options.max_occluded_ratio, fraction);
+    command_line.value("-min_silhouette_agreement", search_options.min_silhouette_agreement, fraction);
     std::string method = globalPoseSearchMethodName(search_options.method);
-    pcl::console::parse_argument(argc, argv, "-method", method);
+    command_line.choice("-method", method, {"view_templates", "fpfh_ransac"});
     if (method == "fpfh_ransac")
       search_options.method = GlobalPoseSearchMethod::fpfh_ransac;
-    else if (method != "view_templates")
-      throw std::invalid_argument("-method must be view_templates or fpfh_ransac, not '" + method + "'");
-    pcl::console::parse_argument(argc, argv, "-directions", search_options.template_directions);
-    pcl::console::parse_argument(argc, argv, "-rolls", search_options.template_rolls);
-    pcl::console::parse_argument(argc, argv, "-template_points", search_options.template_points);
-    pcl::console::parse_argument(argc, argv, "-prescore_points", search_options.template_prescore_points);
-    pcl::console::parse_argument(argc, argv, "-seed_spacing", search_options.template_seed_spacing);
-    pcl::console::parse_argument(argc, argv, "-max_seeds", search_options.template_max_seeds);
-    pcl::console::parse_argument(argc, argv, "-icp_hypotheses", search_options.template_icp_hypotheses);
-    pcl::console::parse_argument(argc, argv, "-icp_iterations", search_options.template_icp_iterations);
-    pcl::console::parse_argument(argc, argv, "-candidates", search_options.template_candidates);
-    pcl::console::parse_argument(argc, argv, "-ranked_candidates", search_options.template_ranked_candidates);
-    pcl::console::parse_argument(argc, argv, "-accept_agreement", search_options.template_accept_depth_agreement);
+    const std::vector<std::string> fpfh_options = {"-voxel_fraction",    "-feature_radius", "-views",
+                                                   "-ransac_iterations", "-randomness",     "-similarity",
+                                                   "-inlier_fraction",   "-attempts"};
+    command_line.value("-voxel_fraction", search_options.voxel_fraction_of_diameter,
+                       Quantity{"a fraction of the model's diameter", "0.04"}.above(0).atMost(0.5));
+    command_line.value("-feature_radius", search_options.feature_radius_voxels,
+                       Quantity{"voxels", "5"}.atLeast(1).atMost(50));
+    command_line.value("-views", search_options.num_model_views, count.atMost(1000));
+    command_line.value("-ransac_iterations", search_options.ransac_iterations, count.atMost(1e7));
+    command_line.value("-randomness", search_options.correspondence_randomness, count.atMost(100));
+    command_line.value("-similarity", search_options.similarity_threshold, fraction.below(1));
+    command_line.value("-inlier_fraction", search_options.inlier_fraction, fraction.above(0));
+    command_line.value("-attempts", search_options.max_attempts, count.atMost(1000));
+    const std::vector<std::string> template_options = {"-directions",        "-rolls",           "-template_points",
+                                                       "-prescore_points",   "-seed_spacing",    "-max_seeds",
+                                                       "-icp_hypotheses",    "-icp_iterations",  "-candidates",
+                                                       "-ranked_candidates", "-accept_agreement"};
+    command_line.value("-directions", search_options.template_directions, count.atMost(2000));
+    command_line.value("-rolls", search_options.template_rolls, count.atMost(360));
+    command_line.value("-template_points", search_options.template_points, count.atLeast(12).atMost(4096));
+    command_line.value("-prescore_points", search_options.template_prescore_points, count.atMost(4096));
+    command_line.value("-seed_spacing", search_options.template_seed_spacing,
+                       Quantity{"a fraction of the model's projected diameter", "0.1"}.above(0).atMost(10));
+    command_line.value("-max_seeds", search_options.template_max_seeds, count.atMost(1e5));
+    command_line.value("-icp_hypotheses", search_options.template_icp_hypotheses, count.atMost(1e7));
+    command_line.value("-icp_iterations", search_options.template_icp_iterations,
+                       Quantity{"ICP iterations", "12"}.atLeast(0).atMost(1000));
+    command_line.value("-candidates", search_options.template_candidates, count.atMost(1000));
+    command_line.value("-ranked_candidates", search_options.template_ranked_candidates, count.atMost(10000));
+    command_line.value("-accept_agreement", search_options.template_accept_depth_agreement, fraction);
+    command_line.finish();
+    const bool templates = search_options.method == GlobalPoseSearchMethod::view_templates;
+    for (const std::string& option : templates ? fpfh_options : template_options)
+      if (command_line.given(option))
+        command_line.fail(option + " applies to -method " + (templates ? "fpfh_ransac" : "view_templates") +
+                          " only, and the method is " + method);
+    if (search_options.template_prescore_points > search_options.template_points)
+      command_line.fail("-prescore_points " + std::to_string(search_options.template_prescore_points) +
+                        " exceeds the template points (" + std::to_string(search_options.template_points) +
+                        ", -template_points)");
+    if (search_options.template_ranked_candidates < search_options.template_candidates)
+      command_line.fail("-ranked_candidates " + std::to_string(search_options.template_ranked_candidates) +
+                        " is fewer than the candidates (" + std::to_string(search_options.template_candidates) +
+                        ", -candidates)");
     const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_init: GlobalPoseSearch, method %s, then the tracker's ICP and verification; "
                 "software renderer; success = verified and within 5 mm / 2 deg\n\n",
@@ -196,6 +227,8 @@ main(int argc, char** argv)
       std::fflush(stdout);
     }
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     pcl::console::print_error("%s\n", error.what());
     return 2;

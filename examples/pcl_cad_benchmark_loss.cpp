@@ -9,6 +9,7 @@
 // runs of uncertain ones) it also counts the frames from each event's end to re-acquired tracking (within 5 mm / 2 deg
 // and state tracking). No ground-truth resets.
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -19,7 +20,6 @@
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <algorithm>
@@ -105,19 +105,26 @@ struct Counts
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_loss");
+  if (command_line.helpRequested()) {
     pcl::console::print_info("Loss detection and recovery on sequences with induced losses.\n"
                              "Usage: %s [-sequences castle-simu,out/simulated/NAME,...] [-no_relocalize]\n"
-                             "  [-relocalize_uncertain N (default 2: search after N uncertain frames; 0 = off)]\n",
+                             "  [-relocalize_uncertain N (default 2: search after N uncertain frames; 0 = off; not\n"
+                             "  with -no_relocalize)]\n"
+                             "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
                              argv[0]);
     return 0;
   }
   try {
     std::string list = "castle-simu,out/simulated/seq1.1_kinect_v1,out/simulated/bunny_realsense_d435";
-    pcl::console::parse_argument(argc, argv, "-sequences", list);
-    const bool relocalize = !pcl::console::find_switch(argc, argv, "-no_relocalize");
+    command_line.text("-sequences", list, "comma-separated sequences");
+    const bool relocalize = !command_line.flag("-no_relocalize");
     int uncertain_after = 2;
-    pcl::console::parse_argument(argc, argv, "-relocalize_uncertain", uncertain_after);
+    command_line.value("-relocalize_uncertain", uncertain_after,
+                       examples::Quantity{"the number of consecutive uncertain frames", "2"}.atLeast(0));
+    command_line.finish();
+    if (!relocalize && command_line.given("-relocalize_uncertain"))
+      command_line.fail("-relocalize_uncertain needs relocalization, which -no_relocalize turns off");
     const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_loss: induced losses, no ground-truth resets, relocalization %s; lost (truth) = "
                 "error over 20 mm or 5 deg; software renderer\n\n",
@@ -235,6 +242,8 @@ main(int argc, char** argv)
                 eventName(Event::blank), eventName(Event::object_gone), eventName(Event::jump),
                 eventName(Event::occluder));
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     pcl::console::print_error("%s\n", error.what());
     return 2;

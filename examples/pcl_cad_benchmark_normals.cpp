@@ -6,12 +6,14 @@
 // of them got a normal, "normals" all pixels of the frame that got one. The time covers normals only (the cloud is
 // back-projected once before the timed loop).
 //
-// Options: -frames N (60), -rings R (sphere mesh R x 2R; 720 keeps facets within 0.18 deg of the sphere), -noise M
-// (depth noise sigma of the noisy scenes, metres; 0.001), -smoothing S (integral-image window, px; 10).
+// Options (-h lists them): -frames N (60), -rings R (sphere mesh R x 2R; 720 keeps facets within 0.18 deg of the
+// sphere), -noise M (depth noise sigma of the noisy scenes, metres; 0.001), -smoothing S (integral-image window, px;
+// 10).
 //
 // The measured table, with the command, is in docs/PERFORMANCE.md; numbers are not repeated here, where they would go
 // stale.
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/common/parallel.h>
 
@@ -20,8 +22,6 @@
 #include <pcl/cad_tracking/depth/normal_estimation.h>
 #include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
-
-#include <pcl/console/parse.h>
 
 #include <Eigen/Geometry>
 
@@ -99,15 +99,29 @@ measureAccuracy(const Scene& scene, const pcl::PointCloud<pcl::PointNormal>& clo
 int
 main(int argc, char** argv)
 {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_normals");
+  if (command_line.helpRequested()) {
+    std::printf("Accuracy and time per 640x480 frame of the normal estimators on rendered analytic surfaces.\n"
+                "Usage: %s [-frames N (default 60, at least 5)] [-rings R (sphere mesh R x 2R, default 720, at\n"
+                "          least 2)] [-noise M (depth noise sigma of the noisy scenes, metres, default 0.001)]\n"
+                "          [-smoothing S (integral-image window, px, at least 3, default 10)]\n"
+                "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
+                argv[0]);
+    return 0;
+  }
   int num_frames = 60;
   int sphere_rings = 720;
   double noise_m = 0.001;
   float smoothing_px = NormalEstimationOptions().integral_image_smoothing_px;
-  pcl::console::parse_argument(argc, argv, "-frames", num_frames);
-  pcl::console::parse_argument(argc, argv, "-rings", sphere_rings);
-  pcl::console::parse_argument(argc, argv, "-noise", noise_m);
-  pcl::console::parse_argument(argc, argv, "-smoothing", smoothing_px);
-  num_frames = std::max(num_frames, 5);
+  try {
+    command_line.value("-frames", num_frames, examples::Quantity{"the number of frames", "60"}.atLeast(5));
+    command_line.value("-rings", sphere_rings, examples::Quantity{"the number of rings", "720"}.atLeast(2));
+    command_line.value("-noise", noise_m, examples::Quantity{"metres", "0.001"}.atLeast(0));
+    command_line.value("-smoothing", smoothing_px, examples::Quantity{"pixels", "10"}.atLeast(3));
+    command_line.finish();
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
+  }
 
   const CameraIntrinsics intrinsics = vgaIntrinsics();
 

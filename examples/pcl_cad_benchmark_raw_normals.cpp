@@ -14,6 +14,7 @@
 // bilateral filter before it (RawDepthFilterOptions defaults), and the edge-aware box smoothing of
 // NormalEstimationOptions::smoothing_radius_px at several radii.
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/depth/depth_filters.h>
@@ -22,7 +23,6 @@
 #include <pcl/cad_tracking/simulation/benchmark_sequences.h>
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <chrono>
@@ -57,20 +57,23 @@ struct Accumulator
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_raw_normals");
+  if (command_line.helpRequested()) {
     pcl::console::print_info("Raw-normal error against the true surface per level, sensor and method.\n"
-                             "Usage: %s [-sequence NAMES|all] [-sensor NAMES|benchmark] [-step N (default 15)]\n",
+                             "Usage: %s [-sequence NAMES|all] [-sensor NAMES|benchmark] [-step N (default 15, at\n"
+                             "          least 1)]\n"
+                             "Unknown options, stray arguments, unknown names and values that are not numbers are\n"
+                             "refused (exit 2).\n",
                              argv[0]);
     return 0;
   }
   try {
     std::string sequences_text = "all", sensors_text = "benchmark";
     int step = 15;
-    pcl::console::parse_argument(argc, argv, "-sequence", sequences_text);
-    pcl::console::parse_argument(argc, argv, "-sensor", sensors_text);
-    pcl::console::parse_argument(argc, argv, "-step", step);
-    if (step < 1)
-      throw std::invalid_argument("-step must be positive");
+    command_line.nameList("-sequence", sequences_text, benchmarkSequenceNames(), "all");
+    command_line.nameList("-sensor", sensors_text, benchmark::sensorPresetNames(), "benchmark");
+    command_line.value("-step", step, examples::Quantity{"the frame step", "15"}.atLeast(1));
+    command_line.finish();
     const std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, 1.0);
     const std::vector<Method> methods = {{"cross product", false, 0},
                                          {"bilateral + cross product", true, 0},
@@ -167,6 +170,8 @@ main(int argc, char** argv)
         }
       }
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     pcl::console::print_error("%s\n", error.what());
     return 2;

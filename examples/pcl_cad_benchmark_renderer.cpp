@@ -3,11 +3,10 @@
 // and the software rasterizer. Prints Markdown tables for docs/PERFORMANCE.md.
 #include "allocation_counter.h"
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
-
-#include <pcl/console/parse.h>
 
 #include <algorithm>
 #include <atomic>
@@ -83,9 +82,21 @@ run(DepthRenderer& renderer, const TriangleMesh& mesh, int num_frames)
 int
 main(int argc, char** argv)
 {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_renderer");
+  if (command_line.helpRequested()) {
+    std::printf("Time per 640x480 depth render of both backends for models of about 1k to 1M triangles.\n"
+                "Usage: %s [-frames N (frames per model and backend, default 60, at least 5)]\n"
+                "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
+                argv[0]);
+    return 0;
+  }
   int num_frames = 60;
-  pcl::console::parse_argument(argc, argv, "-frames", num_frames);
-  num_frames = std::max(num_frames, 5);
+  try {
+    command_line.value("-frames", num_frames, examples::Quantity{"the number of frames", "60"}.atLeast(5));
+    command_line.finish();
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
+  }
 
   const CameraIntrinsics intrinsics = vgaIntrinsics();
   DepthRenderer vtk(DepthRendererBackend::VTK_OPENGL);

@@ -5,6 +5,7 @@
 // 20 cm / 10 deg, metrics A and B). Prints a Markdown table and writes one Figure-5-style
 // plot per sequence. Sequences missing under -data are simulated first (pcl_cad_simulate's layout).
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -17,7 +18,6 @@
 #include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
 #include <pcl/cad_tracking/visualization/plots.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <boost/filesystem.hpp>
@@ -60,12 +60,17 @@ struct Row
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_simulated");
+  if (command_line.helpRequested()) {
     pcl::console::print_info(
         "Tracks the simulated benchmark with the model-based tracker (defaults and -least_squares) and the\n"
         "frame-to-frame baseline, and prints the first paper's Tables 2-5 in one table.\n"
         "Usage: %s [-data DIR (default out/simulated)] [-sequence NAMES|all] [-sensor NAMES|benchmark]\n"
-        "          [-frame_scale S] [-threads N] [-out DIR (default out/benchmark_simulated)]\n",
+        "          [-frame_scale S] [-threads N] [-out DIR (default out/benchmark_simulated)]\n"
+        "  -frame_scale S  for the sequences DIR lacks, which are simulated first (more than 0, default 1); a\n"
+        "                  sequence DIR holds with another frame count is refused\n"
+        "  -threads N      OpenMP threads of the trackers, at least 1 (default: OpenMP's)\n"
+        "Unknown options, stray arguments, unknown names and values that are not numbers are refused (exit 2).\n",
         argv[0]);
     return 0;
   }
@@ -74,12 +79,14 @@ main(int argc, char** argv)
                 sensors_text = "benchmark";
     double frame_scale = 1.0;
     int threads = 0;
-    pcl::console::parse_argument(argc, argv, "-data", data_dir);
-    pcl::console::parse_argument(argc, argv, "-out", out_dir);
-    pcl::console::parse_argument(argc, argv, "-sequence", sequences_text);
-    pcl::console::parse_argument(argc, argv, "-sensor", sensors_text);
-    pcl::console::parse_argument(argc, argv, "-frame_scale", frame_scale);
-    pcl::console::parse_argument(argc, argv, "-threads", threads);
+    command_line.text("-data", data_dir, "the folder of simulated sequences");
+    command_line.text("-out", out_dir, "an output folder");
+    command_line.nameList("-sequence", sequences_text, benchmarkSequenceNames(), "all");
+    command_line.nameList("-sensor", sensors_text, benchmark::sensorPresetNames(), "benchmark");
+    const bool frame_scale_given = command_line.value(
+        "-frame_scale", frame_scale, examples::Quantity{"a factor of the frame counts", "0.5"}.above(0));
+    command_line.value("-threads", threads, examples::Quantity{"the number of threads", "2"}.atLeast(1));
+    command_line.finish();
     boost::filesystem::create_directories(out_dir);
     const std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, frame_scale);
     // The defaults, the paper's least squares, each robustness measure of docs/ACCURACY.md switched off in turn, and
@@ -96,6 +103,20 @@ main(int argc, char** argv)
         {"defaults without the free-space test", false,
          [](TrackerOptions& o) { o.max_free_space_violation_ratio = 1.0; }},
         {"frame-to-frame baseline (defaults)", true, [](TrackerOptions&) {}}};
+    // -frame_scale shapes only the sequences simulated here; one already in -data with another length would be
+    // tracked as it is, the option dropped. Checked for all before any is tracked.
+    if (frame_scale_given)
+      for (const SimulatedSequenceSpec& spec : specs) {
+        const std::string folder = data_dir + "/" + spec.name;
+        if (!boost::filesystem::exists(folder + "/depth.txt"))
+          continue;
+        const int frames_there = openDepthSequence(folder)->size();
+        if (frames_there != spec.num_frames)
+          command_line.fail("-frame_scale " + examples::detail::formatNumber(frame_scale) + " asks for " +
+                            std::to_string(spec.num_frames) + " frames of " + spec.name + ", and " + folder +
+                            " holds " + std::to_string(frames_there) +
+                            "; remove the folder or give another -data to simulate it anew");
+      }
     std::vector<Row> rows;
     for (const SimulatedSequenceSpec& spec : specs) {
       const std::string folder = data_dir + "/" + spec.name;
@@ -186,6 +207,8 @@ main(int argc, char** argv)
     }
     std::printf("\nplots: %s/errors_<sequence>.png\n", out_dir.c_str());
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     pcl::console::print_error("%s\n", error.what());
     return 2;

@@ -8,6 +8,7 @@
 
 #include "allocation_counter.h"
 #include "benchmark_support.h"
+#include "command_line.h"
 
 #include <pcl/cad_tracking/common/parallel.h>
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
@@ -18,7 +19,6 @@
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/registration/correspondence_rejection_surface_normal.h>
 #include <pcl/registration/icp.h>
 
@@ -250,9 +250,24 @@ printRow(const std::string& label, const RunResult& r)
 int
 main(int argc, char** argv)
 {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_tracking");
+  if (command_line.helpRequested()) {
+    std::printf("Per-frame stage times and accuracy of the tracker's paths and of stock PCL, and their scaling.\n"
+                "Usage: %s [-frames N (frames per sequence, default 40, at least 3; Castle-simu has 40, the table\n"
+                "          says how many ran)]\n"
+                "          [-stock_frames N (frames stock PCL tracks, default 10, at least 1)]\n"
+                "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
+                argv[0]);
+    return 0;
+  }
   int max_frames = 40, stock_frames = 10;
-  pcl::console::parse_argument(argc, argv, "-frames", max_frames);
-  pcl::console::parse_argument(argc, argv, "-stock_frames", stock_frames);
+  try {
+    command_line.value("-frames", max_frames, examples::Quantity{"the number of frames", "40"}.atLeast(3));
+    command_line.value("-stock_frames", stock_frames, examples::Quantity{"the number of frames", "10"}.atLeast(1));
+    command_line.finish();
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
+  }
   std::printf("Tracking benchmark, 640x480; machine: %s, %u hardware threads; the library's parallel loops (pyramids, "
               "normals, fused ICP) use %d OpenMP thread(s)%s; the modular ICP and stock PCL run on one\n",
               cpuModel().c_str(), std::thread::hardware_concurrency(), parallelThreads(),

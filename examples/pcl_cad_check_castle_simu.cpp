@@ -1,12 +1,13 @@
 // The renderer's real-data check, as a program: renders ViSP's Castle-simu model at the dataset's ground-truth poses
 // and compares with the dataset's depth frames. Until the tracker exists this is the project's main job.
+#include "command_line.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/rendering_check.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/visualization/image_export.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <boost/filesystem.hpp>
@@ -35,7 +36,9 @@ printHelp(const char* program)
       "  -pp_shift PX              added to the dataset's (u0, v0) = (320, 240); -0.5 converts its +0.5-centred\n"
       "                            pixels to ours (default -0.5)\n"
       "  -out DIR                  write rendered, dataset and coverage PNGs of the last frame\n"
-      "                            (default: out/castle_simu_check)\n",
+      "                            (default: out/castle_simu_check)\n"
+      "Unknown options, stray arguments, repeated options and values that are not numbers are refused with exit\n"
+      "status 2.\n",
       program, CastleSimuDataset::defaultRoot().c_str());
 }
 
@@ -71,20 +74,29 @@ printRow(const char* label, const DepthComparison& c)
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h") || pcl::console::find_switch(argc, argv, "--help")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_check_castle_simu");
+  if (command_line.helpRequested()) {
     printHelp(argv[0]);
     return 0;
   }
-  std::string root = CastleSimuDataset::defaultRoot(), frames_text = "first", model_choice = "cao",
-              out_dir = "out/castle_simu_check";
-  double pp_shift = -0.5;
-  pcl::console::parse_argument(argc, argv, "-root", root);
-  pcl::console::parse_argument(argc, argv, "-frames", frames_text);
-  pcl::console::parse_argument(argc, argv, "-model", model_choice);
-  pcl::console::parse_argument(argc, argv, "-pp_shift", pp_shift);
-  pcl::console::parse_argument(argc, argv, "-out", out_dir);
-
   try {
+    std::string root = CastleSimuDataset::defaultRoot(), frames_text = "first", model_choice = "cao",
+                out_dir = "out/castle_simu_check";
+    double pp_shift = -0.5;
+    command_line.text("-root", root, "the Castle-simu folder");
+    command_line.text("-frames", frames_text, "first, all or comma-separated 0-based frame numbers");
+    command_line.text("-model", model_choice, "cao, wrl, wrl+cube or a model file");
+    command_line.value("-pp_shift", pp_shift, examples::Quantity{"pixels", "-0.5"});
+    command_line.text("-out", out_dir, "an output folder");
+    command_line.finish();
+    std::vector<int> listed;
+    if (frames_text != "first" && frames_text != "all") {
+      if (frames_text.find_first_of("0123456789") == std::string::npos)
+        command_line.fail("-frames: '" + frames_text + "' is neither first, all nor a list of frame numbers");
+      listed = command_line.readList<int>("-frames", frames_text, examples::ListShape::atLeast(1, "frame numbers"),
+                                          examples::Quantity{"a 0-based frame number", "0"}.atLeast(0));
+    }
+
     const CastleSimuDataset dataset(root);
     std::vector<int> frames;
     if (frames_text == "first") {
@@ -93,12 +105,12 @@ main(int argc, char** argv)
       for (int i = 0; i < dataset.numFrames(); ++i)
         frames.push_back(i);
     } else {
-      std::vector<int> listed;
-      pcl::console::parse_x_arguments(argc, argv, "-frames", listed);
+      for (const int frame : listed)
+        if (frame >= dataset.numFrames())
+          command_line.fail("-frames: frame " + std::to_string(frame) + " is beyond the dataset's last, " +
+                            std::to_string(dataset.numFrames() - 1) + " (frames are 0-based)");
       frames = listed;
     }
-    if (frames.empty())
-      throw std::invalid_argument("-frames: no frame selected");
 
     TriangleMesh model;
     if (model_choice == "cao")
@@ -142,6 +154,8 @@ main(int argc, char** argv)
                 "model only)\n",
                 out_dir.c_str());
     return pass ? 0 : 1;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     print_error("%s\n", error.what());
     return 2;

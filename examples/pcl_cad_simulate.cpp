@@ -1,12 +1,14 @@
 // pcl_cad_simulate: writes the simulated benchmark sequences (realistic depth-sensor noise over the project's renders,
 // exact ground truth) in the TUM RGB-D layout that pcl_cad_track reads.
+#include "benchmark_support.h"
+#include "command_line.h"
+
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/simulation/benchmark_sequences.h>
 #include <pcl/cad_tracking/visualization/image_export.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <chrono>
@@ -35,11 +37,15 @@ printHelp(const char* program)
              "  -sequence NAMES     comma-separated benchmark sequences, or all (default):%s\n"
              "  -sensor NAMES       comma-separated sensors: ideal, kinect_v1, realsense_d435, sr300, or benchmark\n"
              "                      (default: kinect_v1,realsense_d435)\n"
-             "  -frame_scale S      stretch (S > 1) or shorten (S < 1) every camera path in time (default 1)\n"
-             "  -distortion K1,K2,P1,P2,K3  lens distortion of the raw frames (OpenCV's order and direction), written\n"
-             "                      into depth_camera.yaml for pcl_cad_track -undistort (default: the preset's)\n"
+             "  -frame_scale S      stretch (S > 1) or shorten (S < 1) every camera path in time, more than 0\n"
+             "                      (default 1)\n"
+             "  -distortion K1,K2,P1,P2,K3  lens distortion of the raw frames (OpenCV's order and direction), all 5\n"
+             "                      coefficients, written into depth_camera.yaml for pcl_cad_track -undistort\n"
+             "                      (default: the preset's)\n"
              "  -renderer NAME      software (default, no X display) or vtk\n"
-             "  -out DIR            output folder (default out/simulated)\n",
+             "  -out DIR            output folder (default out/simulated)\n"
+             "Every argument must belong to an option: unknown options, stray arguments, repeated options, unknown\n"
+             "names and values that are not numbers are refused with exit status 2.\n",
              program, names.c_str());
 }
 
@@ -48,7 +54,8 @@ printHelp(const char* program)
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h") || pcl::console::find_switch(argc, argv, "--help")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_simulate");
+  if (command_line.helpRequested()) {
     printHelp(argv[0]);
     return 0;
   }
@@ -56,16 +63,17 @@ main(int argc, char** argv)
     std::string sequences_text = "all", sensors_text = "benchmark", renderer_name = "software",
                 out_dir = "out/simulated";
     double frame_scale = 1.0;
-    pcl::console::parse_argument(argc, argv, "-sequence", sequences_text);
-    pcl::console::parse_argument(argc, argv, "-sensor", sensors_text);
-    pcl::console::parse_argument(argc, argv, "-frame_scale", frame_scale);
-    pcl::console::parse_argument(argc, argv, "-renderer", renderer_name);
-    pcl::console::parse_argument(argc, argv, "-out", out_dir);
-    const DepthRendererBackend backend = parseDepthRendererBackend(renderer_name);
+    command_line.nameList("-sequence", sequences_text, benchmarkSequenceNames(), "all");
+    command_line.nameList("-sensor", sensors_text, benchmark::sensorPresetNames(), "benchmark");
+    command_line.value("-frame_scale", frame_scale, examples::Quantity{"a factor of the frame counts", "0.5"}.above(0));
+    command_line.choice("-renderer", renderer_name, {"software", "vtk"});
+    command_line.text("-out", out_dir, "an output folder");
     std::vector<double> distortion;
-    const bool distortion_given = pcl::console::parse_x_arguments(argc, argv, "-distortion", distortion) >= 0;
-    if (distortion_given && distortion.size() != 5)
-      throw std::invalid_argument("-distortion needs 5 comma-separated numbers k1,k2,p1,p2,k3");
+    const bool distortion_given =
+        command_line.list("-distortion", distortion, examples::ListShape::exactly(5, "numbers", "k1,k2,p1,p2,k3"),
+                          examples::Quantity{"a distortion coefficient", "0.1"});
+    command_line.finish();
+    const DepthRendererBackend backend = parseDepthRendererBackend(renderer_name);
 
     // Every name is checked before anything is written, so a typo does not leave half a benchmark behind.
     std::vector<SimulatedSequenceSpec> specs = makeBenchmarkSequences(sequences_text, sensors_text, frame_scale);
@@ -108,6 +116,8 @@ main(int argc, char** argv)
     std::printf("%zu sequences, %d frames in %.1f s (%s renderer), written to %s/\n", specs.size(), total_frames,
                 seconds, toString(backend).c_str(), out_dir.c_str());
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     print_error("%s\n", error.what());
     return 2;

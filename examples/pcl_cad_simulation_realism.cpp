@@ -3,6 +3,8 @@
 // castel's intrinsics and lens), and compares real against simulated inside the model's silhouette: residuals to
 // the rendered model by depth, the invalid-pixel ratio, and both as a function of the distance to the silhouette.
 // The sensor's free parameters were chosen on the even frames; the verdict is on the odd ones.
+#include "command_line.h"
+
 #include <pcl/cad_tracking/evaluation/sensor_realism.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
@@ -10,7 +12,6 @@
 #include <pcl/cad_tracking/simulation/simulated_sequence.h>
 #include <pcl/cad_tracking/visualization/plots.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <boost/filesystem.hpp>
@@ -39,18 +40,27 @@ struct Verdict
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_simulation_realism");
+  if (command_line.helpRequested()) {
     pcl::console::print_info("Compares the sr300 sensor simulation with ViSP's real castel frames.\n"
-                             "Usage: %s [-sequence castel] [-out DIR (default out/realism_castel)]\n",
+                             "Usage: %s [-sequence castel (default) or a castel folder] [-out DIR (default "
+                             "out/realism_castel)]\n"
+                             "Unknown options and stray arguments are refused with exit status 2.\n",
                              argv[0]);
     return 0;
   }
   try {
     std::string spec = "castel", out_dir = "out/realism_castel";
-    pcl::console::parse_argument(argc, argv, "-sequence", spec);
-    pcl::console::parse_argument(argc, argv, "-out", out_dir);
-    boost::filesystem::create_directories(out_dir);
+    command_line.text("-sequence", spec, "castel or a castel folder");
+    command_line.text("-out", out_dir, "an output folder");
+    command_line.finish();
     const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
+    // The comparison places the table under the model by the first pose and simulates the model: a sequence
+    // without either cannot be compared.
+    if (sequence->modelParts().empty() || !sequence->initialCameraFromModel())
+      command_line.fail("-sequence " + spec + ": " + sequence->name() +
+                        " has no known model or initial pose; the comparison needs both (castel has them)");
+    boost::filesystem::create_directories(out_dir);
     const TriangleMesh model = loadCadModel(sequence->modelParts());
     DepthSensorModel sr300 = depthSensorModel(DepthSensorPreset::sr300);
     sr300.distortion = sequence->intrinsics().distortion;         // the sequence's lens, as its real frames have it
@@ -144,6 +154,8 @@ main(int argc, char** argv)
                 "points)\n",
                 verdict.passed, verdict.checks);
     return verdict.passed == verdict.checks ? 0 : 1;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     pcl::console::print_error("%s\n", error.what());
     return 2;

@@ -1,5 +1,8 @@
 // pcl_cad_track: tracks a depth sequence against a CAD model (Korkalo & Kahn 2016) and reports how well it went in
 // the papers' terms: pose errors against ground truth with resets, 3D reprojection metrics A and B, stage times.
+#include "command_line.h"
+#include "intrinsics_arguments.h"
+
 #include <pcl/cad_tracking/common/parallel.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
@@ -15,7 +18,6 @@
 #include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
 #include <pcl/cad_tracking/visualization/plots.h>
 
-#include <pcl/console/parse.h>
 #include <pcl/console/print.h>
 
 #include <boost/filesystem.hpp>
@@ -47,8 +49,11 @@ printHelp(const char* program)
       "  -sequence SPEC       castle-simu (default), castel, a TUM RGB-D folder, or a folder of organized PCD files\n"
       "  -model PART          CAD model part (PATH[@16 numbers][@scale=S]); repeat to combine; default: the\n"
       "                       sequence's own model (ViSP datasets)\n"
-      "  -intrinsics FILE     ROS YAML or ViSP XML intrinsics (required for PCD folders and TUM folders without\n"
-      "                       a depth_camera.yaml, which pcl_cad_simulate writes)\n"
+      "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
+      "                       folders and TUM folders without a depth_camera.yaml, which pcl_cad_simulate writes);\n"
+      "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
+      "  -fx F -fy F -cx C -cy C  the same as values in pixels (no distortion) instead of a file; the image size is\n"
+      "                       the frames'. A calibration file that states another size is refused\n"
       "  -initial_pose NUMS   camera_from_model, 16 or 6 numbers; default: found in the first frames without a\n"
       "                       prior (GlobalPoseSearch: views of the model placed on the frame, refined and\n"
       "                       verified by the tracker), ignoring any initial pose the sequence knows\n"
@@ -56,35 +61,42 @@ printHelp(const char* program)
       "                       known initial pose, and no relocalization\n"
       "  -no_relocalize       do not run the search on the frames the tracker is lost on (by default it does:\n"
       "                       automatic recovery, counted apart from the ground-truth resets)\n"
-      "  -relocalize          relocalize even with -no_auto_init\n"
+      "  -relocalize          relocalize even with -no_auto_init (-method model only)\n"
       "  -relocalize_uncertain N  also search after N consecutive uncertain frames, and take a pose found 20 mm\n"
-      "                       or 5 deg away if the frame then tracks confidently (default 2; 0 = off)\n"
-      "  -iterations L2,L1,L0 ICP iterations per level, coarsest first (default 10,5,4)\n"
-      "  -max_distance M      pair rejection distance in metres (default 0.05)\n"
-      "  -max_angle DEG       pair rejection angle between normals in degrees (default 20)\n"
+      "                       or 5 deg away if the frame then tracks confidently (default 2; 0 = off); needs\n"
+      "                       relocalization (-method model, not -no_relocalize, -relocalize with -no_auto_init)\n"
+      "  -iterations L2,L1,L0 ICP iterations per level, coarsest first, 3 counts for the 3 pyramid levels (default\n"
+      "                       10,5,4)\n"
+      "  -max_distance M      pair rejection distance in metres, more than 0 (default 0.05)\n"
+      "  -max_angle DEG       pair rejection angle between normals in degrees, in (0, 180] (default 20)\n"
       "  -median_factor F     also reject pairs farther apart than F times the median pair distance (0 = off)\n"
-      "  -min_model_inliers R flag a frame whose inliers cover less than R of the model's visible surface (0.3)\n"
+      "  -min_model_inliers R flag a frame whose inliers cover less than R of the model's visible surface, in [0, 1]\n"
+      "                       (default 0.3)\n"
       "  -least_squares       the paper's plain least squares instead of Tukey-weighted pairs (the default,\n"
       "                       robust to surfaces the model lacks)\n"
       "  -bilateral           bilateral filter on the raw depth (off by default, as in the paper)\n"
-      "  -raw_normal_smoothing N  box radius (px, full resolution) of the raw normals' smoothing (default 2; 0 =\n"
-      "                       differentiate the raw depth as it is)\n"
-      "  -windows R2,R1,R0    association window radius per level, coarsest first (default 10,2,0; 0,0,0 = the\n"
-      "                       paper's plain projective association)\n"
+      "  -raw_normal_smoothing N  box radius (px, full resolution, 0 to 64) of the raw normals' smoothing (default 2;\n"
+      "                       0 = differentiate the raw depth as it is)\n"
+      "  -windows R2,R1,R0    association window radius per level in px (0 to 16), coarsest first, 3 radii (default\n"
+      "                       10,2,0; 0,0,0 = the paper's plain projective association)\n"
       "  -no_hold             drop frames with an unconstrained direction as degenerate instead of holding it\n"
       "  -free_space R        flag a converged frame when more than R of the raw points on the model lie behind it\n"
-      "                       (default 0.05; 1 = off)\n"
+      "                       (default 0.05; 1 = off; -method model only)\n"
       "  -before_robustness   the tracker as it was before the robustness measures (no windows, unsmoothed raw\n"
-      "                       normals, Tukey at every level, every point, no hold, no free-space test)\n"
-      "  -undistort           remove lens distortion from the raw depth (off by default)\n"
+      "                       normals, Tukey at every level, every point, no hold, no free-space test); the options\n"
+      "                       above still override it\n"
+      "  -undistort           remove lens distortion from the raw depth (off by default; refused when the\n"
+      "                       intrinsics have none)\n"
       "  -renderer NAME       vtk (VTK's offscreen OpenGL, the default) or software (the library's CPU\n"
       "                       rasterizer: no X display, no allocation per frame)\n"
-      "  -threads N           OpenMP threads of the per-pixel stages (default: OpenMP's, one per core)\n"
+      "  -threads N           OpenMP threads of the per-pixel stages, at least 1 (default: OpenMP's, one per core)\n"
       "  -no_reset            never reset to ground truth (default: reset beyond 20 cm or 10 deg, paper Sec. 4)\n"
       "  -corrected_gt        also report errors against the ground truth corrected by the best isometry between\n"
-      "                       the trajectories (Umeyama; the first paper's Section 4.1)\n"
-      "  -frames N            track only the first N frames\n"
-      "  -out DIR             output folder (default out/track_<sequence>, out/track_<sequence>_frame_to_frame)\n",
+      "                       the trajectories (Umeyama; the first paper's Section 4.1); needs ground truth\n"
+      "  -frames N            track only the first N frames (1 to the sequence's length; default: all)\n"
+      "  -out DIR             output folder (default out/track_<sequence>, out/track_<sequence>_frame_to_frame)\n"
+      "Every argument must belong to an option: unknown options, stray arguments, repeated options and values that\n"
+      "are not numbers are refused with exit status 2.\n",
       program);
 }
 
@@ -159,87 +171,124 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
 int
 main(int argc, char** argv)
 {
-  if (pcl::console::find_switch(argc, argv, "-h") || pcl::console::find_switch(argc, argv, "--help")) {
+  examples::CommandLine command_line(argc, argv, "pcl_cad_track");
+  if (command_line.helpRequested()) {
     printHelp(argv[0]);
     return 0;
   }
   try {
-    std::string spec = "castle-simu", intrinsics_path, initial_pose_text, out_dir;
-    pcl::console::parse_argument(argc, argv, "-sequence", spec);
-    pcl::console::parse_argument(argc, argv, "-intrinsics", intrinsics_path);
-    pcl::console::parse_argument(argc, argv, "-initial_pose", initial_pose_text);
-    std::string method = "model";
-    pcl::console::parse_argument(argc, argv, "-method", method);
-    if (method != "model" && method != "frame_to_frame")
-      throw std::invalid_argument("-method " + method + ": expected model or frame_to_frame");
-    DepthSequenceOptions sequence_options;
-    sequence_options.intrinsics.path = intrinsics_path;
-    const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec, sequence_options);
+    // Every option is read before anything is opened, so that a typo costs no time.
+    std::string method = "model", spec = "castle-simu", initial_pose_text, out_dir;
+    command_line.choice("-method", method, {"model", "frame_to_frame"});
+    command_line.text("-sequence", spec, "castle-simu, castel or a sequence folder");
+    const std::vector<std::string> part_specs = command_line.texts("-model", "a CAD model part (see -h)");
+    const examples::IntrinsicsArguments intrinsics_arguments = examples::readIntrinsicsArguments(command_line, false);
+    const bool initial_pose_given =
+        command_line.text("-initial_pose", initial_pose_text, "camera_from_model, 16 or 6 comma-separated numbers");
 
     TrackerOptions options;
-    std::vector<int> iterations;
-    if (pcl::console::parse_x_arguments(argc, argv, "-iterations", iterations) > 0)
-      options.iterations_per_level = iterations;
-    pcl::console::parse_argument(argc, argv, "-max_distance", options.max_distance_m);
-    pcl::console::parse_argument(argc, argv, "-max_angle", options.max_angle_deg);
-    pcl::console::parse_argument(argc, argv, "-min_model_inliers", options.min_model_inlier_ratio);
-    pcl::console::parse_argument(argc, argv, "-median_factor", options.median_rejection_factor);
-    if (pcl::console::find_switch(argc, argv, "-before_robustness"))
+    // disableRobustnessMeasures first: the options below override what it sets.
+    if (command_line.flag("-before_robustness"))
       disableRobustnessMeasures(options);
-    options.raw_filter.bilateral = pcl::console::find_switch(argc, argv, "-bilateral");
-    pcl::console::parse_argument(argc, argv, "-raw_normal_smoothing", options.raw_normal_smoothing_px);
-    std::vector<int> windows;
-    if (pcl::console::parse_x_arguments(argc, argv, "-windows", windows) > 0)
-      options.search_radius_px_per_level = windows;
-    if (pcl::console::find_switch(argc, argv, "-no_hold"))
+    command_line.list("-iterations", options.iterations_per_level,
+                      examples::ListShape::exactly(3, "counts", "coarsest first (the 3 pyramid levels)"),
+                      examples::Quantity{"ICP iterations", "10"}.atLeast(0));
+    command_line.value("-max_distance", options.max_distance_m, examples::Quantity{"metres", "0.05"}.above(0));
+    command_line.value("-max_angle", options.max_angle_deg, examples::Quantity{"degrees", "20"}.above(0).atMost(180));
+    command_line.value("-min_model_inliers", options.min_model_inlier_ratio,
+                       examples::Quantity{"a fraction of the model's visible surface", "0.3"}.atLeast(0).atMost(1));
+    command_line.value("-median_factor", options.median_rejection_factor,
+                       examples::Quantity{"a factor of the median pair distance", "3"}.atLeast(0));
+    options.raw_filter.bilateral = command_line.flag("-bilateral");
+    command_line.value("-raw_normal_smoothing", options.raw_normal_smoothing_px,
+                       examples::Quantity{"a box radius in pixels", "2"}.atLeast(0).atMost(64));
+    command_line.list("-windows", options.search_radius_px_per_level,
+                      examples::ListShape::exactly(3, "radii", "coarsest first (the 3 pyramid levels)"),
+                      examples::Quantity{"a window radius in pixels", "10"}.atLeast(0).atMost(16));
+    if (command_line.flag("-no_hold"))
       options.hold_unconstrained_directions = false;
-    pcl::console::parse_argument(argc, argv, "-free_space", options.max_free_space_violation_ratio);
-    options.tukey_weighting = !pcl::console::find_switch(argc, argv, "-least_squares");
-    options.raw_filter.undistort = pcl::console::find_switch(argc, argv, "-undistort");
+    command_line.value("-free_space", options.max_free_space_violation_ratio,
+                       examples::Quantity{"a fraction of the raw points on the model", "0.05"}.atLeast(0).atMost(1));
+    options.tukey_weighting = !command_line.flag("-least_squares");
+    options.raw_filter.undistort = command_line.flag("-undistort");
     std::string renderer_name = toString(options.renderer_backend);
-    pcl::console::parse_argument(argc, argv, "-renderer", renderer_name);
+    command_line.choice("-renderer", renderer_name, {"vtk", "software"});
     options.renderer_backend = parseDepthRendererBackend(renderer_name);
-    pcl::console::parse_argument(argc, argv, "-threads", options.num_threads);
-    const bool resets_enabled = !pcl::console::find_switch(argc, argv, "-no_reset");
-    const bool corrected_ground_truth = pcl::console::find_switch(argc, argv, "-corrected_gt");
-    int num_frames = sequence->size();
-    pcl::console::parse_argument(argc, argv, "-frames", num_frames);
-    num_frames = std::clamp(num_frames, 0, sequence->size());
-    if (out_dir.empty() && pcl::console::parse_argument(argc, argv, "-out", out_dir) < 0)
-      out_dir = "out/track_" + sequence->name() + (method == "model" ? "" : "_" + method);
-    if (!boost::filesystem::is_directory(out_dir))
-      boost::filesystem::create_directories(out_dir);
-
-    std::vector<CadModelPart> parts;
-    for (int i = 1; i + 1 < argc; ++i)
-      if (std::string(argv[i]) == "-model")
-        parts.push_back(parseCadModelPart(argv[i + 1]));
-    if (parts.empty())
-      parts = sequence->modelParts();
-    if (parts.empty())
-      throw std::invalid_argument("no -model given and the sequence has no known model (see -h)");
-    const TriangleMesh model = loadCadModel(parts);
+    command_line.value("-threads", options.num_threads, examples::Quantity{"the number of threads", "2"}.atLeast(1));
+    const bool resets_enabled = !command_line.flag("-no_reset");
+    const bool corrected_ground_truth = command_line.flag("-corrected_gt");
+    int frames_asked = 0;
+    const bool frames_given =
+        command_line.value("-frames", frames_asked, examples::Quantity{"the number of frames", "10"}.atLeast(1));
+    command_line.text("-out", out_dir, "an output folder");
 
     // By default the model-based tracker needs no prior: the first pose comes from GlobalPoseSearch (unless the user
     // gives -initial_pose), and the same search runs on every frame the tracker is lost on (automatic recovery).
     // -no_auto_init keeps the program as it was before the search: the dataset's or the user's pose, no search.
-    const bool no_auto_init = pcl::console::find_switch(argc, argv, "-no_auto_init");
+    const bool no_auto_init = command_line.flag("-no_auto_init");
+    const bool no_relocalize = command_line.flag("-no_relocalize");
+    const bool relocalize_asked = command_line.flag("-relocalize");
+    if (command_line.flag("-auto_init"))
+      command_line.fail("-auto_init is the default now (and -no_auto_init turns it off)");
+    // 2: pcl_cad_benchmark_loss's recall of lost frames 0.95 on Target 1 (0.86 with 5, 1.00 with 1), at the cost of a
+    // search every second frame of a long uncertain run (the cube's).
+    int relocalize_after_uncertain_frames = 2;
+    const bool uncertain_given =
+        command_line.value("-relocalize_uncertain", relocalize_after_uncertain_frames,
+                           examples::Quantity{"the number of consecutive uncertain frames", "2"}.atLeast(0));
+    command_line.finish();
+
+    // Options that the chosen mode would not use are refused rather than dropped.
     const bool search_possible = method == "model";
-    if (pcl::console::find_switch(argc, argv, "-auto_init"))
-      throw std::invalid_argument("-auto_init is the default now (and -no_auto_init turns it off)");
-    if (pcl::console::find_switch(argc, argv, "-relocalize") && !search_possible)
-      throw std::invalid_argument("-relocalize needs -method model (the search needs the model)");
-    const bool relocalize = search_possible && !pcl::console::find_switch(argc, argv, "-no_relocalize") &&
-                            (!no_auto_init || pcl::console::find_switch(argc, argv, "-relocalize"));
-    const bool auto_init = search_possible && !no_auto_init && initial_pose_text.empty();
+    if (relocalize_asked && !search_possible)
+      command_line.fail("-relocalize needs -method model (the search needs the model)");
+    if (relocalize_asked && no_relocalize)
+      command_line.fail("-relocalize and -no_relocalize contradict each other");
+    const bool relocalize = search_possible && !no_relocalize && (!no_auto_init || relocalize_asked);
+    if (uncertain_given && !relocalize)
+      command_line.fail(std::string("-relocalize_uncertain needs relocalization, which ") +
+                        (!search_possible ? "-method frame_to_frame does not have"
+                         : no_relocalize  ? "-no_relocalize turns off"
+                                          : "-no_auto_init turns off (add -relocalize to keep it)"));
+    if (command_line.given("-free_space") && !search_possible)
+      command_line.fail("-free_space applies to -method model only (the free-space test compares the raw points "
+                        "with the rendered model)");
+    const bool auto_init = search_possible && !no_auto_init && !initial_pose_given;
     Eigen::Isometry3d initial_pose = Eigen::Isometry3d::Identity();
-    if (!initial_pose_text.empty())
-      initial_pose = parsePoseText(initial_pose_text, "-initial_pose");
-    else if (sequence->initialCameraFromModel() && !auto_init)
+    if (initial_pose_given)
+      initial_pose = command_line.usage([&] { return parsePoseText(initial_pose_text, "-initial_pose"); });
+    std::vector<CadModelPart> parts;
+    for (const std::string& part_spec : part_specs)
+      parts.push_back(command_line.usage([&] { return parseCadModelPart(part_spec); }));
+
+    const std::unique_ptr<DepthSequence> sequence = examples::openSequenceWithIntrinsics(spec, intrinsics_arguments);
+    if (corrected_ground_truth && !sequence->hasGroundTruth())
+      command_line.fail("-corrected_gt needs ground truth, and " + sequence->name() + " has none");
+    if (frames_given && frames_asked > sequence->size())
+      command_line.fail("-frames " + std::to_string(frames_asked) + ": " + sequence->name() + " has " +
+                        std::to_string(sequence->size()) + " frames");
+    if (options.raw_filter.undistort && sequence->intrinsics().distortion.isZero())
+      command_line.fail("-undistort: the intrinsics of " + sequence->name() +
+                        (intrinsics_arguments.given() ? " (" + intrinsics_arguments.source() + ")" : "") +
+                        " have no lens distortion to remove");
+    const int num_frames = frames_given ? frames_asked : sequence->size();
+    if (out_dir.empty())
+      out_dir = "out/track_" + sequence->name() + (method == "model" ? "" : "_" + method);
+    if (!boost::filesystem::is_directory(out_dir))
+      boost::filesystem::create_directories(out_dir);
+
+    if (parts.empty())
+      parts = sequence->modelParts();
+    if (parts.empty())
+      command_line.fail("no -model given and " + sequence->name() + " has no known model (see -h)");
+    const TriangleMesh model = loadCadModel(parts);
+
+    if (!initial_pose_given && !auto_init) {
+      if (!sequence->initialCameraFromModel())
+        command_line.fail("no -initial_pose given and " + sequence->name() + " has no known initial pose" +
+                          std::string(search_possible ? " (drop -no_auto_init to search for it)" : ""));
       initial_pose = *sequence->initialCameraFromModel();
-    else if (!auto_init)
-      throw std::invalid_argument("no -initial_pose given and the sequence has no known initial pose" +
-                                  std::string(search_possible ? " (drop -no_auto_init to search for it)" : ""));
+    }
 
     const CameraIntrinsics intrinsics = sequence->intrinsics();
     // The model-based tracker renders with its own renderer, which also serves the metrics; the baseline has no
@@ -270,11 +319,7 @@ main(int argc, char** argv)
       search = std::make_unique<GlobalPoseSearch>(model, intrinsics, search_tracker_options);
       evaluation_options.relocalize = [&search](const DepthFrame& depth) { return search->findPose(depth); };
       evaluation_options.initialize_by_relocalization = auto_init;
-      // 2: pcl_cad_benchmark_loss's recall of lost frames 0.95 on Target 1 (0.86 with 5, 1.00 with 1), at the cost of a
-      // search every second frame of a long uncertain run (the cube's).
-      evaluation_options.relocalize_after_uncertain_frames = 2;
-      pcl::console::parse_argument(argc, argv, "-relocalize_uncertain",
-                                   evaluation_options.relocalize_after_uncertain_frames);
+      evaluation_options.relocalize_after_uncertain_frames = relocalize_after_uncertain_frames;
     }
     ProgressBar progress("tracking " + sequence->name(), num_frames);
     evaluation_options.on_frame = [&](const FrameEvaluation& record) {
@@ -317,6 +362,10 @@ main(int argc, char** argv)
                 options.raw_filter.bilateral ? ", bilateral" : "", options.raw_filter.undistort ? ", undistort" : "",
                 toString(options.renderer_backend).c_str(),
                 options.num_threads > 0 ? options.num_threads : parallelThreads());
+    if (intrinsics_arguments.given())
+      std::printf("intrinsics from %s: fx %.6g, fy %.6g, cx %.6g, cy %.6g, %d x %d\n",
+                  intrinsics_arguments.source().c_str(), intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy,
+                  intrinsics.width, intrinsics.height);
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
                 num_frames - static_cast<int>(evaluation.failed_frames.size()), num_frames,
                 evaluation.failed_frames.size(), evaluation.reset_frames.size());
@@ -414,6 +463,8 @@ main(int argc, char** argv)
     std::printf("wrote %s/{trajectory_tum.txt, frames.csv, errors.png, metric_a.png, metric_b.png, times.png}\n",
                 out_dir.c_str());
     return 0;
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
   } catch (const std::exception& error) {
     print_error("%s\n", error.what());
     return 2;

@@ -1,0 +1,654 @@
+// The example programs' command lines, driven as a user drives them: the real programs (built beside this test, in
+// the build's bin/) run as subprocesses, and each case checks the exit status and what the program says. Usage
+// errors must exit 2 with "PROGRAM: message" and the hint to -h on stderr, before any work; the positive cases track
+// a few frames of Castle-simu and check that intrinsics given as values or as a file are applied, not dropped.
+//
+// The documented commands of README.md and docs/*.md that take minutes are checked without running them: a stray
+// argument appended to them makes the program stop at its final check, which it reaches only when every documented
+// option and value before it parsed (values and lists are read, and refused, as each option is asked for).
+
+#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/io/visp_castle_simu.h>
+
+#include "../examples/command_line.h"
+#include "test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <charconv>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+extern char** environ;
+
+using pcl::cad_tracking::CameraIntrinsics;
+using pcl::cad_tracking::CastleSimuDataset;
+using pcl::cad_tracking::examples::CommandLine;
+using pcl::cad_tracking::examples::ListShape;
+using pcl::cad_tracking::examples::Quantity;
+using pcl::cad_tracking::examples::UsageError;
+using pcl::cad_tracking::test::ScratchDirectoryTest;
+
+namespace {
+
+const std::string castle_simu_root = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu";
+const std::string castel_root = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/castel";
+
+/** The folder of this test's executable, where the build puts the programs too (BUILD/bin). */
+std::filesystem::path
+binaryDirectory()
+{
+  return std::filesystem::read_symlink("/proc/self/exe").parent_path();
+}
+
+struct ProgramRun
+{
+  int status = -1; ///< exit status; -1 when the program did not exit normally
+  std::string out; ///< its stdout
+  std::string err; ///< its stderr
+};
+
+std::string
+readFile(const std::filesystem::path& path)
+{
+  std::ifstream file(path, std::ios::binary);
+  std::ostringstream text;
+  text << file.rdbuf();
+  return text.str();
+}
+
+/** Runs `program` from the build's bin/ with `arguments` (no shell), in `working_directory`, and collects what it
+ * printed through files there. */
+ProgramRun
+runProgram(const std::string& program, const std::vector<std::string>& arguments,
+           const std::filesystem::path& working_directory)
+{
+  const std::filesystem::path executable = binaryDirectory() / program;
+  ProgramRun run;
+  if (!std::filesystem::exists(executable)) {
+    ADD_FAILURE() << executable << " is missing: build the programs (cmake --build BUILD) before this test";
+    return run;
+  }
+  const std::filesystem::path out_path = working_directory / (program + ".stdout");
+  const std::filesystem::path err_path = working_directory / (program + ".stderr");
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<std::string> words = {executable.string()};
+  words.insert(words.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (std::string& word : words)
+    argv.push_back(word.data());
+  argv.push_back(nullptr);
+  // The child starts in the working directory: the programs write their default outputs (out/...) relative to it.
+  const std::filesystem::path previous = std::filesystem::current_path();
+  std::filesystem::current_path(working_directory);
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, executable.c_str(), &actions, nullptr, argv.data(), environ);
+  std::filesystem::current_path(previous);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) {
+    ADD_FAILURE() << "posix_spawn " << executable << " failed: " << spawned;
+    return run;
+  }
+  int wait_status = 0;
+  waitpid(pid, &wait_status, 0);
+  run.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1;
+  run.out = readFile(out_path);
+  run.err = readFile(err_path);
+  return run;
+}
+
+bool
+contains(const std::string& text, const std::string& part)
+{
+  return text.find(part) != std::string::npos;
+}
+
+/** The line of `text` that starts with `prefix`, or "" when none does. */
+std::string
+lineStartingWith(const std::string& text, const std::string& prefix)
+{
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line))
+    if (line.rfind(prefix, 0) == 0)
+      return line;
+  return "";
+}
+
+std::string
+shortest(double value)
+{
+  char buffer[64];
+  const std::to_chars_result result = std::to_chars(buffer, buffer + sizeof(buffer), value);
+  return std::string(buffer, result.ptr);
+}
+
+const std::vector<std::string> all_programs = {"pcl_cad_track",
+                                               "pcl_cad_render",
+                                               "pcl_cad_simulate",
+                                               "pcl_cad_simulation_realism",
+                                               "pcl_cad_check_castle_simu",
+                                               "pcl_cad_benchmark_basin",
+                                               "pcl_cad_benchmark_init",
+                                               "pcl_cad_benchmark_loss",
+                                               "pcl_cad_benchmark_normals",
+                                               "pcl_cad_benchmark_raw_normals",
+                                               "pcl_cad_benchmark_renderer",
+                                               "pcl_cad_benchmark_simulated",
+                                               "pcl_cad_benchmark_tracking"};
+
+class CommandLines : public ScratchDirectoryTest
+{
+protected:
+  ProgramRun run(const std::string& program, const std::vector<std::string>& arguments)
+  {
+    return runProgram(program, arguments, dir_);
+  }
+
+  /** Expects a usage error: status 2, nothing on stdout, "PROGRAM: " and every part of `parts` on stderr's first
+   * line, the hint to -h on the second. */
+  void expectUsageError(const std::string& program, const std::vector<std::string>& arguments,
+                        const std::vector<std::string>& parts)
+  {
+    std::string command = program;
+    for (const std::string& argument : arguments)
+      command += " " + argument;
+    SCOPED_TRACE(command);
+    const ProgramRun result = run(program, arguments);
+    EXPECT_EQ(result.status, 2) << result.err;
+    const std::string first_line = result.err.substr(0, result.err.find('\n'));
+    EXPECT_EQ(first_line.rfind(program + ": ", 0), 0u) << result.err;
+    for (const std::string& part : parts)
+      EXPECT_TRUE(contains(first_line, part)) << "'" << part << "' not in: " << result.err;
+    EXPECT_TRUE(contains(result.err, "run " + program + " -h for the options")) << result.err;
+    EXPECT_TRUE(result.out.empty()) << result.out;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------------------------
+// Every program
+
+TEST_F(CommandLines, EveryProgramPrintsItsHelpAndExitsZero)
+{
+  for (const std::string& program : all_programs)
+    for (const char* help : {"-h", "--help"}) {
+      SCOPED_TRACE(program + " " + std::string(help));
+      const ProgramRun result = run(program, {help});
+      EXPECT_EQ(result.status, 0) << result.err;
+      EXPECT_TRUE(contains(result.out + result.err, "Usage: ")) << result.out << result.err;
+    }
+}
+
+TEST_F(CommandLines, EveryProgramRefusesAnUnknownOptionBeforeDoingAnything)
+{
+  for (const std::string& program : all_programs)
+    expectUsageError(program, {"-no_such_option"}, {"unknown option -no_such_option"});
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "out")) << "a program did work before refusing its command line";
+}
+
+TEST_F(CommandLines, EveryProgramRefusesAStrayArgument)
+{
+  for (const std::string& program : all_programs)
+    expectUsageError(program, {"stray"}, {"unexpected argument 'stray'"});
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// pcl_cad_track: refused command lines
+
+TEST_F(CommandLines, TrackSuggestsTheNearestOptionForATypo)
+{
+  expectUsageError("pcl_cad_track", {"-sequense", "castel"}, {"unknown option -sequense", "did you mean -sequence?"});
+  expectUsageError("pcl_cad_track", {"--sequence", "castel"}, {"did you mean -sequence?"});
+  expectUsageError("pcl_cad_track", {"-sequence=castel"}, {"write -sequence castel"});
+}
+
+TEST_F(CommandLines, TrackRefusesNumbersThatDoNotReadCompletely)
+{
+  expectUsageError("pcl_cad_track", {"-frames", "abc"}, {"-frames", "'abc'", "whole number"});
+  expectUsageError("pcl_cad_track", {"-frames", "2.5"}, {"-frames", "'2.5' is not a whole number"});
+  expectUsageError("pcl_cad_track", {"-max_distance", "5cm"},
+                   {"-max_distance: '5cm' is not a number", "metres", "e.g. 0.05"});
+  expectUsageError("pcl_cad_track", {"-max_distance", "1e"}, {"-max_distance: '1e' is not a number"});
+  expectUsageError("pcl_cad_track", {"-max_distance", ""}, {"-max_distance: '' is not a number"});
+  expectUsageError("pcl_cad_track", {"-max_distance", "nan"}, {"-max_distance: 'nan' is not a finite number"});
+  expectUsageError("pcl_cad_track", {"-max_distance", "inf"}, {"-max_distance: 'inf' is not a finite number"});
+  expectUsageError("pcl_cad_track", {"-max_distance", "-inf"}, {"-max_distance: '-inf' is not a finite number"});
+}
+
+TEST_F(CommandLines, TrackRefusesValuesOutOfRange)
+{
+  expectUsageError("pcl_cad_track", {"-threads", "-3"}, {"-threads must be at least 1", "got -3"});
+  expectUsageError("pcl_cad_track", {"-threads", "0"}, {"-threads must be at least 1"});
+  expectUsageError("pcl_cad_track", {"-max_distance", "0"}, {"-max_distance must be more than 0"});
+  expectUsageError("pcl_cad_track", {"-free_space", "1.5"}, {"-free_space must be between 0 and 1"});
+  expectUsageError("pcl_cad_track", {"-frames", "0"}, {"-frames must be at least 1"});
+  expectUsageError("pcl_cad_track", {"-windows", "10,2,40"}, {"-windows must be between 0 and 16", "item 3"});
+}
+
+TEST_F(CommandLines, TrackRefusesListsOfTheWrongLength)
+{
+  expectUsageError("pcl_cad_track", {"-iterations", "10,5"},
+                   {"-iterations needs 3 counts, coarsest first (the 3 pyramid levels), got 2: 10,5"});
+  expectUsageError("pcl_cad_track", {"-iterations", "10,5,4,2"}, {"-iterations needs 3 counts", "got 4"});
+  expectUsageError("pcl_cad_track", {"-iterations", "10,,4"}, {"-iterations: '' (item 2 of 10,,4)"});
+  expectUsageError("pcl_cad_track", {"-windows", "0,0"}, {"-windows needs 3 radii"});
+}
+
+TEST_F(CommandLines, TrackRefusesStrayDuplicatedAndValuelessArguments)
+{
+  expectUsageError("pcl_cad_track", {"castel"}, {"unexpected argument 'castel'"});
+  expectUsageError("pcl_cad_track", {"-no_reset", "castel"},
+                   {"unexpected argument 'castel' after -no_reset, which takes no value"});
+  expectUsageError("pcl_cad_track", {"-iterations", "10", "5", "4"}, {"-iterations needs 3 counts", "got 1: 10"});
+  expectUsageError("pcl_cad_track", {"-frames", "3", "5"},
+                   {"unexpected argument '5'", "lists are separated by commas"});
+  expectUsageError("pcl_cad_track", {"-frames", "3", "-frames", "4"}, {"-frames given 2 times (3 and 4)"});
+  expectUsageError("pcl_cad_track", {"-no_reset", "-no_reset"}, {"-no_reset given 2 times"});
+  expectUsageError("pcl_cad_track", {"-out"}, {"-out needs a value"});
+  expectUsageError("pcl_cad_track", {"-frames", "-no_reset"}, {"-frames needs a value", "got the option -no_reset"});
+  expectUsageError("pcl_cad_track", {"-renderer", "sofware"},
+                   {"'sofware' is not one of vtk or software", "did you mean software?"});
+}
+
+TEST_F(CommandLines, TrackRefusesPartialOrDoubleIntrinsics)
+{
+  expectUsageError("pcl_cad_track", {"-fx", "700"}, {"-fx given without -fy, -cx and -cy"});
+  expectUsageError("pcl_cad_track", {"-fx", "700", "-fy", "700", "-cx", "319.5"}, {"without -cy"});
+  expectUsageError("pcl_cad_track",
+                   {"-intrinsics", "camera.yaml", "-fx", "700", "-fy", "700", "-cx", "319.5", "-cy", "239.5"},
+                   {"-intrinsics and -fx -fy -cx -cy exclude each other"});
+  expectUsageError("pcl_cad_track", {"-fx", "-700", "-fy", "700", "-cx", "319.5", "-cy", "239.5"},
+                   {"-fx must be more than 0"});
+  // The size comes from the frames; pcl_cad_render is the program that takes one.
+  expectUsageError("pcl_cad_track", {"-width", "640"}, {"unknown option -width"});
+}
+
+TEST_F(CommandLines, TrackRefusesOptionsTheChosenModeWouldDrop)
+{
+  expectUsageError("pcl_cad_track", {"-method", "frame_to_frame", "-free_space", "0.1"},
+                   {"-free_space applies to -method model only"});
+  expectUsageError("pcl_cad_track", {"-method", "frame_to_frame", "-relocalize_uncertain", "3"},
+                   {"-relocalize_uncertain needs relocalization"});
+  expectUsageError("pcl_cad_track", {"-no_relocalize", "-relocalize_uncertain", "3"},
+                   {"-relocalize_uncertain needs relocalization, which -no_relocalize turns off"});
+  expectUsageError("pcl_cad_track", {"-no_auto_init", "-relocalize_uncertain", "3"},
+                   {"which -no_auto_init turns off (add -relocalize to keep it)"});
+  expectUsageError("pcl_cad_track", {"-relocalize", "-no_relocalize"}, {"contradict each other"});
+  expectUsageError("pcl_cad_track", {"-auto_init"}, {"-auto_init is the default now"});
+  expectUsageError("pcl_cad_track", {"-method", "frame_to_frame", "-relocalize"}, {"-relocalize needs -method model"});
+}
+
+TEST_F(CommandLines, TrackRefusesWhatTheSequenceCannotHonour)
+{
+  if (!std::filesystem::exists(castel_root) || !std::filesystem::exists(castle_simu_root))
+    GTEST_SKIP() << "visp-images-data is not installed";
+  expectUsageError("pcl_cad_track", {"-sequence", "castel", "-corrected_gt"},
+                   {"-corrected_gt needs ground truth, and castel has none"});
+  expectUsageError("pcl_cad_track", {"-sequence", "castle-simu", "-frames", "41"},
+                   {"-frames 41: castle-simu has 40 frames"});
+  expectUsageError("pcl_cad_track", {"-sequence", "castle-simu", "-undistort"},
+                   {"-undistort: the intrinsics of castle-simu have no lens distortion to remove"});
+  expectUsageError("pcl_cad_track",
+                   {"-sequence", "castel", "-undistort", "-fx", "476", "-fy", "476", "-cx", "311", "-cy", "246"},
+                   {"-undistort: the intrinsics of castel (-fx -fy -cx -cy) have no lens distortion"});
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// pcl_cad_track: intrinsics given on the command line are applied, to the ViSP datasets too
+
+class TrackIntrinsics : public CommandLines
+{
+protected:
+  void SetUp() override
+  {
+    CommandLines::SetUp();
+    if (!std::filesystem::exists(castle_simu_root))
+      GTEST_SKIP() << "visp-images-data is not installed";
+    intrinsics_ = CastleSimuDataset(castle_simu_root).depthIntrinsics();
+  }
+
+  /** Tracks the first 3 frames of Castle-simu from its known pose; returns the "final camera_from_model" line. */
+  std::string trackThreeFrames(const std::vector<std::string>& extra, const std::string& out)
+  {
+    std::vector<std::string> arguments = {"-sequence", "castle-simu", "-frames", "3", "-no_auto_init", "-out", out};
+    arguments.insert(arguments.end(), extra.begin(), extra.end());
+    const ProgramRun result = run("pcl_cad_track", arguments);
+    EXPECT_EQ(result.status, 0) << result.err;
+    EXPECT_TRUE(contains(result.out, "frames tracked: 3 of 3")) << result.out;
+    const std::string final_line = lineStartingWith(result.out, "final camera_from_model: translation (");
+    EXPECT_FALSE(final_line.empty()) << result.out;
+    return final_line;
+  }
+
+  std::vector<std::string> valueArguments(const CameraIntrinsics& k) const
+  {
+    return {"-fx", shortest(k.fx), "-fy", shortest(k.fy), "-cx", shortest(k.cx), "-cy", shortest(k.cy)};
+  }
+
+  CameraIntrinsics intrinsics_;
+};
+
+TEST_F(TrackIntrinsics, ValuesEqualToTheDatasetsGiveTheSamePose)
+{
+  const std::string reference = trackThreeFrames({}, path("plain"));
+  EXPECT_EQ(trackThreeFrames(valueArguments(intrinsics_), path("values")), reference);
+}
+
+TEST_F(TrackIntrinsics, ARosYamlForTheDatasetGivesTheSamePose)
+{
+  const std::string yaml = path("castle_simu_depth.yaml");
+  pcl::cad_tracking::saveRosCameraInfoYaml(yaml, intrinsics_, "castle_simu_depth");
+  const std::string reference = trackThreeFrames({}, path("plain"));
+  EXPECT_EQ(trackThreeFrames({"-intrinsics", yaml}, path("yaml")), reference);
+}
+
+TEST_F(TrackIntrinsics, OtherValuesAreAppliedNotDropped)
+{
+  CameraIntrinsics other = intrinsics_;
+  other.fx = other.fy = 650.0;
+  const std::string reference = trackThreeFrames({}, path("plain"));
+  const std::string changed = trackThreeFrames(valueArguments(other), path("other"));
+  EXPECT_NE(changed, reference) << "-fx 650 was ignored";
+}
+
+TEST_F(TrackIntrinsics, AFileOfAnotherImageSizeIsRefused)
+{
+  CameraIntrinsics half = intrinsics_;
+  half.width /= 2;
+  half.height /= 2;
+  half.cx /= 2;
+  half.cy /= 2;
+  const std::string yaml = path("half.yaml");
+  pcl::cad_tracking::saveRosCameraInfoYaml(yaml, half);
+  const ProgramRun result =
+      run("pcl_cad_track", {"-sequence", "castle-simu", "-frames", "3", "-intrinsics", yaml, "-out", path("o")});
+  EXPECT_EQ(result.status, 2);
+  EXPECT_TRUE(contains(result.err, "320 x 240")) << result.err;
+  EXPECT_TRUE(contains(result.err, "the frames of castle-simu are 640 x 480")) << result.err;
+}
+
+TEST_F(TrackIntrinsics, ValuesApplyToATumFolderAsItsOwnFileDoes)
+{
+  // A tiny simulated sequence in the TUM layout with its depth_camera.yaml; the library's reader takes the values.
+  const ProgramRun simulated = run("pcl_cad_simulate", {"-sequence", "seq1.1", "-sensor", "ideal", "-frame_scale",
+                                                        "0.02", "-out", path("simulated")});
+  ASSERT_EQ(simulated.status, 0) << simulated.err;
+  const std::string folder = path("simulated/seq1.1_ideal");
+  const CameraIntrinsics own = pcl::cad_tracking::loadCameraIntrinsics(folder + "/depth_camera.yaml");
+  const std::vector<std::string> common = {"-sequence",     folder,      "-frames", "2",
+                                           "-no_auto_init", "-renderer", "software"};
+  std::vector<std::string> plain = common, values = common;
+  plain.insert(plain.end(), {"-out", path("plain")});
+  values.insert(values.end(), {"-out", path("values")});
+  const std::vector<std::string> k = valueArguments(own);
+  values.insert(values.end(), k.begin(), k.end());
+  const ProgramRun a = run("pcl_cad_track", plain);
+  const ProgramRun b = run("pcl_cad_track", values);
+  ASSERT_EQ(a.status, 0) << a.err;
+  ASSERT_EQ(b.status, 0) << b.err;
+  const std::string final_a = lineStartingWith(a.out, "final camera_from_model:");
+  EXPECT_FALSE(final_a.empty()) << a.out;
+  EXPECT_EQ(lineStartingWith(b.out, "final camera_from_model:"), final_a);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The other programs
+
+TEST_F(CommandLines, RenderRefusesWhatItWouldHaveMisread)
+{
+  const std::vector<std::string> values = {"-fx", "525", "-fy", "525", "-cx", "319.5", "-cy", "239.5"};
+  expectUsageError("pcl_cad_render", {"-modle", "m.ply"}, {"unknown option -modle", "did you mean -model?"});
+  expectUsageError("pcl_cad_render", {"-model", "m.ply", "-fx", "525"}, {"-fx given without -fy, -cx and -cy"});
+  std::vector<std::string> no_size = {"-model", "m.ply", "-pose", "0,0,1,0,0,0"};
+  no_size.insert(no_size.end(), values.begin(), values.end());
+  expectUsageError("pcl_cad_render", no_size, {"need -width and -height"});
+  std::vector<std::string> both = no_size;
+  both.insert(both.end(), {"-width", "640", "-height", "480", "-intrinsics", "k.yaml"});
+  expectUsageError("pcl_cad_render", both, {"exclude each other"});
+  std::vector<std::string> sized = no_size;
+  sized.insert(sized.end(), {"-width", "640x480", "-height", "480"});
+  expectUsageError("pcl_cad_render", sized, {"-width: '640x480' is not a number"});
+  std::vector<std::string> two_poses = no_size;
+  two_poses.insert(two_poses.end(), {"-width", "640", "-height", "480", "-pose_file", "p.txt"});
+  expectUsageError("pcl_cad_render", two_poses, {"-pose and -pose_file exclude each other"});
+  expectUsageError("pcl_cad_render", {"-model", "m.ply", "-width", "640"}, {"-width given without -height"});
+  expectUsageError("pcl_cad_render", {"-model", "m.ply", "-units_per_metre", "1000mm"},
+                   {"-units_per_metre: '1000mm' is not a number"});
+  expectUsageError("pcl_cad_render", {"-model"}, {"-model needs a value"});
+}
+
+TEST_F(CommandLines, RenderTakesIntrinsicsAsValues)
+{
+  if (!std::filesystem::exists(castle_simu_root))
+    GTEST_SKIP() << "visp-images-data is not installed";
+  const ProgramRun result = run("pcl_cad_render", {"-model",     castle_simu_root + "/Models/chateau.cao",
+                                                   "-fx",        "70",
+                                                   "-fy",        "70",
+                                                   "-cx",        "31.5",
+                                                   "-cy",        "23.5",
+                                                   "-width",     "64",
+                                                   "-height",    "48",
+                                                   "-pose_file", castle_simu_root + "/CameraPose/Camera_001.txt",
+                                                   "-renderer",  "software",
+                                                   "-out",       path("castle")});
+  EXPECT_EQ(result.status, 0) << result.err;
+  EXPECT_TRUE(contains(result.out, "at 64 x 48")) << result.out;
+  EXPECT_TRUE(std::filesystem::exists(path("castle_depth.png")));
+}
+
+TEST_F(CommandLines, SimulateChecksNamesAndLists)
+{
+  expectUsageError("pcl_cad_simulate", {"-senser", "ideal"}, {"did you mean -sensor?"});
+  expectUsageError("pcl_cad_simulate", {"-sequence", "seq1.l"}, {"'seq1.l' is not one of", "did you mean seq1.1?"});
+  expectUsageError("pcl_cad_simulate", {"-sensor", "kinect_v2"},
+                   {"'kinect_v2' is not one of", "did you mean kinect_v1?"});
+  expectUsageError("pcl_cad_simulate", {"-sequence", "seq1.1,,bunny"}, {"has an empty name"});
+  expectUsageError("pcl_cad_simulate", {"-distortion", "0.1,0.2"},
+                   {"-distortion needs 5 numbers, k1,k2,p1,p2,k3, got 2: 0.1,0.2"});
+  expectUsageError("pcl_cad_simulate", {"-frame_scale", "0"}, {"-frame_scale must be more than 0"});
+  expectUsageError("pcl_cad_simulate", {"-frame_scale", "half"}, {"-frame_scale: 'half' is not a number"});
+  expectUsageError("pcl_cad_simulate", {"-renderer", "opengl"}, {"'opengl' is not one of software or vtk"});
+}
+
+TEST_F(CommandLines, BenchmarksCheckTheirOptions)
+{
+  expectUsageError("pcl_cad_benchmark_renderer", {"-frame", "10"}, {"did you mean -frames?"});
+  expectUsageError("pcl_cad_benchmark_renderer", {"-frames", "3"}, {"-frames must be at least 5"});
+  expectUsageError("pcl_cad_benchmark_tracking", {"-frames", "ten"}, {"-frames: 'ten' is not a number"});
+  expectUsageError("pcl_cad_benchmark_basin", {"-trials", "1.5"}, {"-trials: '1.5' is not a whole number"});
+  expectUsageError("pcl_cad_benchmark_basin", {"-stock_level", "3"}, {"-stock_level must be between 0 and 2"});
+  expectUsageError("pcl_cad_benchmark_basin", {"-defaults_only", "-stock_level", "1"},
+                   {"-stock_level applies to the stock PCL rows"});
+  expectUsageError("pcl_cad_benchmark_init", {"-method", "fpfh_ransac", "-rolls", "4"},
+                   {"-rolls applies to -method view_templates only"});
+  expectUsageError("pcl_cad_benchmark_init", {"-rolls", "4", "-attempts", "3"},
+                   {"-attempts applies to -method fpfh_ransac only"});
+  expectUsageError("pcl_cad_benchmark_init", {"-candidates", "60"}, {"-ranked_candidates 48 is fewer"});
+  expectUsageError("pcl_cad_benchmark_loss", {"-no_relocalize", "-relocalize_uncertain", "1"},
+                   {"which -no_relocalize turns off"});
+  expectUsageError("pcl_cad_benchmark_normals", {"-smoothing", "2"}, {"-smoothing must be at least 3"});
+  expectUsageError("pcl_cad_benchmark_raw_normals", {"-sensor", "sr3000"}, {"did you mean sr300?"});
+  expectUsageError("pcl_cad_benchmark_simulated", {"-threads", "-1"}, {"-threads must be at least 1"});
+  expectUsageError("pcl_cad_check_castle_simu", {"-frames", "some"}, {"neither first, all nor"});
+  expectUsageError("pcl_cad_check_castle_simu", {"-frames", "0,x"}, {"'x' (item 2 of 0,x)"});
+}
+
+TEST_F(CommandLines, CheckCastleSimuRefusesFramesBeyondTheDataset)
+{
+  if (!std::filesystem::exists(castle_simu_root))
+    GTEST_SKIP() << "visp-images-data is not installed";
+  expectUsageError("pcl_cad_check_castle_simu", {"-frames", "0,40"}, {"frame 40 is beyond the dataset's last, 39"});
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The documented commands (README.md, docs/*.md) still parse
+
+TEST_F(CommandLines, DocumentedCommandsParse)
+{
+  // Long-running commands as the documentation gives them, with the probe appended: the program must get past
+  // every documented option and stop only at the probe.
+  const std::string simulated = "out/simulated/";
+  const std::vector<std::vector<std::string>> documented = {
+      {"pcl_cad_track"},
+      {"pcl_cad_track", "-least_squares"},
+      {"pcl_cad_track", "-bilateral"},
+      {"pcl_cad_track", "-method", "frame_to_frame", "-bilateral"},
+      {"pcl_cad_track", "-before_robustness"},
+      {"pcl_cad_track", "-iterations", "1,1,1"},
+      {"pcl_cad_track", "-least_squares", "-iterations", "1,1,1"},
+      {"pcl_cad_track", "-model", ".../chateau.wrl", "-model",
+       ".../cube.cao@-1,0,0,-0.2,0,0,1,0.12,0,1,0,-0.15,0,0,0,1"},
+      {"pcl_cad_track", "-corrected_gt"},
+      {"pcl_cad_track", "-renderer", "software", "-threads", "1"},
+      {"pcl_cad_track", "-renderer", "software", "-before_robustness"},
+      {"pcl_cad_track", "-sequence", "castel", "-renderer", "software"},
+      {"pcl_cad_track", "-sequence", simulated + "seq1.1_kinect_v1", "-renderer", "software"},
+      {"pcl_cad_track", "-sequence", simulated + "cube_kinect_v1", "-renderer", "software", "-no_auto_init"},
+      {"pcl_cad_track", "-sequence", simulated + "bunny_kinect_v1", "-renderer", "software"},
+      {"pcl_cad_track", "-sequence", simulated + "seq1.1_ideal", "-renderer", "software"},
+      {"pcl_cad_track", "-windows", "0,0,0"},
+      {"pcl_cad_track", "-sequence", "castel"},
+      {"pcl_cad_track", "-sequence", "castel", "-before_robustness"},
+      {"pcl_cad_track", "-sequence", "castel", "-iterations", "1,1,1"},
+      {"pcl_cad_track", "-sequence", "castel", "-least_squares"},
+      {"pcl_cad_track", "-sequence", "castel", "-undistort"},
+      {"pcl_cad_track", "-no_reset"},
+      {"pcl_cad_track", "-free_space", "0.05"},
+      {"pcl_cad_render", "-model", "/usr/share/visp-images-data/ViSP-images/mbt-depth/Castle-simu/Models/chateau.cao",
+       "-model",
+       "/usr/share/visp-images-data/ViSP-images/mbt-depth/Castle-simu/Models/"
+       "cube.cao@-1,0,0,-0.2,0,0,1,0.12,0,1,0,-0.15,0,0,0,1",
+       "-intrinsics", "datasets/castle_simu/depth_camera.yaml", "-pose_file",
+       "/usr/share/visp-images-data/ViSP-images/mbt-depth/Castle-simu/CameraPose/Camera_001.txt", "-out", "castle"},
+      {"pcl_cad_simulate"},
+      {"pcl_cad_simulate", "-sequence", "seq1.1", "-sensor", "ideal"},
+      {"pcl_cad_simulation_realism"},
+      {"pcl_cad_check_castle_simu", "-frames", "all"},
+      {"pcl_cad_benchmark_renderer"},
+      {"pcl_cad_benchmark_normals", "-frames", "20"},
+      {"pcl_cad_benchmark_tracking", "-frames", "40", "-stock_frames", "5"},
+      {"pcl_cad_benchmark_simulated"},
+      {"pcl_cad_benchmark_basin"},
+      {"pcl_cad_benchmark_basin", "-defaults_only"},
+      {"pcl_cad_benchmark_raw_normals"},
+      {"pcl_cad_benchmark_raw_normals", "-step", "5"},
+      {"pcl_cad_benchmark_init", "-sequences",
+       "castle-simu,castel,out/simulated/seq1.1_kinect_v1,out/simulated/seq3.1_kinect_v1,out/simulated/"
+       "seq2.1_kinect_v1,out/simulated/bunny_realsense_d435,out/simulated/castle_kinect_v1,out/simulated/"
+       "castle_realsense_d435,out/simulated/cube_kinect_v1,out/simulated/cube_realsense_d435",
+       "-every", "5"},
+      {"pcl_cad_benchmark_loss"},
+      {"pcl_cad_benchmark_loss", "-no_relocalize"},
+      {"pcl_cad_benchmark_loss", "-relocalize_uncertain", "1", "-sequences", simulated + "seq1.1_kinect_v1"},
+  };
+  for (const std::vector<std::string>& command : documented) {
+    std::vector<std::string> arguments(command.begin() + 1, command.end());
+    arguments.push_back("PROBE_AFTER_THE_DOCUMENTED_OPTIONS");
+    expectUsageError(command.front(), arguments, {"unexpected argument 'PROBE_AFTER_THE_DOCUMENTED_OPTIONS'"});
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The parser itself (examples/command_line.h), for what the programs cannot show quickly
+
+CommandLine
+commandLine(std::vector<std::string> words)
+{
+  static std::vector<std::vector<std::string>> keep; // the CommandLine copies the words; argv only needs to live
+  words.insert(words.begin(), "program");
+  keep.push_back(words);
+  std::vector<const char*> argv;
+  for (const std::string& word : keep.back())
+    argv.push_back(word.c_str());
+  return CommandLine(static_cast<int>(argv.size()), argv.data(), "program");
+}
+
+std::string
+usageMessage(const std::function<void()>& parse)
+{
+  try {
+    parse();
+  } catch (const UsageError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(CommandLineParser, ReadsNumbersCompletely)
+{
+  const Quantity metres = Quantity{"metres", "0.05"};
+  for (const char* good : {"0.05", "+0.05", "-0.05", ".5", "5e-2", "1E3", "0"}) {
+    CommandLine line = commandLine({"-d", good});
+    double value = -1.0;
+    EXPECT_EQ(usageMessage([&] { line.value("-d", value, metres); }), "") << good;
+  }
+  for (const char* bad : {"5cm", "1e", "", " 5", "5 ", "0x10", "++5", "1,5", "nan", "inf", "-inf", "1e400", "five"}) {
+    CommandLine line = commandLine({"-d", bad});
+    double value = -1.0;
+    const std::string message = usageMessage([&] { line.value("-d", value, metres); });
+    EXPECT_TRUE(contains(message, "-d: '" + std::string(bad) + "'")) << bad << ": " << message;
+    EXPECT_EQ(value, -1.0) << bad;
+  }
+  CommandLine whole = commandLine({"-n", "2147483648"});
+  int n = 0;
+  EXPECT_TRUE(contains(usageMessage([&] { whole.value("-n", n, Quantity{"a count", "3"}); }), "too large"));
+  CommandLine fraction = commandLine({"-n", "1e3"});
+  EXPECT_TRUE(contains(usageMessage([&] { fraction.value("-n", n, Quantity{"a count", "3"}); }), "whole number"));
+}
+
+TEST(CommandLineParser, ListsAcceptTheirRangeOfCounts)
+{
+  CommandLine line = commandLine({"-frames", "0,4,7"});
+  std::vector<int> frames;
+  EXPECT_EQ(usageMessage([&] { line.list("-frames", frames, ListShape::atLeast(1, "frames"), Quantity{"a frame"}); }),
+            "");
+  EXPECT_EQ(frames, (std::vector<int>{0, 4, 7}));
+  line.finish();
+  CommandLine too_few = commandLine({"-k", "1,2"});
+  std::vector<double> k;
+  EXPECT_EQ(usageMessage([&] {
+              too_few.list("-k", k, ListShape{3, 5, "numbers", ""}, Quantity{"a number"});
+            }),
+            "-k needs 3 to 5 numbers, got 2: 1,2");
+}
+
+TEST(CommandLineParser, NegativeNumbersAreValuesAndRepeatableOptionsKeepTheirOrder)
+{
+  CommandLine line = commandLine({"-model", "a.ply", "-pp_shift", "-0.5", "-model", "b.ply", "-pose", "-1,0,0.5"});
+  double shift = 0.0;
+  std::string pose;
+  EXPECT_EQ(line.texts("-model", "a model"), (std::vector<std::string>{"a.ply", "b.ply"}));
+  line.value("-pp_shift", shift, Quantity{"pixels"});
+  line.text("-pose", pose, "a pose");
+  EXPECT_EQ(shift, -0.5);
+  EXPECT_EQ(pose, "-1,0,0.5");
+  EXPECT_EQ(usageMessage([&] { line.finish(); }), "");
+}
+
+TEST(CommandLineParser, SuggestsOnlyNearOptions)
+{
+  CommandLine line = commandLine({"-xyz"});
+  line.flag("-sequence");
+  line.flag("-frames");
+  EXPECT_EQ(usageMessage([&] { line.finish(); }), "unknown option -xyz");
+  CommandLine swapped = commandLine({"-fraems"});
+  swapped.flag("-sequence");
+  swapped.flag("-frames");
+  EXPECT_EQ(usageMessage([&] { swapped.finish(); }), "unknown option -fraems; did you mean -frames?");
+}
+
+} // namespace
