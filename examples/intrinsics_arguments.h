@@ -82,91 +82,16 @@ readIntrinsicsArguments(CommandLine& command_line, bool with_size)
   return arguments;
 }
 
-/** \brief A sequence seen through other intrinsics than its reader's: the ViSP readers (Castle-simu, castel) take
- * no IntrinsicsSource, their datasets' intrinsics being known. Frames, ground truth and model are the wrapped
- * sequence's; intrinsics() are the given ones (their size that of the frames, their depth scale the reader's, which
- * decodes the frames itself), and sensorDistortion() their distortion in OpenCV's direction. */
-class SequenceWithIntrinsics : public DepthSequence
-{
-public:
-  SequenceWithIntrinsics(std::unique_ptr<DepthSequence> sequence, const CameraIntrinsics& intrinsics)
-      : sequence_(std::move(sequence))
-      , intrinsics_(intrinsics)
-  {}
-
-  std::string name() const override
-  {
-    return sequence_->name();
-  }
-  int size() const override
-  {
-    return sequence_->size();
-  }
-  CameraIntrinsics intrinsics() const override
-  {
-    return intrinsics_;
-  }
-  std::optional<Eigen::Isometry3d> initialCameraFromModel() const override
-  {
-    return sequence_->initialCameraFromModel();
-  }
-  bool hasGroundTruth() const override
-  {
-    return sequence_->hasGroundTruth();
-  }
-  std::vector<CadModelPart> modelParts() const override
-  {
-    return sequence_->modelParts();
-  }
-
-protected:
-  SequenceFrame loadFrame(int index) const override
-  {
-    return sequence_->frame(index);
-  }
-
-private:
-  std::unique_ptr<DepthSequence> sequence_;
-  CameraIntrinsics intrinsics_;
-};
-
-/** \brief openDepthSequence() with the command line's intrinsics, applied to every kind of sequence: TUM and PCD
- * folders take them through DepthSequenceOptions (where they are required or replace the folder's
- * depth_camera.yaml), the ViSP datasets through SequenceWithIntrinsics. The image size is the frames': a file that
- * states another one, or values whose size differs, are an error naming both sizes.
- * \throws what openDepthSequence() and loadCameraIntrinsics() throw; std::invalid_argument for values that fail
- *         CameraIntrinsics::validate() at the frames' size */
+/** \brief openDepthSequence() with the command line's intrinsics, which the library applies to every kind of
+ * sequence (required by TUM and PCD folders, replacing the ViSP datasets' own; sized by the frames).
+ * \throws what openDepthSequence() throws */
 inline std::unique_ptr<DepthSequence>
 openSequenceWithIntrinsics(const std::string& spec, const IntrinsicsArguments& arguments,
                            DepthSequenceOptions options = DepthSequenceOptions())
 {
   options.intrinsics.path = arguments.path;
   options.intrinsics.intrinsics = arguments.values;
-  std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec, options);
-  if (!arguments.given())
-    return sequence;
-  const CameraIntrinsics own = sequence->intrinsics();
-  CameraIntrinsics given;
-  const std::string frames_size = std::to_string(own.width) + " x " + std::to_string(own.height);
-  if (!arguments.path.empty()) {
-    try {
-      given = loadCameraIntrinsics(arguments.path, own.width, own.height);
-    } catch (const InputError& error) {
-      throw InputError(error.path(), error.line(),
-                       error.problem() + " (the frames of " + sequence->name() + " are " + frames_size + ")");
-    }
-  } else {
-    given = *arguments.values;
-    if ((given.width != 0 || given.height != 0) && (given.width != own.width || given.height != own.height))
-      throw std::invalid_argument("-width -height give " + std::to_string(given.width) + " x " +
-                                  std::to_string(given.height) + " pixels, the frames of " + sequence->name() +
-                                  " are " + frames_size);
-    given.width = own.width;
-    given.height = own.height;
-    given.validate(arguments.source() + " for " + sequence->name());
-  }
-  given.depth_scale_m_per_unit = own.depth_scale_m_per_unit;
-  return std::make_unique<SequenceWithIntrinsics>(std::move(sequence), given);
+  return openDepthSequence(spec, options);
 }
 
 } // namespace examples

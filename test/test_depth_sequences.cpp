@@ -46,6 +46,7 @@ const std::string visp_mbt_dir = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "
 const std::string castle_simu_root = visp_mbt_dir + "/Castle-simu";
 const std::string castel_root = visp_mbt_dir + "/castel";
 const std::string pcd_fixture_dir = std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) + "/sequences/pcd_natural_order";
+const std::string camera_data_dir = std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) + "/camera";
 
 bool
 exists(const std::string& path)
@@ -154,6 +155,49 @@ TEST(CastleSimuSequence, WrapsTheDatasetFrameByFrame)
 
 // ---------------------------------------------------------------------------------------------------------------
 // ViSP castel
+
+TEST(CastleSimuSequence, GivenIntrinsicsReplaceTheDatasetsOwnAndMustFitItsFrames)
+{
+  if (!exists(castle_simu_root))
+    GTEST_SKIP() << "visp-images-data is not installed";
+  pcl::cad_tracking::DepthSequenceOptions options;
+  CameraIntrinsics given;
+  given.fx = 650.0;
+  given.fy = 651.0;
+  given.cx = 320.0;
+  given.cy = 240.0;
+  options.intrinsics.intrinsics = given; // size 0 x 0: the frames give it
+  const auto sequence = pcl::cad_tracking::openDepthSequence("castle-simu", options);
+  const CameraIntrinsics k = sequence->intrinsics();
+  EXPECT_EQ(k.fx, 650.0);
+  EXPECT_EQ(k.fy, 651.0);
+  EXPECT_EQ(k.cx, 320.0);
+  EXPECT_EQ(k.width, 640);
+  EXPECT_EQ(k.height, 480);
+  EXPECT_EQ(k.depth_scale_m_per_unit, 0.000030518); // the dataset's, which decodes its frames
+  EXPECT_EQ(sequence->size(), 40);
+  EXPECT_EQ(sequence->frame(0).depth.countValid(), 48223u);
+  EXPECT_TRUE(sequence->hasGroundTruth());
+
+  // Another size is refused with both sizes named; a file and values together are refused.
+  given.width = 320;
+  given.height = 240;
+  options.intrinsics.intrinsics = given;
+  try {
+    pcl::cad_tracking::openDepthSequence("castle-simu", options);
+    ADD_FAILURE() << "320 x 240 intrinsics accepted for 640 x 480 frames";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("320 x 240"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("640 x 480"), std::string::npos) << error.what();
+  }
+  options.intrinsics.path = camera_data_dir + "/ros_camera_info.yaml";
+  EXPECT_THROW(pcl::cad_tracking::openDepthSequence("castle-simu", options), std::invalid_argument);
+  // A calibration file alone.
+  options.intrinsics.intrinsics.reset();
+  const auto from_file = pcl::cad_tracking::openDepthSequence("castle-simu", options);
+  EXPECT_EQ(from_file->intrinsics().fx,
+            pcl::cad_tracking::loadCameraIntrinsics(camera_data_dir + "/ros_camera_info.yaml").fx);
+}
 
 TEST(CastelSequence, SizeIntrinsicsAndFrames)
 {

@@ -318,22 +318,106 @@ IntrinsicsSource::resolve(const std::vector<std::string>& frame_paths, const std
   return resolved;
 }
 
+namespace {
+
+/** \brief A sequence seen through other intrinsics than its reader's (the ViSP readers know their datasets' own).
+ * Frames, ground truth and model are the wrapped sequence's; the depth scale stays the reader's, which decodes the
+ * frames itself. */
+class SequenceWithGivenIntrinsics : public DepthSequence
+{
+public:
+  SequenceWithGivenIntrinsics(std::unique_ptr<DepthSequence> sequence, const CameraIntrinsics& intrinsics)
+      : sequence_(std::move(sequence))
+      , intrinsics_(intrinsics)
+  {}
+
+  std::string name() const override
+  {
+    return sequence_->name();
+  }
+  int size() const override
+  {
+    return sequence_->size();
+  }
+  CameraIntrinsics intrinsics() const override
+  {
+    return intrinsics_;
+  }
+  std::optional<Eigen::Isometry3d> initialCameraFromModel() const override
+  {
+    return sequence_->initialCameraFromModel();
+  }
+  bool hasGroundTruth() const override
+  {
+    return sequence_->hasGroundTruth();
+  }
+  std::vector<CadModelPart> modelParts() const override
+  {
+    return sequence_->modelParts();
+  }
+
+protected:
+  SequenceFrame loadFrame(int index) const override
+  {
+    return sequence_->frame(index);
+  }
+
+private:
+  std::unique_ptr<DepthSequence> sequence_;
+  CameraIntrinsics intrinsics_;
+};
+
+/** The ViSP readers' sequences with `source`'s intrinsics when it names any, sized by the dataset's frames: a file
+ * or values stating another size are an error naming both. */
+std::unique_ptr<DepthSequence>
+withGivenIntrinsics(std::unique_ptr<DepthSequence> sequence, const IntrinsicsSource& source)
+{
+  if (!source.intrinsics && source.path.empty())
+    return sequence;
+  const std::string what = sequence->name() + " with given intrinsics";
+  if (source.intrinsics && !source.path.empty())
+    throw std::invalid_argument(what + ": give intrinsics either as values or as a file, not both");
+  const CameraIntrinsics own = sequence->intrinsics();
+  const std::string frames_size = std::to_string(own.width) + " x " + std::to_string(own.height);
+  CameraIntrinsics given;
+  if (!source.path.empty()) {
+    try {
+      given = loadCameraIntrinsics(source.path, own.width, own.height);
+    } catch (const InputError& error) {
+      throw InputError(error.path(), error.line(),
+                       error.problem() + " (the frames of " + sequence->name() + " are " + frames_size + ")");
+    }
+  } else {
+    given = *source.intrinsics;
+    if ((given.width != 0 || given.height != 0) && (given.width != own.width || given.height != own.height))
+      throw std::invalid_argument(what + ": the intrinsics are for " + std::to_string(given.width) + " x " +
+                                  std::to_string(given.height) + " pixels, the frames are " + frames_size);
+    given.width = own.width;
+    given.height = own.height;
+    given.validate(what);
+  }
+  given.depth_scale_m_per_unit = own.depth_scale_m_per_unit;
+  return std::make_unique<SequenceWithGivenIntrinsics>(std::move(sequence), given);
+}
+
+} // namespace
+
 std::unique_ptr<DepthSequence>
 openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
 {
   namespace fs = std::filesystem;
   if (spec == "castle-simu")
-    return openCastleSimuSequence();
+    return withGivenIntrinsics(openCastleSimuSequence(), options.intrinsics);
   if (spec == "castel")
-    return openVispCastelSequence();
+    return withGivenIntrinsics(openVispCastelSequence(), options.intrinsics);
   std::error_code error;
   const fs::path folder(spec);
   if (!fs::is_directory(folder, error))
     throw InputError(spec, 0, "neither a dataset name (castle-simu, castel) nor an existing folder");
   if (fs::is_directory(folder / "Depth", error) && fs::is_directory(folder / "CameraPose", error))
-    return openCastleSimuSequence(spec);
+    return withGivenIntrinsics(openCastleSimuSequence(spec), options.intrinsics);
   if (fs::is_directory(folder / "castel", error))
-    return openVispCastelSequence(spec);
+    return withGivenIntrinsics(openVispCastelSequence(spec), options.intrinsics);
   if (fs::is_regular_file(folder / "depth.txt", error)) {
     TumSequenceOptions tum;
     tum.intrinsics = options.intrinsics;

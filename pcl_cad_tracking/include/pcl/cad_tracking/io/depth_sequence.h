@@ -282,7 +282,10 @@ std::unique_ptr<DepthSequence> openPcdFolderSequence(const std::string& folder, 
 /** \brief Options of openDepthSequence(); each applies only to the kinds of sequence named. */
 struct DepthSequenceOptions
 {
-  IntrinsicsSource intrinsics;                          ///< TUM and PCD folders (required there)
+  /** TUM and PCD folders (required there); for the ViSP datasets, when set, replaces the dataset's own intrinsics
+   * (sized by its frames: a file or values stating another size are an error naming both; the depth scale stays
+   * the dataset's) */
+  IntrinsicsSource intrinsics;
   double tum_depth_units_per_metre = 5000.0;            ///< TUM
   double tum_max_ground_truth_time_difference_s = 0.02; ///< TUM
   double pcd_frames_per_second = 30.0;                  ///< PCD folders
