@@ -19,10 +19,13 @@ set(PCL_CAD_TRACKING_VTK_LIBRARIES ${VTK_LIBRARIES})
 
 # The components the library uses, also named by the installed package's config (pcl_cad_trackingConfig.cmake.in).
 set(PCL_CAD_TRACKING_PCL_COMPONENTS common io registration filters features search kdtree)
-find_package(PCL 1.13 REQUIRED COMPONENTS ${PCL_CAD_TRACKING_PCL_COMPONENTS})
+# visualization: PCLVisualizer for pcl_cad_track -view (visualization/tracking_viewer.cpp only; no public header names
+# it, so it is linked PRIVATE and is not among the components the installed package's config looks for).
+find_package(PCL 1.13 REQUIRED COMPONENTS ${PCL_CAD_TRACKING_PCL_COMPONENTS} visualization)
 set(PCL_CAD_TRACKING_PCL_TARGETS)
 foreach(component ${PCL_CAD_TRACKING_PCL_COMPONENTS})
   list(APPEND PCL_CAD_TRACKING_PCL_TARGETS pcl_${component})
 endforeach()
 find_package(PNG REQUIRED) # 16-bit depth PNGs, read and written with libpng directly for exact error reporting
+find_package(OpenNI2 REQUIRED) # ONI recording and playback through OpenNI2's own drivers (io/oni_io.h); cmake/FindOpenNI2.cmake
 find_package(yaml-cpp REQUIRED) # calibration YAML and JSON (camera_intrinsics_io.cpp); Debian's 0.7 defines target yaml-cpp

@@ -12,8 +12,11 @@
 
 #include <pcl/console/print.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -106,15 +109,29 @@ main(int argc, char** argv)
 
     saveDepthPng(prefix + "_depth.png", depth, units_per_metre);
     saveOrganizedPcd(prefix + ".pcd", depth, intrinsics);
-    saveRgbPng(prefix + "_false_colour.png", falseColourDepth(depth));
+    // The colour ramp spans the valid depth, min to max, which the colour bar beside the image states in metres.
+    double min_depth_m = 0.0, max_depth_m = 1.0;
+    if (valid > 0) {
+      min_depth_m = std::numeric_limits<double>::infinity();
+      max_depth_m = -std::numeric_limits<double>::infinity();
+      for (const float z : depth.depth_m)
+        if (std::isfinite(z) && z > 0.0f) {
+          min_depth_m = std::min(min_depth_m, static_cast<double>(z));
+          max_depth_m = std::max(max_depth_m, static_cast<double>(z));
+        }
+      if (!(max_depth_m > min_depth_m))
+        max_depth_m = min_depth_m + 1e-3; // a single depth: any non-empty range shows it
+    }
+    saveRgbPng(prefix + "_false_colour.png",
+               addDepthColourBar(falseColourDepth(depth, min_depth_m, max_depth_m), min_depth_m, max_depth_m));
     std::printf("rendered %zu triangles at %d x %d (%s renderer): %zu pixels with depth (%.1f %%), draw %.2f ms, "
                 "read-back %.2f ms\n",
                 model.numTriangles(), intrinsics.width, intrinsics.height, toString(backend).c_str(), valid,
                 100.0 * static_cast<double>(valid) / static_cast<double>(depth.depth_m.size()),
                 renderer.lastTiming().draw_ms, renderer.lastTiming().readback_ms);
     std::printf("wrote %s_depth.png (16-bit, %.0f units per metre), %s.pcd (organized, camera frame, metres), "
-                "%s_false_colour.png\n",
-                prefix.c_str(), units_per_metre, prefix.c_str(), prefix.c_str());
+                "%s_false_colour.png (colour bar %.3f to %.3f m, the valid depth's min to max)\n",
+                prefix.c_str(), units_per_metre, prefix.c_str(), prefix.c_str(), min_depth_m, max_depth_m);
     return 0;
   } catch (const examples::UsageError& error) {
     return command_line.reportUsageError(error);

@@ -17,6 +17,8 @@
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
 #include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
 #include <pcl/cad_tracking/visualization/plots.h>
+#include <pcl/cad_tracking/visualization/tracking_overlay.h>
+#include <pcl/cad_tracking/visualization/tracking_viewer.h>
 
 #include <pcl/console/print.h>
 
@@ -46,7 +48,8 @@ printHelp(const char* program)
       "  -method NAME         model (default: the model-based tracker, Korkalo & Kahn) or frame_to_frame (the\n"
       "                       baseline: each frame aligned to the previous one; the model is used only for the\n"
       "                       initial pose and for the metrics)\n"
-      "  -sequence SPEC       castle-simu (default), castel, a TUM RGB-D folder, or a folder of organized PCD files\n"
+      "  -sequence SPEC       castle-simu (default), castel, a TUM RGB-D folder, a folder of organized PCD files,\n"
+      "                       or an OpenNI2 recording FILE.oni (pcl_cad_record_oni; intrinsics from FILE.oni.yaml)\n"
       "  -model PART          CAD model part (PATH[@16 numbers][@scale=S]); repeat to combine; default: the\n"
       "                       sequence's own model (ViSP datasets)\n"
       "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
@@ -95,6 +98,14 @@ printHelp(const char* program)
       "                       the trajectories (Umeyama; the first paper's Section 4.1); needs ground truth\n"
       "  -frames N            track only the first N frames (1 to the sequence's length; default: all)\n"
       "  -out DIR             output folder (default out/track_<sequence>, out/track_<sequence>_frame_to_frame)\n"
+      "  -paper_histograms    metric_a.png and metric_b.png in the paper's 2 mm bins over +-50 mm (default: the range\n"
+      "                       of the data, 0.5th to 99.5th percentile, in 50 bins)\n"
+      "  -overlay DIR         per frame, DIR/overlay_NNNNN.png (the model's outline in white and depth edges in\n"
+      "                       magenta over the raw depth) and DIR/residual_NNNNN.png (raw - model in mm, colour bar)\n"
+      "  -view                a PCLVisualizer window: the model, the raw points at the tracked pose coloured by\n"
+      "                       residual (orange: beyond the distance gate), the trajectory, the state; space pauses,\n"
+      "                       n steps while paused, q closes (tracking goes on)\n"
+      "  -view_paused         start the viewer paused;  -view_screenshots DIR  save it as DIR/view_NNNNN.png\n"
       "Every argument must belong to an option: unknown options, stray arguments, repeated options and values that\n"
       "are not numbers are refused with exit status 2.\n",
       program);
@@ -166,6 +177,35 @@ writeFramesCsv(const std::string& path, const TrackingEvaluation& evaluation)
   }
 }
 
+/** -overlay and -view: the frame's raw depth with the model rendered at the estimate, written as
+ * DIR/overlay_NNNNN.png and DIR/residual_NNNNN.png and shown in the viewer. The frame is read again (the evaluation
+ * keeps no frames) and rendered with the tracker's renderer, which rendering between frames does not disturb.
+ * Returns false for a frame that cannot be read (already reported as that frame's failure); sets `viewer_closed` when
+ * the user closed the viewer. */
+bool
+showFrame(const std::string& overlay_dir, TrackingViewer* viewer, const DepthSequence& sequence,
+          const FrameEvaluation& record, DepthRenderer& renderer, bool& viewer_closed)
+{
+  SequenceFrame frame;
+  try {
+    frame = sequence.frame(record.frame);
+  } catch (const InputError&) {
+    return false;
+  }
+  const DepthFrame model_depth = renderer.render(record.estimated_camera_from_model);
+  if (!overlay_dir.empty()) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%05d.png", record.frame);
+    saveRgbPng(overlay_dir + "/overlay_" + name, trackingOverlay(frame.depth, model_depth));
+    double range_mm = 0.0;
+    saveRgbPng(overlay_dir + "/residual_" + name, signedResidualImage(frame.depth, model_depth, range_mm));
+  }
+  if (viewer != nullptr && !viewer_closed)
+    viewer_closed = !viewer->show(record.frame, frame.depth, model_depth, record.estimated_camera_from_model,
+                                  record.state, record.failure);
+  return true;
+}
+
 } // namespace
 
 int
@@ -221,6 +261,17 @@ main(int argc, char** argv)
     const bool frames_given =
         command_line.value("-frames", frames_asked, examples::Quantity{"the number of frames", "10"}.atLeast(1));
     command_line.text("-out", out_dir, "an output folder");
+    const HistogramBinning histogram_binning =
+        command_line.flag("-paper_histograms") ? HistogramBinning::paper : HistogramBinning::from_data;
+    std::string overlay_dir;
+    command_line.text("-overlay", overlay_dir, "a folder for the per-frame overlay images");
+    const bool view = command_line.flag("-view");
+    const bool view_paused = command_line.flag("-view_paused");
+    std::string view_screenshot_dir;
+    command_line.text("-view_screenshots", view_screenshot_dir, "a folder for the viewer's screenshots");
+    if ((view_paused || !view_screenshot_dir.empty()) && !view)
+      throw examples::UsageError(std::string(view_paused ? "-view_paused" : "-view_screenshots") +
+                                 " needs -view (the viewer window)");
 
     // By default the model-based tracker needs no prior: the first pose comes from GlobalPoseSearch (unless the user
     // gives -initial_pose), and the same search runs on every frame the tracker is lost on (automatic recovery).
@@ -322,9 +373,30 @@ main(int argc, char** argv)
       evaluation_options.relocalize_after_uncertain_frames = relocalize_after_uncertain_frames;
     }
     ProgressBar progress("tracking " + sequence->name(), num_frames);
+    if (!overlay_dir.empty() && !boost::filesystem::is_directory(overlay_dir))
+      boost::filesystem::create_directories(overlay_dir);
+    std::unique_ptr<TrackingViewer> viewer;
+    if (view) {
+      if (!view_screenshot_dir.empty() && !boost::filesystem::is_directory(view_screenshot_dir))
+        boost::filesystem::create_directories(view_screenshot_dir);
+      TrackingViewerOptions viewer_options;
+      viewer_options.screenshot_dir = view_screenshot_dir;
+      viewer_options.start_paused = view_paused;
+      viewer_options.max_distance_m = options.max_distance_m;
+      viewer = std::make_unique<TrackingViewer>(model, intrinsics, viewer_options);
+    }
+    int overlays_written = 0;
+    bool viewer_closed = false;
     evaluation_options.on_frame = [&](const FrameEvaluation& record) {
       if (!record.tracked())
         pcl::console::print_warn("\nframe %d: tracking failure: %s\n", record.frame, record.failure.c_str());
+      if ((!overlay_dir.empty() || viewer) && record.has_estimate) {
+        const bool closed_before = viewer_closed;
+        const bool shown = showFrame(overlay_dir, viewer.get(), *sequence, record, *renderer, viewer_closed);
+        overlays_written += shown && !overlay_dir.empty() ? 1 : 0;
+        if (viewer_closed && !closed_before)
+          pcl::console::print_info("\nviewer closed at frame %d; tracking goes on to the end\n", record.frame);
+      }
       progress.update(record.frame + 1);
     };
     const TrackingEvaluation evaluation =
@@ -337,7 +409,22 @@ main(int argc, char** argv)
     for (const FrameEvaluation& record : evaluation.frames)
       if (record.has_estimate) // frames before an automatic initialization found a pose have none
         writeTumPose(trajectory, record.timestamp_s, record.estimated_camera_from_model);
+    trajectory.close();
+    std::vector<std::string> written = {"trajectory_tum.txt"};
+    if (sequence->hasGroundTruth()) {
+      // The same frames' ground truth in the same convention, so that evo_ape compares the two files directly.
+      std::ofstream ground_truth(out_dir + "/ground_truth_tum.txt");
+      ground_truth << "# timestamp tx ty tz qx qy qz qw (model_from_camera, metres), ground truth of "
+                   << sequence->name() << '\n';
+      for (int i = 0; i < num_frames; ++i) {
+        const SequenceFrame header = sequence->frameHeader(i);
+        if (header.ground_truth_camera_from_model)
+          writeTumPose(ground_truth, header.timestamp_s, *header.ground_truth_camera_from_model);
+      }
+      written.push_back("ground_truth_tum.txt");
+    }
     writeFramesCsv(out_dir + "/frames.csv", evaluation);
+    written.push_back("frames.csv");
 
     const std::vector<double>& translation_mm = evaluation.translation_error_mm;
     const DifferenceHistogram& all_a = evaluation.metric_a;
@@ -448,20 +535,57 @@ main(int argc, char** argv)
 
     // Plots for people.
     if (!translation_mm.empty()) {
-      plotErrorsPerFrame(out_dir + "/errors.png", translation_mm, evaluation.rotation_error_deg,
+      // One value per sequence frame (NaN where there is no error: no ground truth, not read, not initialized), so
+      // that the x axis and the reset lines are the sequence's frame numbers.
+      std::vector<double> translation_per_frame_mm, rotation_per_frame_deg;
+      for (const FrameEvaluation& record : evaluation.frames) {
+        translation_per_frame_mm.push_back(record.error ? record.error->translation_m * 1e3 : std::nan(""));
+        rotation_per_frame_deg.push_back(record.error ? record.error->rotation_deg : std::nan(""));
+      }
+      plotErrorsPerFrame(out_dir + "/errors.png", translation_per_frame_mm, rotation_per_frame_deg,
                          evaluation.reset_frames,
                          "pcl_cad_track " + (method == "model" ? "" : "-method " + method + " ") + "on " +
                              sequence->name() + ": error vs ground truth (translation ||tg - tc||)");
-      plotHistogram(out_dir + "/metric_a.png", all_a, "Metric A: depth at ground truth - depth at estimate");
+      written.push_back("errors.png");
+      plotHistogram(out_dir + "/metric_a.png", all_a, "Metric A: depth at ground truth - depth at estimate",
+                    histogram_binning);
+      written.push_back("metric_a.png");
     }
-    if (all_b.pixels > 0)
-      plotHistogram(out_dir + "/metric_b.png", all_b, "Metric B: depth at estimate - raw depth");
-    if (!total_ms.empty())
-      plotSeries(out_dir + "/times.png", {render_ms, raw_ms, rendered_ms, update_ms, total_ms},
-                 {"render", "raw preprocessing", "rendered preprocessing", "pose update", "total"}, "tracked frame",
-                 "time (ms)", "pcl_cad_track stage times per frame");
-    std::printf("wrote %s/{trajectory_tum.txt, frames.csv, errors.png, metric_a.png, metric_b.png, times.png}\n",
-                out_dir.c_str());
+    if (all_b.pixels > 0) {
+      plotHistogram(out_dir + "/metric_b.png", all_b, "Metric B: depth at estimate - raw depth", histogram_binning);
+      written.push_back("metric_b.png");
+    }
+    if (!total_ms.empty()) {
+      // Against the sequence's frame numbers: frames the tracker did not use leave gaps.
+      std::vector<double> frame_numbers;
+      std::vector<std::vector<double>> times(5);
+      std::size_t tracked_index = 0;
+      for (const FrameEvaluation& record : evaluation.frames) {
+        frame_numbers.push_back(record.frame);
+        const bool tracked = record.tracked() && tracked_index < total_ms.size();
+        const double nan = std::nan("");
+        times[0].push_back(tracked ? render_ms[tracked_index] : nan);
+        times[1].push_back(tracked ? raw_ms[tracked_index] : nan);
+        times[2].push_back(tracked ? rendered_ms[tracked_index] : nan);
+        times[3].push_back(tracked ? update_ms[tracked_index] : nan);
+        times[4].push_back(tracked ? total_ms[tracked_index] : nan);
+        tracked_index += tracked ? 1 : 0;
+      }
+      plotCurves(out_dir + "/times.png", frame_numbers, times,
+                 {"render", "raw preprocessing", "rendered preprocessing", "pose update", "total"},
+                 "frame number (sequence index)", "time (ms)", "pcl_cad_track stage times per frame");
+      written.push_back("times.png");
+    }
+    std::string written_list;
+    for (const std::string& name : written)
+      if (boost::filesystem::exists(out_dir + "/" + name))
+        written_list += (written_list.empty() ? "" : ", ") + name;
+    std::printf("wrote %s/{%s}\n", out_dir.c_str(), written_list.c_str());
+    if (!overlay_dir.empty())
+      std::printf("wrote %d overlay_NNNNN.png and residual_NNNNN.png pairs to %s\n", overlays_written,
+                  overlay_dir.c_str());
+    if (viewer && !view_screenshot_dir.empty())
+      std::printf("wrote %d view_NNNNN.png to %s\n", viewer->screenshotsWritten(), view_screenshot_dir.c_str());
     return 0;
   } catch (const examples::UsageError& error) {
     return command_line.reportUsageError(error);

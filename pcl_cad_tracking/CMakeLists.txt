@@ -20,7 +20,7 @@ set_source_files_properties(src/simulation/benchmark_sequences.cpp PROPERTIES CO
 # yaml-cpp and Boost stay out of every public header and are PRIVATE.
 target_link_libraries(pcl_cad_tracking
   PUBLIC Eigen3::Eigen ${PCL_CAD_TRACKING_PCL_TARGETS}
-  PRIVATE ${PCL_CAD_TRACKING_VTK_LIBRARIES} Boost::filesystem PNG::PNG yaml-cpp)
+  PRIVATE ${PCL_CAD_TRACKING_VTK_LIBRARIES} Boost::filesystem PNG::PNG yaml-cpp OpenNI2::OpenNI2 pcl_visualization)
 vtk_module_autoinit(TARGETS pcl_cad_tracking MODULES ${PCL_CAD_TRACKING_VTK_LIBRARIES})
 
 # The fused ICP path parallelizes its per-row accumulation with OpenMP when available (pragmas only in .cpp files).
@@ -34,6 +34,30 @@ endif()
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(src/registration/fused_projective_icp.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 endif()
+
+# OpenNI2 loads every lib*.so.0 in <directory of libOpenNI2.so.0 as the loader found it>/OpenNI2/Drivers (Debian reads
+# /etc/openni2/OpenNI.ini, which can only move that folder system-wide; see io/oni_io.h). In the build tree the
+# loader finds libOpenNI2.so.0 through a link beside libpcl_cad_tracking.so (its BUILD_RPATH), so the drivers come
+# from lib/OpenNI2/Drivers: our virtual device's driver and a link to Debian's OniFile, both in one process.
+get_filename_component(PCL_CAD_TRACKING_OPENNI2_REAL "${OpenNI2_LIBRARY}" REALPATH)
+get_filename_component(PCL_CAD_TRACKING_OPENNI2_DIR "${PCL_CAD_TRACKING_OPENNI2_REAL}" DIRECTORY)
+set(PCL_CAD_TRACKING_ONI_DRIVER_DIR ${CMAKE_BINARY_DIR}/lib/OpenNI2/Drivers)
+file(MAKE_DIRECTORY ${PCL_CAD_TRACKING_ONI_DRIVER_DIR})
+file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_REAL} ${CMAKE_BINARY_DIR}/lib/libOpenNI2.so.0 SYMBOLIC)
+# Debian's OpenNI2 loads the files matching lib*.so.0 there (its XN_SHARED_LIBRARY_POSTFIX), hence the names.
+file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_DIR}/OpenNI2/Drivers/libOniFile.so.0
+     ${PCL_CAD_TRACKING_ONI_DRIVER_DIR}/libOniFile.so.0 SYMBOLIC)
+set_target_properties(pcl_cad_tracking PROPERTIES BUILD_RPATH ${CMAKE_BINARY_DIR}/lib)
+
+# The virtual device (pcl_cad_tracking://SPEC serves openDepthSequence(SPEC)): an OpenNI2 driver, loaded by OpenNI2
+# only. OniDriverAPI.h is all it needs of OpenNI2; installed beside Debian's drivers, it is found there too.
+add_library(pcl_cad_tracking_oni_driver MODULE oni_driver/pcl_cad_tracking_oni_driver.cpp)
+target_include_directories(pcl_cad_tracking_oni_driver SYSTEM PRIVATE ${OpenNI2_INCLUDE_DIR})
+target_link_libraries(pcl_cad_tracking_oni_driver PRIVATE pcl_cad_tracking)
+set_target_properties(pcl_cad_tracking_oni_driver PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCL_CAD_TRACKING_ONI_DRIVER_DIR}
+                                                             SUFFIX ".so.0" INSTALL_RPATH "$ORIGIN/../..")
+pcl_cad_tracking_strict_warnings(pcl_cad_tracking_oni_driver)
+install(TARGETS pcl_cad_tracking_oni_driver LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/OpenNI2/Drivers)
 
 install(TARGETS pcl_cad_tracking EXPORT pcl_cad_trackingTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} NAMELINK_COMPONENT Development

@@ -10,6 +10,7 @@ build_dir=${PCL_CAD_TRACKING_BUILD_DIR:-$repo_root/build}
 packages=(
   build-essential cmake ninja-build pkg-config git
   libpcl-dev libvtk9-dev libeigen3-dev libboost-filesystem-dev libflann-dev libpng-dev libyaml-cpp-dev
+  libopenni2-dev
   libgtest-dev
   xvfb xauth
   visp-images-data

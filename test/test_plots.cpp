@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -307,4 +308,122 @@ TEST_F(PlotsTest, CurvesAgainstSharedXValuesAreDrawnAndBadXIsRefused)
                std::invalid_argument);
   EXPECT_THROW(pcl::cad_tracking::plotCurves(path("bad.png"), {0.1}, {{1.0, 2.0}}, {"a"}, "x", "y", "t"),
                std::invalid_argument);
+}
+
+namespace {
+
+/** Metric B of `differences_m` (one pixel each: estimate depth 1 m + d against raw depth 1 m), binned as the pooled
+ * histograms of evaluateTracking() are: 1 um bins over the paper's +-50 mm. */
+DifferenceHistogram
+histogramOf(const std::vector<double>& differences_m)
+{
+  DepthFrame estimate(static_cast<int>(differences_m.size()), 1), raw(static_cast<int>(differences_m.size()), 1);
+  for (std::size_t i = 0; i < differences_m.size(); ++i) {
+    raw.depth_m[i] = 1.0f;
+    estimate.depth_m[i] = static_cast<float>(1.0 + differences_m[i]);
+  }
+  return metricB(estimate, raw, 1e-6, 0.05);
+}
+
+/** Differences spread evenly over [-half_width_m, half_width_m], plus `outliers` at 0.2 m (coarse outliers). */
+std::vector<double>
+spread(int count, double half_width_m, int outliers)
+{
+  std::vector<double> values;
+  for (int i = 0; i < count; ++i)
+    values.push_back(-half_width_m + 2.0 * half_width_m * (i + 0.5) / count);
+  for (int i = 0; i < outliers; ++i)
+    values.push_back(0.2);
+  return values;
+}
+
+double
+sum(const std::vector<double>& values)
+{
+  double total = 0.0;
+  for (const double value : values)
+    total += value;
+  return total;
+}
+
+} // namespace
+
+TEST(HistogramView, SubMillimetreDataGetsSubMillimetreBinsAndCountsAddUp)
+{
+  // 0.3 mm wide bulk (float depth around 1 m resolves about 0.06 um), 10 coarse outliers in 2010 pixels.
+  const DifferenceHistogram histogram = histogramOf(spread(2000, 0.3e-3, 10));
+  const HistogramView view = makeHistogramView(histogram, HistogramBinning::from_data);
+  // The 99.5th percentile is just below 0.3 mm: range 0.3 mm (a nice number), 50 bins of 12 um.
+  EXPECT_NEAR(view.range_m, 0.3e-3, 1e-9);
+  EXPECT_NEAR(view.bin_width_m, 12e-6, 1e-12);
+  ASSERT_EQ(view.counts.size(), 50u);
+  EXPECT_NEAR(view.centres_m.front(), -0.3e-3 + 6e-6, 1e-9);
+  EXPECT_DOUBLE_EQ(sum(view.counts) + view.below_range + view.above_range + static_cast<double>(view.coarse_outliers),
+                   2010.0);
+  EXPECT_EQ(view.pixels, 2010u);
+  EXPECT_EQ(view.coarse_outliers, 10u);
+  // Evenly spread: every bin holds 2000 / 50 pixels (one either way where a value sits on a float-rounded edge).
+  for (const double count : view.counts)
+    EXPECT_NEAR(count, 40.0, 2.0);
+
+  // Wider data: 7 mm -> 8 mm range, 0.32 mm bins; the bulk spans 7 / 8 of the 50 bins.
+  const HistogramView wide = makeHistogramView(histogramOf(spread(5000, 7e-3, 0)));
+  EXPECT_NEAR(wide.range_m, 8e-3, 1e-9);
+  EXPECT_NEAR(wide.bin_width_m, 0.32e-3, 1e-12);
+  EXPECT_DOUBLE_EQ(sum(wide.counts), 5000.0);
+}
+
+TEST(HistogramView, PaperBinningIsTwoMillimetreBinsOverFiftyMillimetres)
+{
+  const DifferenceHistogram histogram = histogramOf(spread(2000, 0.3e-3, 10));
+  const HistogramView view = makeHistogramView(histogram, HistogramBinning::paper);
+  EXPECT_NEAR(view.range_m, 0.05, 1e-12);
+  EXPECT_NEAR(view.bin_width_m, 0.002, 1e-12);
+  ASSERT_EQ(view.counts.size(), 50u);
+  EXPECT_DOUBLE_EQ(view.below_range + view.above_range, 0.0);
+  // All 2000 in-range pixels within +-0.3 mm: the two bars either side of 0.
+  EXPECT_DOUBLE_EQ(view.counts[24] + view.counts[25], 2000.0);
+  EXPECT_DOUBLE_EQ(sum(view.counts), 2000.0);
+  // The paper's own histogram (2 mm bins) gives the same view.
+  DifferenceHistogram paper = metricB(DepthFrame(), DepthFrame());
+  EXPECT_EQ(makeHistogramView(paper, HistogramBinning::paper).counts.size(), 50u);
+}
+
+TEST(HistogramView, LegendPrintsTheSummarysCoarseOutlierPercentage)
+{
+  const DifferenceHistogram histogram = histogramOf(spread(2000, 0.3e-3, 10));
+  // pcl_cad_track's summary prints 100 * coarse_outlier_ratio as "%.3f %%": 10 / 2010 = 0.498 %.
+  char summary[32];
+  std::snprintf(summary, sizeof(summary), "%.3f %%", 100.0 * histogram.coarse_outlier_ratio);
+  EXPECT_EQ(std::string(summary), "0.498 %");
+  for (const HistogramBinning binning : {HistogramBinning::from_data, HistogramBinning::paper}) {
+    const std::string legend = histogramLegend(makeHistogramView(histogram, binning));
+    EXPECT_NE(legend.find(std::string("coarse outliers ") + summary + " (|d| > 50 mm)"), std::string::npos) << legend;
+    EXPECT_NE(legend.find("2010 pixels"), std::string::npos) << legend;
+  }
+}
+
+TEST_F(PlotsTest, HistogramOfCountsAndSinglePointSeriesDrawWithoutVtkErrors)
+{
+  const DifferenceHistogram histogram = histogramOf(spread(2000, 0.3e-3, 10));
+  testing::internal::CaptureStderr();
+  plotHistogram(path("from_data.png"), histogram, "sub-mm", HistogramBinning::from_data, PlotSize{640, 480});
+  plotHistogram(path("paper.png"), histogram, "paper", HistogramBinning::paper, PlotSize{640, 480});
+  // One frame: one value per series.
+  plotSeries(path("one.png"), {{3.0}, {1.0}}, {"a", "b"}, "frame number", "time (ms)", "one frame", PlotSize{640, 480});
+  plotCurves(path("one_curve.png"), {7.0}, {{3.0}}, {"a"}, "frame number", "time (ms)", "one frame",
+             PlotSize{640, 480});
+  plotErrorsPerFrame(path("one_error.png"), {1.0}, {0.1}, {}, "one frame", PlotSize{640, 480});
+  const std::string errors = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(errors.find("Attempted to paint"), std::string::npos) << errors;
+  EXPECT_EQ(errors.find("ERROR: In"), std::string::npos) << errors;
+  for (const char* name : {"one.png", "one_curve.png", "one_error.png"})
+    expectPlot(path(name), 640, 480);
+  // Evenly spread data fills much of the chart with bars: not "mostly white", but drawn at the size asked.
+  for (const char* name : {"from_data.png", "paper.png"}) {
+    const DecodedPng png = readPng(path(name));
+    EXPECT_EQ(png.width, 640) << name;
+    EXPECT_EQ(png.height, 480) << name;
+    EXPECT_GT(distinctColours(png), 50u) << name;
+  }
 }

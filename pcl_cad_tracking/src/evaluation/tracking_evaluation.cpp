@@ -9,6 +9,15 @@
 namespace pcl {
 namespace cad_tracking {
 
+namespace {
+
+// The pooled histograms' binning (TrackingEvaluation::metric_a, metric_b): the paper's +-50 mm, so that their coarse
+// outliers are the paper's, in 1 um bins (100,000), fine enough for a plot to regroup sub-millimetre results.
+constexpr double kPooledBinWidth_m = 1e-6;
+constexpr double kPooledRange_m = 0.05;
+
+} // namespace
+
 bool
 adoptRelocalizedPose(DepthTracker& tracker, const DepthFrame& raw_depth, const Eigen::Isometry3d& found,
                      TrackingReport& report)
@@ -44,6 +53,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
     throw std::invalid_argument("evaluateTracking: initialize_by_relocalization needs a relocalize function");
 
   TrackingEvaluation evaluation;
+  evaluation.metric_a = DifferenceHistogram(kPooledBinWidth_m, kPooledRange_m);
+  evaluation.metric_b = DifferenceHistogram(kPooledBinWidth_m, kPooledRange_m);
   evaluation.method = tracker.method();
   evaluation.frames.reserve(static_cast<std::size_t>(num_frames));
   tracker.reset(initial_camera_from_model);
@@ -104,6 +115,9 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       report.icp.last_constraints = PointToPlaneConstraints(); // no step on this frame
       frame = SequenceFrame();
       frame.index = i;
+      // Its timestamp is known without the file (the trajectory keeps it); its ground truth is left out, as for any
+      // frame without depth, so that the error series and the resets cover the frames the tracker saw.
+      frame.timestamp_s = sequence.frameHeader(i).timestamp_s;
     }
     record.timestamp_s = frame.timestamp_s;
     if (!record.tracked())
@@ -119,7 +133,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       // undistorts (and was given this frame: a frame that failed may have stopped before the undistortion).
       const bool undistorted = tracker.options().raw_filter.undistort && record.tracked();
       const DifferenceHistogram b =
-          metricB(rendered_at_estimate, undistorted ? tracker.lastPinholeRawDepth() : frame.depth);
+          metricB(rendered_at_estimate, undistorted ? tracker.lastPinholeRawDepth() : frame.depth, kPooledBinWidth_m,
+                  kPooledRange_m);
       evaluation.metric_b.accumulate(b);
       record.metric_b_median_abs_m = b.median_abs_m;
       record.metric_b_coarse_outlier_ratio = b.coarse_outlier_ratio;
@@ -150,7 +165,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       evaluation.quaternion_angle_deg.push_back(error.quaternion_angle_deg);
       if (has_depth) {
         model_renderer.render(truth, rendered_at_truth);
-        const DifferenceHistogram a = metricA(rendered_at_truth, rendered_at_estimate);
+        const DifferenceHistogram a =
+            metricA(rendered_at_truth, rendered_at_estimate, kPooledBinWidth_m, kPooledRange_m);
         evaluation.metric_a.accumulate(a);
         record.metric_a_coarse_outlier_ratio = a.coarse_outlier_ratio;
       }

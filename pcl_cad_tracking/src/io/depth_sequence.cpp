@@ -4,6 +4,7 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/io/oni_io.h>
 
 #include "../common/text_parsing.h"
 
@@ -259,6 +260,23 @@ DepthSequence::sensorDistortion() const
 }
 
 SequenceFrame
+DepthSequence::frameHeader(int index) const
+{
+  if (index < 0 || index >= size())
+    throw std::out_of_range(name() + ": frame " + std::to_string(index) + " is outside [0, " + std::to_string(size()) +
+                            ")");
+  return loadFrameHeader(index);
+}
+
+SequenceFrame
+DepthSequence::loadFrameHeader(int index) const
+{
+  SequenceFrame header;
+  header.index = index;
+  return header;
+}
+
+SequenceFrame
 DepthSequence::frame(int index) const
 {
   if (index < 0 || index >= size())
@@ -361,6 +379,10 @@ protected:
   {
     return sequence_->frame(index);
   }
+  SequenceFrame loadFrameHeader(int index) const override
+  {
+    return sequence_->frameHeader(index);
+  }
 
 private:
   std::unique_ptr<DepthSequence> sequence_;
@@ -410,6 +432,8 @@ openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
     return withGivenIntrinsics(openCastleSimuSequence(), options.intrinsics);
   if (spec == "castel")
     return withGivenIntrinsics(openVispCastelSequence(), options.intrinsics);
+  if (detail::lowerCaseExtension(spec) == ".oni")
+    return openOniSequence(spec, options.intrinsics);
   std::error_code error;
   const fs::path folder(spec);
   if (!fs::is_directory(folder, error))

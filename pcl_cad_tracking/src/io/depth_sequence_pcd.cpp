@@ -124,11 +124,16 @@ public:
 protected:
   SequenceFrame loadFrame(int index) const override
   {
+    SequenceFrame frame = loadFrameHeader(index);
+    frame.depth = loadOrganizedPcd(frame.path);
+    return frame;
+  }
+  SequenceFrame loadFrameHeader(int index) const override
+  {
     SequenceFrame frame;
     frame.index = index;
     frame.timestamp_s = index / frames_per_second_;
     frame.path = paths_[static_cast<std::size_t>(index)];
-    frame.depth = loadOrganizedPcd(frame.path);
     return frame;
   }
 

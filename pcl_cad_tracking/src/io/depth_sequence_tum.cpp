@@ -243,12 +243,17 @@ public:
 protected:
   SequenceFrame loadFrame(int index) const override
   {
+    SequenceFrame frame = loadFrameHeader(index);
+    frame.depth = loadDepthPng(frame.path, depth_units_per_metre_);
+    return frame;
+  }
+  SequenceFrame loadFrameHeader(int index) const override
+  {
     const TumFrame& entry = frames_[static_cast<std::size_t>(index)];
     SequenceFrame frame;
     frame.index = index;
     frame.timestamp_s = entry.timestamp_s;
     frame.path = entry.path;
-    frame.depth = loadDepthPng(entry.path, depth_units_per_metre_);
     frame.ground_truth_camera_from_model = entry.camera_from_world;
     return frame;
   }

@@ -56,11 +56,16 @@ public:
 protected:
   SequenceFrame loadFrame(int index) const override
   {
+    SequenceFrame frame = loadFrameHeader(index);
+    frame.depth = dataset_.loadDepth(index);
+    return frame;
+  }
+  SequenceFrame loadFrameHeader(int index) const override
+  {
     SequenceFrame frame;
     frame.index = index;
     frame.timestamp_s = index / kNominalFramesPerSecond;
     frame.path = dataset_.depthPath(index);
-    frame.depth = dataset_.loadDepth(index);
     frame.ground_truth_camera_from_model = dataset_.depthCameraFromModel(index);
     return frame;
   }
@@ -196,11 +201,16 @@ public:
 protected:
   SequenceFrame loadFrame(int index) const override
   {
+    SequenceFrame frame = loadFrameHeader(index);
+    frame.depth = loadVispDepthBin(frame.path, kCastelDepthScaleMPerUnit);
+    return frame;
+  }
+  SequenceFrame loadFrameHeader(int index) const override
+  {
     SequenceFrame frame;
     frame.index = index;
     frame.timestamp_s = index / kNominalFramesPerSecond;
     frame.path = frame_folder_ + "/" + castelFrameName(index);
-    frame.depth = loadVispDepthBin(frame.path, kCastelDepthScaleMPerUnit);
     return frame;
   }
 

@@ -221,19 +221,48 @@ frameNumbers(std::size_t count)
   return x;
 }
 
-/** A line plot of `y` against `x`; markers too when there are few points, so that one or two values still show. */
-vtkPlot*
+/** A line plot of `y` against `x`; markers too when there are few points, so that one or two values still show.
+ *
+ * VTK cannot paint a line through a single point (it reports "Attempted to paint a line with <2 points" for every
+ * such run between NaN gaps, e.g. a 1-frame run or a frame between two failed ones): those values are drawn as
+ * markers of the same colour instead, and the line gets the rest. */
+void
 addLine(vtkChartXY* chart, const std::vector<double>& x, const std::vector<double>& y, const std::string& label,
         const std::array<unsigned char, 3>& colour, float width)
 {
-  vtkPlot* line = chart->AddPlot(vtkChart::LINE);
-  line->SetInputData(makeTable(x, y), 0, 1);
-  line->SetColor(colour[0], colour[1], colour[2], 255);
-  line->SetWidth(width);
-  line->SetLabel(label);
-  if (auto* points = vtkPlotPoints::SafeDownCast(line))
-    points->SetMarkerStyle(y.size() <= 30 ? vtkPlotPoints::CIRCLE : vtkPlotPoints::NONE);
-  return line;
+  const auto finite = [&y](std::size_t i) { return i < y.size() && std::isfinite(y[i]); };
+  std::vector<double> on_line = y, isolated(y.size(), std::numeric_limits<double>::quiet_NaN());
+  bool any_on_line = false, any_isolated = false;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    if (!finite(i))
+      continue;
+    if ((i > 0 && finite(i - 1)) || finite(i + 1)) {
+      any_on_line = true;
+      continue;
+    }
+    isolated[i] = y[i];
+    on_line[i] = std::numeric_limits<double>::quiet_NaN();
+    any_isolated = true;
+  }
+  if (any_on_line) {
+    vtkPlot* line = chart->AddPlot(vtkChart::LINE);
+    line->SetInputData(makeTable(x, on_line), 0, 1);
+    line->SetColor(colour[0], colour[1], colour[2], 255);
+    line->SetWidth(width);
+    line->SetLabel(label);
+    if (auto* points = vtkPlotPoints::SafeDownCast(line))
+      points->SetMarkerStyle(y.size() <= 30 ? vtkPlotPoints::CIRCLE : vtkPlotPoints::NONE);
+  }
+  if (any_isolated) {
+    vtkPlot* markers = chart->AddPlot(vtkChart::POINTS);
+    markers->SetInputData(makeTable(x, isolated), 0, 1);
+    markers->SetColor(colour[0], colour[1], colour[2], 255);
+    markers->SetWidth(width);
+    markers->SetLabel(label);
+    markers->SetLegendVisibility(!any_on_line);
+    if (auto* points = vtkPlotPoints::SafeDownCast(markers))
+      points->SetMarkerStyle(vtkPlotPoints::CIRCLE);
+  }
 }
 
 /** Grey, for markers that belong to no series. */
@@ -451,6 +480,141 @@ plotHistogram(const std::string& png_path, const DifferenceHistogram& histogram,
 
 namespace {
 
+/** The smallest of 1, 1.5, 2, 2.5, 3, 4, 5, 6, 8 times a power of ten that is at least `value` (> 0). */
+double
+niceCeiling(double value)
+{
+  const double magnitude = std::pow(10.0, std::floor(std::log10(value)));
+  for (const double factor : {1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0})
+    if (factor * magnitude >= value * (1.0 - 1e-12))
+      return factor * magnitude;
+  return 10.0 * magnitude;
+}
+
+/** Number of source bins of `histogram` from its lower edge up to the one holding the pixel of rank `rank` (0-based,
+ * among the in-range pixels). */
+std::size_t
+binOfRank(const DifferenceHistogram& histogram, double rank)
+{
+  double before = 0.0;
+  for (std::size_t i = 0; i < histogram.counts.size(); ++i) {
+    before += histogram.counts[i];
+    if (before > rank)
+      return i;
+  }
+  return histogram.counts.size() - 1;
+}
+
+} // namespace
+
+HistogramView
+makeHistogramView(const DifferenceHistogram& histogram, HistogramBinning binning)
+{
+  const std::size_t source_bins = histogram.counts.size();
+  if (source_bins == 0)
+    throw std::invalid_argument("makeHistogramView: the histogram has no bins");
+  const double source_width_m = histogram.bin_width_m;
+  const double in_range = static_cast<double>(histogram.inRangePixels());
+  double range_m = std::min(0.05, histogram.range_m);
+  double width_m = 0.002;
+  if (binning == HistogramBinning::from_data && in_range > 0.0) {
+    const double low_m =
+        -histogram.range_m + static_cast<double>(binOfRank(histogram, 0.005 * in_range)) * source_width_m;
+    const double high_m =
+        -histogram.range_m + static_cast<double>(binOfRank(histogram, 0.995 * in_range) + 1) * source_width_m;
+    const double extent_m = std::max({std::abs(low_m), std::abs(high_m), 25.0 * source_width_m});
+    range_m = std::min(niceCeiling(extent_m), histogram.range_m);
+    width_m = range_m / 25.0;
+  }
+  // Whole source bins: `group` of them per view bin, `skipped` left out at either end.
+  std::size_t group = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(width_m / source_width_m)));
+  group = std::min(group, source_bins);
+  auto skipped = static_cast<std::size_t>(std::max(0.0, std::round((histogram.range_m - range_m) / source_width_m)));
+  skipped = std::min(skipped, (source_bins - 1) / 2);
+  while (skipped > 0 && (source_bins - 2 * skipped) % group != 0)
+    --skipped;
+  while ((source_bins - 2 * skipped) % group != 0)
+    --group;
+
+  HistogramView view;
+  view.bin_width_m = static_cast<double>(group) * source_width_m;
+  view.range_m = histogram.range_m - static_cast<double>(skipped) * source_width_m;
+  view.pixels = histogram.pixels;
+  view.coarse_outliers = histogram.coarse_outliers;
+  view.coarse_outlier_ratio = histogram.coarse_outlier_ratio;
+  view.coarse_outlier_range_m = histogram.range_m;
+  const std::size_t view_bins = (source_bins - 2 * skipped) / group;
+  view.counts.assign(view_bins, 0.0);
+  for (std::size_t i = 0; i < source_bins; ++i) {
+    if (i < skipped)
+      view.below_range += histogram.counts[i];
+    else if (i >= source_bins - skipped)
+      view.above_range += histogram.counts[i];
+    else
+      view.counts[(i - skipped) / group] += histogram.counts[i];
+  }
+  for (std::size_t j = 0; j < view_bins; ++j)
+    view.centres_m.push_back(-view.range_m + (static_cast<double>(j) + 0.5) * view.bin_width_m);
+  return view;
+}
+
+std::string
+histogramLegend(const HistogramView& view)
+{
+  char label[256];
+  const double coarse_mm = view.coarse_outlier_range_m * 1e3;
+  if (view.pixels == 0) {
+    std::snprintf(label, sizeof(label), "no pixels: the metric is defined on none");
+  } else if (view.coarse_outliers == view.pixels) {
+    std::snprintf(label, sizeof(label), "no pixel within \u00b1%g mm (%zu pixels, all coarse outliers)", coarse_mm,
+                  view.pixels);
+  } else {
+    const int written = std::snprintf(label, sizeof(label), "%zu pixels, coarse outliers %.3f %% (|d| > %g mm)",
+                                      view.pixels, 100.0 * view.coarse_outlier_ratio, coarse_mm);
+    const double outside = view.below_range + view.above_range;
+    if (outside > 0.0 && written > 0 && static_cast<std::size_t>(written) < sizeof(label))
+      std::snprintf(label + written, sizeof(label) - static_cast<std::size_t>(written),
+                    "; %.0f beyond \u00b1%g mm not drawn", outside, view.range_m * 1e3);
+  }
+  return label;
+}
+
+void
+plotHistogram(const std::string& png_path, const DifferenceHistogram& histogram, const std::string& title,
+              HistogramBinning binning, const PlotSize& size)
+{
+  checkSize(png_path, size);
+  if (histogram.counts.empty())
+    throw std::invalid_argument(png_path + ": the histogram has no bins");
+  const HistogramView view = makeHistogramView(histogram, binning);
+  checkWritable(png_path);
+
+  Canvas canvas(size);
+  vtkChartXY* chart =
+      canvas.addChart(0.0f, 0.0f, static_cast<float>(size.width_px), static_cast<float>(size.height_px));
+  canvas.setTitle(chart, title);
+  std::vector<double> centres_mm;
+  for (const double centre_m : view.centres_m)
+    centres_mm.push_back(centre_m * 1e3);
+  vtkPlot* bars = chart->AddPlot(vtkChart::BAR);
+  bars->SetInputData(makeTable(centres_mm, view.counts), 0, 1);
+  bars->SetColor(kPalette[1][0], kPalette[1][1], kPalette[1][2], 255);
+  bars->SetLabel(histogramLegend(view));
+  bars->SetWidth(static_cast<float>(0.85 * view.bin_width_m * 1e3));
+
+  const double largest = *std::max_element(view.counts.begin(), view.counts.end());
+  const double top = largest > 0.0 ? 1.08 * largest : 1.0;
+  std::vector<int> zero = {0};
+  addVerticalMarkers(chart, zero, 0.0, top, "zero difference");
+  char x_title[96];
+  std::snprintf(x_title, sizeof(x_title), "depth difference d (mm), %g mm bins", view.bin_width_m * 1e3);
+  fixAxis(chart, vtkAxis::BOTTOM, -view.range_m * 1e3, view.range_m * 1e3, x_title, 10);
+  fixAxis(chart, vtkAxis::LEFT, 0.0, top, "pixels per bin (count)", 5);
+  canvas.write(png_path);
+}
+
+namespace {
+
 /** plotSeries() and plotCurves(): every series against the shared `x` (each may be shorter), in the palette's order. */
 void
 plotLines(const std::string& png_path, const std::vector<double>* shared_x,
@@ -506,7 +670,9 @@ plotLines(const std::string& png_path, const std::vector<double>* shared_x,
   fixAxis(chart, vtkAxis::LEFT, bottom, top, y_label, 8);
   if (shared_x) {
     const double left = shared_x->front(), right = (*shared_x)[longest - 1];
-    fixAxis(chart, vtkAxis::BOTTOM, left, right > left ? right : left + 1.0, x_label, 10);
+    // Whole x values (frame numbers) get whole ticks.
+    const bool whole = std::all_of(shared_x->begin(), shared_x->end(), [](double x) { return x == std::round(x); });
+    fixAxis(chart, vtkAxis::BOTTOM, left, right > left ? right : left + 1.0, x_label, 10, whole);
   } else {
     fixAxis(chart, vtkAxis::BOTTOM, 0.0, std::max(1.0, static_cast<double>(longest - 1)), x_label, 10, true);
   }

@@ -21,8 +21,10 @@ namespace cad_tracking {
 /** \brief What evaluateTracking() measured on one frame: the columns of pcl_cad_track's frames.csv. */
 struct FrameEvaluation
 {
-  int frame = 0;            ///< index in the sequence
-  double timestamp_s = 0.0; ///< the frame's timestamp; 0 when the frame could not be read
+  int frame = 0; ///< index in the sequence
+  /** The frame's timestamp (DepthSequence::frameHeader()'s for a frame that could not be read, 0 only where the
+   * reader knows none without the file). */
+  double timestamp_s = 0.0;
   /** The tracker's failure reason, or the InputError of a frame that could not be read; empty when it tracked. */
   std::string failure;
   /** The pose was reset to the ground truth after this frame (its error exceeded the reset limits). */
@@ -74,8 +76,9 @@ struct TrackingEvaluation
 {
   std::string method;                  ///< DepthTracker::method() of the tracker evaluated
   std::vector<FrameEvaluation> frames; ///< one per frame evaluated, in order
-  DifferenceHistogram metric_a;        ///< metric A pooled over the frames with ground truth and depth
-  DifferenceHistogram metric_b;        ///< metric B pooled over the frames with depth
+  /** Metrics A and B pooled over the frames with ground truth and depth (A), with depth (B): the paper's +-50 mm range
+   * (so its coarse outliers), in 1 um bins, fine enough for makeHistogramView() to choose a view from the data. */
+  DifferenceHistogram metric_a, metric_b;
   std::vector<int> reset_frames;       ///< frames after which the tracker was reset to the ground truth
   std::vector<int> relocalized_frames; ///< frames on which TrackingEvaluationOptions::relocalize found the pose
   std::vector<int> failed_frames;      ///< frames the tracker did not use (FrameEvaluation::failure not empty)

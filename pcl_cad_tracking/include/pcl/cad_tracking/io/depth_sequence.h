@@ -142,9 +142,18 @@ public:
    *         height */
   SequenceFrame frame(int index) const;
 
+  /** \brief What is known of frame `index` without reading its depth: index, timestamp, path and ground truth, with
+   * an empty `depth`; so that a frame whose file cannot be read still carries its timestamp (e.g. in a trajectory).
+   * \throws std::out_of_range for an index outside [0, size()) */
+  SequenceFrame frameHeader(int index) const;
+
 protected:
   /** \brief Reads frame `index` (already range-checked); frame() then checks its size against intrinsics(). */
   virtual SequenceFrame loadFrame(int index) const = 0;
+
+  /** \brief frameHeader()'s part, `index` already range-checked. Readers that know timestamps and ground truth
+   * without the depth file override it; this default knows only the index (timestamp 0). */
+  virtual SequenceFrame loadFrameHeader(int index) const;
 };
 
 /** \brief Size of an image, in pixels. */
@@ -294,6 +303,8 @@ struct DepthSequenceOptions
 /** \brief Opens the sequence a command line names. `spec` is one of
  * - `castle-simu` or `castel`: ViSP's sequence at its Debian location (visp-images-data); a folder of one of these
  *   names in the working directory is reached as `./castel`;
+ * - a file ending in `.oni` (any case): an OpenNI2 recording, played back by openOniSequence() (io/oni_io.h) with
+ *   `options.intrinsics` used when the recording has no sidecar `FILE.oni.yaml`;
  * - a folder, recognised by its content, checked in this order: a Castle-simu root (`Depth/` and `CameraPose/`), a
  *   castel root (a `castel/` frame folder), a TUM RGB-D folder (`depth.txt`), a folder of `*.pcd` files.
  * \throws InputError naming `spec` when it is neither a dataset name nor a folder, or a folder of none of these

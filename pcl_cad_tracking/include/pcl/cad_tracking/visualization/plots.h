@@ -59,6 +59,51 @@ struct MethodErrorSeries
 void plotPositionErrorsByMethod(const std::string& png_path, const std::vector<MethodErrorSeries>& methods,
                                 const std::string& title, const PlotSize& size = {});
 
+/** \brief How plotHistogram() bins the differences it draws. */
+enum class HistogramBinning {
+  /** From the data: a symmetric range +-R around 0, R the larger magnitude of the 0.5th and 99.5th percentiles of the
+   * in-range differences rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten, in 50 bins, so that
+   * sub-millimetre results get sub-millimetre bins and the bulk spans about 37 to 50 bins. */
+  from_data,
+  paper ///< Korkalo & Kahn's view: 2 mm bins over +-50 mm (within the histogram's own range)
+};
+
+/** \brief The bins plotHistogram() draws, regrouped from a DifferenceHistogram's bins (whole source bins only, so the
+ * counts are exact): counts per view bin, and the in-range pixels the view leaves out on either side. */
+struct HistogramView
+{
+  double range_m = 0.0;                ///< the view covers [-range_m, range_m], metres
+  double bin_width_m = 0.0;            ///< metres
+  std::vector<double> centres_m;       ///< bin centres, metres
+  std::vector<double> counts;          ///< pixels per bin
+  double below_range = 0.0;            ///< pixels of the histogram's bins below -range_m (drawn in no bin)
+  double above_range = 0.0;            ///< pixels of the histogram's bins above +range_m (drawn in no bin)
+  std::size_t pixels = 0;              ///< DifferenceHistogram::pixels
+  std::size_t coarse_outliers = 0;     ///< DifferenceHistogram::coarse_outliers: |d| beyond its range_m
+  double coarse_outlier_ratio = 0.0;   ///< DifferenceHistogram::coarse_outlier_ratio, the value summaries print
+  double coarse_outlier_range_m = 0.0; ///< DifferenceHistogram::range_m, where a coarse outlier begins
+};
+
+/** \brief The view of `histogram` that plotHistogram() draws with `binning`. Counts, below_range, above_range and
+ * coarse_outliers add up to `pixels`. A histogram with no in-range pixel gets the paper's view.
+ * \throws std::invalid_argument if the histogram has no bins */
+HistogramView makeHistogramView(const DifferenceHistogram& histogram,
+                                HistogramBinning binning = HistogramBinning::from_data);
+
+/** \brief The legend plotHistogram() writes for `view`: pixel count and coarse-outlier percentage, printed "%.3f %%"
+ * as pcl_cad_track's summary prints it, and the in-range pixels outside the view. */
+std::string histogramLegend(const HistogramView& view);
+
+/** \brief Korkalo & Kahn's Figures 6-7 as a PNG: the histogram of a DifferenceHistogram as bars of pixel counts over
+ * the range makeHistogramView() chooses for `binning`, with histogramLegend() as the legend.
+ *
+ * A histogram whose bins are all empty (no pixels, or only coarse outliers) is a legitimate result of a lost track,
+ * so it is drawn as an empty chart whose legend says so, not refused.
+ * \throws std::invalid_argument naming the file if the histogram has no bins
+ * \throws std::runtime_error naming the file if it cannot be written */
+void plotHistogram(const std::string& png_path, const DifferenceHistogram& histogram, const std::string& title,
+                   HistogramBinning binning, const PlotSize& size = {});
+
 /** \brief Korkalo & Kahn's Figures 6-7 as a PNG: the normalized histogram (largest bin = 1) of a DifferenceHistogram
  * as bars over [-range, range] mm, the coarse-outlier ratio and pixel count in the legend.
  *
@@ -70,7 +115,8 @@ void plotHistogram(const std::string& png_path, const DifferenceHistogram& histo
                    const PlotSize& size = {});
 
 /** \brief Generic curves against the frame number (e.g. per-step timings), one line per series, value i at x = i;
- * NaN values leave gaps. Series may differ in length.
+ * NaN values leave gaps. Series may differ in length. A series of fewer than 2 values is drawn as markers (VTK cannot
+ * draw a line through one point).
  * \param[in] x_label, y_label axis titles; give the unit, e.g. "time (ms)"
  * \throws std::invalid_argument naming the file if there is no series, names and series differ in count, a series is
  * empty, or no value is finite (an empty plot would only hide a bug upstream)

@@ -1,0 +1,62 @@
+#pragma once
+
+#include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/model/triangle_mesh.h>
+#include <pcl/cad_tracking/tracker/depth_tracker.h>
+
+#include <Eigen/Geometry>
+
+#include <memory>
+#include <string>
+
+namespace pcl {
+namespace cad_tracking {
+
+/** \brief Settings of TrackingViewer. */
+struct TrackingViewerOptions
+{
+  bool start_paused = false;   ///< wait for a key before the first frame
+  std::string screenshot_dir;  ///< when set, the window is saved as DIR/view_NNNNN.png after every frame
+  int width_px = 1024;         ///< window size
+  int height_px = 768;
+  double max_distance_m = 0.05; ///< pairs farther apart are drawn as rejected (the tracker's distance gate)
+  double residual_range_mm = 10.0; ///< the residual colour map saturates at +/- this
+};
+
+/** \brief A pcl::visualization::PCLVisualizer window for watching the tracker (pcl_cad_track -view), in the model's
+ * frame: the model as a grey surface, the raw frame's points at the tracked pose coloured by their projective pair's
+ * signed residual (raw - model along the ray: blue in front, white on, red behind the model; orange where the pair is
+ * rejected beyond the distance gate; grey where the model does not cover the pixel), the camera's trajectory so far
+ * as a line with the current camera as axes, and the frame number, state and failure as text.
+ *
+ * Keys: space pauses and resumes, n steps one frame while paused, q (PCLVisualizer's own) closes. Without a DISPLAY
+ * the window opens on the library's private Xvfb (OffscreenDisplay), where only screenshots show it. */
+class TrackingViewer
+{
+public:
+  /** \throws std::runtime_error when no X display can be had; std::invalid_argument for invalid intrinsics */
+  TrackingViewer(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
+                 const TrackingViewerOptions& options = TrackingViewerOptions());
+  ~TrackingViewer();
+  TrackingViewer(const TrackingViewer&) = delete;
+  TrackingViewer& operator=(const TrackingViewer&) = delete;
+
+  /** \brief Shows one frame, then handles the window's events; blocks while paused.
+   * \param[in] frame the sequence index (for the text)
+   * \param[in] raw_depth the frame's depth; \param[in] model_depth the model rendered at `camera_from_model`
+   * \param[in] state the tracker's state; \param[in] note a failure reason or other remark, may be empty
+   * \return false once the window was closed (q): the caller should stop */
+  bool show(int frame, const DepthFrame& raw_depth, const DepthFrame& model_depth,
+            const Eigen::Isometry3d& camera_from_model, TrackingState state, const std::string& note);
+
+  /** \brief Screenshots written so far. */
+  int screenshotsWritten() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace cad_tracking
+} // namespace pcl

@@ -1,0 +1,431 @@
+#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/io/oni_io.h>
+
+#include <pcl/console/print.h>
+
+#include <OpenNI.h>
+#include <dlfcn.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+namespace pcl {
+namespace cad_tracking {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/** How long playback waits for OniFile to deliver a frame before it calls the recording truncated. */
+constexpr int frame_timeout_ms = 5000;
+
+std::string
+openniError(const std::string& what)
+{
+  const char* extended = openni::OpenNI::getExtendedError();
+  return what + (extended != nullptr && *extended != '\0' ? std::string(": ") + extended : std::string());
+}
+
+/** OpenNI2 counts initialize() and shutdown() calls; one of these per user keeps them paired. */
+class OpenNiSession
+{
+public:
+  OpenNiSession()
+  {
+    if (openni::OpenNI::initialize() != openni::STATUS_OK)
+      throw std::runtime_error(openniError("OpenNI2 failed to initialize (drivers in " + oniDriverFolder() + ")"));
+  }
+  ~OpenNiSession()
+  {
+    openni::OpenNI::shutdown();
+  }
+  OpenNiSession(const OpenNiSession&) = delete;
+  OpenNiSession& operator=(const OpenNiSession&) = delete;
+};
+
+/** The [Drivers] Repository value of an OpenNI.ini, empty when absent or commented out (';'). */
+std::string
+iniRepository(const std::string& ini_path)
+{
+  std::ifstream file(ini_path);
+  std::string line;
+  bool in_drivers = false;
+  while (std::getline(file, line)) {
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == ';' || line[first] == '#')
+      continue;
+    line = line.substr(first);
+    if (line[0] == '[') {
+      in_drivers = line.rfind("[Drivers]", 0) == 0;
+      continue;
+    }
+    const std::size_t equals = line.find('=');
+    if (in_drivers && equals != std::string::npos &&
+        line.substr(0, line.find_last_not_of(" \t", equals - 1) + 1) == "Repository") {
+      std::string value = line.substr(equals + 1);
+      value.erase(0, value.find_first_not_of(" \t\""));
+      value.erase(value.find_last_not_of(" \t\r\"") + 1);
+      return value;
+    }
+  }
+  return {};
+}
+
+double
+focalFromFieldOfView(double size_px, double fov_rad)
+{
+  return size_px / (2.0 * std::tan(fov_rad / 2.0));
+}
+
+/** Checks what OpenNI2 would otherwise report as a crash or a hang: the file is there, regular, and starts with
+ * the ONI signature "NI10". Everything past the signature is OniFile's to read. */
+void
+checkOniFile(const std::string& path)
+{
+  std::error_code error;
+  if (!fs::exists(path, error))
+    throw InputError(path, 0, "missing: no such ONI file");
+  if (!fs::is_regular_file(path, error))
+    throw InputError(path, 0, "not a regular file");
+  std::ifstream file(path, std::ios::binary);
+  std::array<char, 4> signature{};
+  file.read(signature.data(), signature.size());
+  if (file.gcount() != 4 || signature != std::array<char, 4>{'N', 'I', '1', '0'})
+    throw InputError(path, 0, "not an ONI recording (no NI10 signature)");
+}
+
+std::string
+registrationModeName(openni::ImageRegistrationMode mode)
+{
+  return mode == openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR ? "depth registered to colour" : "registration off";
+}
+
+/** An ONI file played back through OniFile. */
+class OniSequence : public DepthSequence
+{
+public:
+  OniSequence(const std::string& path, const IntrinsicsSource& source)
+      : path_(path)
+  {
+    checkOniFile(path_);
+    open();
+    const openni::VideoMode mode = stream_.getVideoMode();
+    const int width = mode.getResolutionX();
+    const int height = mode.getResolutionY();
+    pixel_format_ = mode.getPixelFormat();
+    if (pixel_format_ != openni::PIXEL_FORMAT_DEPTH_1_MM && pixel_format_ != openni::PIXEL_FORMAT_DEPTH_100_UM)
+      throw InputError(path_, 0,
+                       "the depth stream's pixel format (" + std::to_string(pixel_format_) +
+                           ") is neither DEPTH_1_MM nor DEPTH_100_UM");
+    const double unit_m = pixel_format_ == openni::PIXEL_FORMAT_DEPTH_100_UM ? 0.0001 : 0.001;
+    frames_ = device_.getPlaybackControl()->getNumberOfFrames(stream_);
+    if (frames_ <= 0)
+      throw InputError(path_, 0, "the depth stream holds no frames (an unfinished or truncated recording)");
+    registration_ = registrationModeName(device_.getImageRegistrationMode());
+
+    const std::string sidecar = path_ + ".yaml";
+    std::error_code error;
+    if (fs::is_regular_file(sidecar, error)) {
+      intrinsics_ = loadRosCameraInfoYaml(sidecar);
+      intrinsics_source_ = "intrinsics from " + sidecar;
+      if (intrinsics_.width != width || intrinsics_.height != height)
+        throw InputError(sidecar, 0,
+                         "states " + std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height) +
+                             " pixels, the recording " + path_ + " is " + std::to_string(width) + " x " +
+                             std::to_string(height));
+    } else if (source.intrinsics || !source.path.empty()) {
+      IntrinsicsSource sized = source;
+      if (sized.intrinsics && sized.intrinsics->width == 0 && sized.intrinsics->height == 0) {
+        sized.intrinsics->width = width;
+        sized.intrinsics->height = height;
+      }
+      intrinsics_ = sized.path.empty() ? *sized.intrinsics : loadCameraIntrinsics(sized.path, width, height);
+      intrinsics_.validate(path_ + " with given intrinsics");
+      if (intrinsics_.width != width || intrinsics_.height != height)
+        throw std::invalid_argument(path_ + ": the given intrinsics are for " + std::to_string(intrinsics_.width) +
+                                    " x " + std::to_string(intrinsics_.height) + " pixels, the recording is " +
+                                    std::to_string(width) + " x " + std::to_string(height));
+      intrinsics_source_ = "given intrinsics";
+    } else {
+      const double hfov = stream_.getHorizontalFieldOfView();
+      const double vfov = stream_.getVerticalFieldOfView();
+      if (!(hfov > 0.0 && hfov < M_PI) || !(vfov > 0.0 && vfov < M_PI))
+        throw InputError(path_, 0,
+                         "no sidecar " + sidecar + ", no given intrinsics, and no field of view in the recording");
+      intrinsics_.width = width;
+      intrinsics_.height = height;
+      intrinsics_.fx = focalFromFieldOfView(width, hfov);
+      intrinsics_.fy = focalFromFieldOfView(height, vfov);
+      intrinsics_.cx = (width - 1) / 2.0;
+      intrinsics_.cy = (height - 1) / 2.0;
+      intrinsics_.validate(path_);
+      intrinsics_source_ = "intrinsics from the recording's field of view (cx = (w-1)/2, cy = (h-1)/2: the ONI "
+                           "file does not carry the principal point; give -intrinsics or a " +
+                           sidecar + " for exact ones)";
+    }
+    intrinsics_.depth_scale_m_per_unit = unit_m;
+    pcl::console::print_info("%s: %d frames, %d x %d, %s, %s\n", path_.c_str(), frames_, width, height,
+                             intrinsics_source_.c_str(), registration_.c_str());
+  }
+
+  ~OniSequence() override
+  {
+    close();
+  }
+
+  std::string name() const override
+  {
+    return fs::path(path_).stem().string();
+  }
+  int size() const override
+  {
+    return frames_;
+  }
+  CameraIntrinsics intrinsics() const override
+  {
+    return intrinsics_;
+  }
+  std::optional<Eigen::Isometry3d> initialCameraFromModel() const override
+  {
+    return std::nullopt;
+  }
+  bool hasGroundTruth() const override
+  {
+    return false;
+  }
+
+  std::string description() const
+  {
+    return intrinsics_source_ + "; " + registration_;
+  }
+
+protected:
+  SequenceFrame loadFrame(int index) const override
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (index < next_index_) {
+      close();
+      open();
+    }
+    openni::VideoFrameRef frame;
+    while (next_index_ <= index) {
+      // waitForAnyStream() pokes the player (speed -1) and, unlike readFrame(), gives up: a recording that ends
+      // before its stated number of frames is an error, not a hang.
+      openni::VideoStream* streams[] = {&stream_};
+      int ready = -1;
+      if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, frame_timeout_ms) != openni::STATUS_OK)
+        throw InputError(path_, 0,
+                         "frame " + std::to_string(next_index_) + " of " + std::to_string(frames_) +
+                             " did not arrive within " + std::to_string(frame_timeout_ms / 1000) +
+                             " s: a truncated recording");
+      if (stream_.readFrame(&frame) != openni::STATUS_OK || !frame.isValid())
+        throw InputError(path_, 0, openniError("frame " + std::to_string(next_index_) + " cannot be read"));
+      ++next_index_;
+    }
+    if (frame.getWidth() != intrinsics_.width || frame.getHeight() != intrinsics_.height)
+      throw InputError(path_, 0,
+                       "frame " + std::to_string(index) + " is " + std::to_string(frame.getWidth()) + " x " +
+                           std::to_string(frame.getHeight()) + " pixels");
+    SequenceFrame loaded;
+    loaded.index = index;
+    loaded.timestamp_s = static_cast<double>(frame.getTimestamp()) * 1e-6;
+    loaded.path = path_;
+    loaded.depth = DepthFrame(frame.getWidth(), frame.getHeight());
+    const auto* data = static_cast<const openni::DepthPixel*>(frame.getData());
+    const int stride_px = frame.getStrideInBytes() / static_cast<int>(sizeof(openni::DepthPixel));
+    const float unit_m = static_cast<float>(intrinsics_.depth_scale_m_per_unit);
+    for (int v = 0; v < frame.getHeight(); ++v)
+      for (int u = 0; u < frame.getWidth(); ++u) {
+        const openni::DepthPixel raw =
+            data[static_cast<std::size_t>(v) * static_cast<std::size_t>(stride_px) + static_cast<std::size_t>(u)];
+        if (raw != 0)
+          loaded.depth.at(u, v) = static_cast<float>(raw) * unit_m;
+      }
+    return loaded;
+  }
+
+private:
+  void open() const
+  {
+    if (device_.open(path_.c_str()) != openni::STATUS_OK)
+      throw InputError(path_, 0, openniError("OpenNI2's OniFile driver cannot open it"));
+    openni::PlaybackControl* playback = device_.getPlaybackControl();
+    if (playback == nullptr) {
+      device_.close();
+      throw InputError(path_, 0, "OpenNI2 opened it as a live device, not as a recording");
+    }
+    // Speed -1: the player delivers a frame when one is read, never skips one, whatever the reader's pace.
+    playback->setSpeed(-1.0f);
+    playback->setRepeatEnabled(false);
+    if (!device_.hasSensor(openni::SENSOR_DEPTH) ||
+        stream_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK) {
+      device_.close();
+      throw InputError(path_, 0, openniError("the recording holds no depth stream"));
+    }
+    if (stream_.start() != openni::STATUS_OK) {
+      stream_.destroy();
+      device_.close();
+      throw InputError(path_, 0, openniError("its depth stream does not start"));
+    }
+    next_index_ = 0;
+  }
+
+  void close() const
+  {
+    if (stream_.isValid()) {
+      stream_.stop();
+      stream_.destroy();
+    }
+    if (device_.isValid())
+      device_.close();
+  }
+
+  std::string path_;
+  OpenNiSession session_;
+  mutable std::mutex mutex_;
+  mutable openni::Device device_;
+  mutable openni::VideoStream stream_;
+  mutable int next_index_ = 0;
+  int frames_ = 0;
+  int pixel_format_ = 0;
+  CameraIntrinsics intrinsics_;
+  std::string intrinsics_source_;
+  std::string registration_;
+};
+
+/** One recording of `frames` frames of the virtual device `uri` to `oni_path`. */
+void
+recordOniOnce(const std::string& uri, const std::string& sequence_spec, const std::string& oni_path, int frames,
+              int start_wait_ms)
+{
+  openni::Device device;
+  if (device.open(uri.c_str()) != openni::STATUS_OK)
+    throw std::runtime_error(openniError("recordOni: OpenNI2 cannot open " + uri));
+  openni::VideoStream stream;
+  if (stream.create(device, openni::SENSOR_DEPTH) != openni::STATUS_OK)
+    throw std::runtime_error(openniError("recordOni: no depth stream on " + uri));
+  openni::Recorder recorder;
+  if (recorder.create(oni_path.c_str()) != openni::STATUS_OK)
+    throw std::runtime_error(openniError("recordOni: cannot create " + oni_path));
+  // Lossless: depth always goes through OpenNI's 16z codec; false also refuses JPEG for any colour stream.
+  if (recorder.attach(stream, false) != openni::STATUS_OK || stream.start() != openni::STATUS_OK ||
+      recorder.start() != openni::STATUS_OK)
+    throw std::runtime_error(openniError("recordOni: cannot record " + uri + " to " + oni_path));
+  std::this_thread::sleep_for(std::chrono::milliseconds(start_wait_ms));
+
+  openni::VideoFrameRef frame;
+  for (int index = 0; index < frames; ++index) {
+    int requested = index;
+    if (stream.invoke(oni_command_serve_frame, requested) != openni::STATUS_OK)
+      throw InputError(sequence_spec, 0, openniError("frame " + std::to_string(index) + " cannot be served"));
+    // The driver delivered the frame before invoke() returned; reading it keeps the reader in step with it.
+    openni::VideoStream* streams[] = {&stream};
+    int ready = -1;
+    if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, 5000) != openni::STATUS_OK ||
+        stream.readFrame(&frame) != openni::STATUS_OK)
+      throw std::runtime_error(openniError("recordOni: frame " + std::to_string(index) + " did not arrive"));
+  }
+  recorder.stop();
+  // destroy() waits for the recorder's thread to write every queued frame and the seek table.
+  recorder.destroy();
+  stream.stop();
+  stream.destroy();
+  device.close();
+}
+
+/** The number of depth frames OniFile finds in a recording; 0 when it cannot open it. */
+int
+countOniFrames(const std::string& oni_path)
+{
+  openni::Device device;
+  if (device.open(oni_path.c_str()) != openni::STATUS_OK || device.getPlaybackControl() == nullptr)
+    return 0;
+  openni::VideoStream stream;
+  int count = 0;
+  if (stream.create(device, openni::SENSOR_DEPTH) == openni::STATUS_OK) {
+    count = device.getPlaybackControl()->getNumberOfFrames(stream);
+    stream.destroy();
+  }
+  device.close();
+  return count;
+}
+
+} // namespace
+
+std::string
+oniDriverFolder()
+{
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&oniInitialize), &info) == 0 || info.dli_fname == nullptr)
+    return "(unknown: libOpenNI2's path is not known to the dynamic loader)";
+  const fs::path library_dir = fs::path(info.dli_fname).parent_path();
+  const std::string repository = iniRepository("/etc/openni2/OpenNI.ini");
+  const fs::path folder = repository.empty() ? library_dir / "OpenNI2" / "Drivers" : library_dir / repository;
+  return folder.lexically_normal().string();
+}
+
+OniRecording
+recordOni(const std::string& sequence_spec, const std::string& oni_path, int max_frames)
+{
+  if (max_frames < 0)
+    throw std::invalid_argument("recordOni: max_frames must be 0 (all) or positive, got " + std::to_string(max_frames));
+  // The driver opens the sequence itself from the URI; opening it here too gives its size and exact intrinsics.
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(sequence_spec);
+  const int frames = max_frames == 0 ? sequence->size() : std::min(max_frames, sequence->size());
+
+  OpenNiSession session;
+  const std::string driver = (fs::path(oniDriverFolder()) / oniVirtualDriverFileName()).string();
+  std::error_code error;
+  if (!fs::exists(driver, error))
+    throw std::runtime_error("recordOni: OpenNI2 loads its drivers from " + oniDriverFolder() + ", which holds no " +
+                             oniVirtualDriverFileName() + " (see oni_io.h for how the build tree arranges it)");
+  const std::string uri = std::string(oniVirtualDeviceScheme()) + sequence_spec;
+  // OpenNI2's Recorder accepts frames only once its own thread has handled start() (Recorder::record() drops the
+  // frames that come earlier, unreported), and says nowhere when that is. So the first frame waits a moment, and the
+  // finished file is checked: OniFile must count every frame, otherwise the recording is made again, waiting longer.
+  int recorded = 0;
+  for (const int start_wait_ms : {100, 1000, 5000}) {
+    recordOniOnce(uri, sequence_spec, oni_path, frames, start_wait_ms);
+    recorded = countOniFrames(oni_path);
+    if (recorded == frames)
+      break;
+  }
+  if (recorded != frames)
+    throw std::runtime_error("recordOni: OpenNI2's Recorder wrote " + std::to_string(recorded) + " of " +
+                             std::to_string(frames) + " frames of " + uri + " to " + oni_path);
+
+  OniRecording recording;
+  recording.oni_path = oni_path;
+  recording.intrinsics_path = oni_path + ".yaml";
+  recording.frames = frames;
+  recording.intrinsics = sequence->intrinsics();
+  recording.intrinsics.depth_scale_m_per_unit = 0.001;
+  saveRosCameraInfoYaml(recording.intrinsics_path, recording.intrinsics, sequence->name());
+  return recording;
+}
+
+std::unique_ptr<DepthSequence>
+openOniSequence(const std::string& path, const IntrinsicsSource& intrinsics)
+{
+  return std::make_unique<OniSequence>(path, intrinsics);
+}
+
+std::string
+describeOniSequence(const DepthSequence& sequence)
+{
+  const auto* oni = dynamic_cast<const OniSequence*>(&sequence);
+  return oni != nullptr ? oni->description() : std::string();
+}
+
+} // namespace cad_tracking
+} // namespace pcl
