@@ -373,6 +373,23 @@ TEST(HistogramView, SubMillimetreDataGetsSubMillimetreBinsAndCountsAddUp)
   EXPECT_DOUBLE_EQ(sum(wide.counts), 5000.0);
 }
 
+TEST(HistogramView, AFewPerCentOfTailDoNotCrushTheBulk)
+{
+  // Castle-simu's metric B in miniature: 96 % of the pixels within +-0.02 mm, 4 % at depth edges 2-4 mm off. The
+  // 0.5 / 99.5 percentiles lie in the tail; Tukey's fences (quartiles -/+ 3 IQR = +-0.07 mm) bound the view.
+  std::vector<double> values = spread(9600, 0.02e-3, 0);
+  for (int i = 0; i < 400; ++i)
+    values.push_back((i % 2 == 0 ? -1.0 : 1.0) * (2e-3 + 2e-3 * i / 400.0));
+  const HistogramView view = makeHistogramView(histogramOf(values));
+  // 0.08 mm rounded to whole 1 um source bins (the view regroups them exactly): 0.081 mm in 3 um bins.
+  EXPECT_GE(view.range_m, 0.07e-3);
+  EXPECT_LE(view.range_m, 0.1e-3);
+  EXPECT_LE(view.bin_width_m, 4e-6);
+  EXPECT_DOUBLE_EQ(sum(view.counts), 9600.0);
+  EXPECT_DOUBLE_EQ(view.below_range + view.above_range, 400.0); // counted, and the legend says so
+  EXPECT_NE(histogramLegend(view).find("400 beyond"), std::string::npos) << histogramLegend(view);
+}
+
 TEST(HistogramView, PaperBinningIsTwoMillimetreBinsOverFiftyMillimetres)
 {
   const DifferenceHistogram histogram = histogramOf(spread(2000, 0.3e-3, 10));

@@ -522,7 +522,17 @@ makeHistogramView(const DifferenceHistogram& histogram, HistogramBinning binning
         -histogram.range_m + static_cast<double>(binOfRank(histogram, 0.005 * in_range)) * source_width_m;
     const double high_m =
         -histogram.range_m + static_cast<double>(binOfRank(histogram, 0.995 * in_range) + 1) * source_width_m;
-    const double extent_m = std::max({std::abs(low_m), std::abs(high_m), 25.0 * source_width_m});
+    // A tail of a few per cent (depth edges, parts the model lacks) would stretch the percentiles far beyond a bulk
+    // that is sub-millimetre on good data, and crush it into two bars: the view then stops at Tukey's far fences
+    // (three interquartile ranges beyond the quartiles, 4.7 sigma for Gaussian data), and the legend counts the
+    // pixels beyond it.
+    const double q1_m =
+        -histogram.range_m + (static_cast<double>(binOfRank(histogram, 0.25 * in_range)) + 0.5) * source_width_m;
+    const double q3_m =
+        -histogram.range_m + (static_cast<double>(binOfRank(histogram, 0.75 * in_range)) + 0.5) * source_width_m;
+    const double fence_m = std::max(std::abs(q1_m - 3.0 * (q3_m - q1_m)), std::abs(q3_m + 3.0 * (q3_m - q1_m)));
+    const double extent_m =
+        std::max({std::min(std::max(std::abs(low_m), std::abs(high_m)), fence_m), 25.0 * source_width_m});
     range_m = std::min(niceCeiling(extent_m), histogram.range_m);
     width_m = range_m / 25.0;
   }

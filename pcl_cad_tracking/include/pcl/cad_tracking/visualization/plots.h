@@ -62,8 +62,9 @@ void plotPositionErrorsByMethod(const std::string& png_path, const std::vector<M
 /** \brief How plotHistogram() bins the differences it draws. */
 enum class HistogramBinning {
   /** From the data: a symmetric range +-R around 0, R the larger magnitude of the 0.5th and 99.5th percentiles of the
-   * in-range differences rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of ten, in 50 bins, so that
-   * sub-millimetre results get sub-millimetre bins and the bulk spans about 37 to 50 bins. */
+   * in-range differences, but no farther than Tukey's far fences (the quartiles -/+ 3 interquartile ranges) when a
+   * tail of a few per cent stretches the percentiles, rounded up to 1, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 times a power of
+   * ten, in 50 bins, so that sub-millimetre results get sub-millimetre bins; the legend counts what lies beyond. */
   from_data,
   paper ///< Korkalo & Kahn's view: 2 mm bins over +-50 mm (within the histogram's own range)
 };
