@@ -1,5 +1,7 @@
 #include <pcl/cad_tracking/visualization/image_export.h>
 
+#include "pixel_text.h"
+
 #include <vtkImageData.h>
 #include <vtkNew.h>
 #include <vtkPNGWriter.h>
@@ -35,65 +37,6 @@ rampColour(double fraction)
   for (int c = 0; c < 3; ++c)
     colour[c] = static_cast<std::uint8_t>(std::lround(255.0 * ((1.0 - f) * kRamp[i][c] + f * kRamp[i + 1][c])));
   return colour;
-}
-
-/** A 3 x 5 pixel font for the colour bar's labels, one row of 3 bits per entry, top row first: enough for numbers in
- * metres, without a font library (VTK's text needs a render window, an image file should not). */
-std::array<std::uint8_t, 5>
-glyph(char character)
-{
-  switch (character) {
-  case '0':
-    return {7, 5, 5, 5, 7};
-  case '1':
-    return {2, 6, 2, 2, 7};
-  case '2':
-    return {7, 1, 7, 4, 7};
-  case '3':
-    return {7, 1, 7, 1, 7};
-  case '4':
-    return {5, 5, 7, 1, 1};
-  case '5':
-    return {7, 4, 7, 1, 7};
-  case '6':
-    return {7, 4, 7, 5, 7};
-  case '7':
-    return {7, 1, 1, 1, 1};
-  case '8':
-    return {7, 5, 7, 5, 7};
-  case '9':
-    return {7, 5, 7, 1, 7};
-  case '.':
-    return {0, 0, 0, 0, 2};
-  case '-':
-    return {0, 0, 7, 0, 0};
-  case 'm':
-    return {0, 6, 7, 5, 5};
-  default:
-    return {0, 0, 0, 0, 0};
-  }
-}
-
-/** Draws `text` in black with its top left corner at (u, v), each font pixel a `scale` x `scale` square; what falls
- * outside the image is dropped. */
-void
-drawText(RgbImage& image, int u, int v, const std::string& text, int scale)
-{
-  for (std::size_t k = 0; k < text.size(); ++k) {
-    const std::array<std::uint8_t, 5> rows = glyph(text[k]);
-    const int left = u + static_cast<int>(k) * 4 * scale;
-    for (int row = 0; row < 5; ++row)
-      for (int column = 0; column < 3; ++column) {
-        if (((rows[static_cast<std::size_t>(row)] >> (2 - column)) & 1) == 0)
-          continue;
-        for (int dv = 0; dv < scale; ++dv)
-          for (int du = 0; du < scale; ++du) {
-            const int x = left + column * scale + du, y = v + row * scale + dv;
-            if (x >= 0 && x < image.width && y >= 0 && y < image.height)
-              image.set(x, y, 0, 0, 0);
-          }
-      }
-  }
 }
 
 } // namespace
@@ -156,8 +99,8 @@ addDepthColourBar(const RgbImage& image, double min_depth_m, double max_depth_m)
     return std::string(text);
   };
   const int scale = image.height >= 200 ? 2 : 1;
-  drawText(result, image.width + 28, top, label(max_depth_m), scale);
-  drawText(result, image.width + 28, bottom + 1 - 5 * scale, label(min_depth_m), scale);
+  drawPixelText(result, image.width + 28, top, label(max_depth_m), scale, 0, 0, 0);
+  drawPixelText(result, image.width + 28, bottom + 1 - 5 * scale, label(min_depth_m), scale, 0, 0, 0);
   return result;
 }
 
@@ -186,6 +129,71 @@ saveRgbPng(const std::string& path, const RgbImage& image)
   writer->Write();
   if (writer->GetErrorCode() != 0)
     throw std::runtime_error(path + ": PNG write failed");
+}
+
+namespace {
+
+/** The 3 x 5 glyphs, one row of 3 bits per entry (high bit leftmost), top row first; blank for other characters. */
+std::array<std::uint8_t, 5>
+glyph(char character)
+{
+  switch (character) {
+  case '0':
+    return {7, 5, 5, 5, 7};
+  case '1':
+    return {2, 6, 2, 2, 7};
+  case '2':
+    return {7, 1, 7, 4, 7};
+  case '3':
+    return {7, 1, 7, 1, 7};
+  case '4':
+    return {5, 5, 7, 1, 1};
+  case '5':
+    return {7, 4, 7, 1, 7};
+  case '6':
+    return {7, 4, 7, 5, 7};
+  case '7':
+    return {7, 1, 1, 1, 1};
+  case '8':
+    return {7, 5, 7, 5, 7};
+  case '9':
+    return {7, 5, 7, 1, 7};
+  case '.':
+    return {0, 0, 0, 0, 2};
+  case '-':
+    return {0, 0, 7, 0, 0};
+  case '+':
+    return {0, 2, 7, 2, 0};
+  case 'm':
+    return {0, 6, 7, 5, 5};
+  case 'M':
+    return {5, 7, 7, 5, 5};
+  default:
+    return {0, 0, 0, 0, 0};
+  }
+}
+
+} // namespace
+
+void
+drawPixelText(RgbImage& image, int u, int v, const std::string& text, int scale, std::uint8_t r, std::uint8_t g,
+              std::uint8_t b)
+{
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const std::array<std::uint8_t, 5> rows = glyph(text[k]);
+    const int left = u + static_cast<int>(k) * 4 * scale;
+    for (int row = 0; row < 5; ++row)
+      for (int column = 0; column < 3; ++column) {
+        if (((rows[static_cast<std::size_t>(row)] >> (2 - column)) & 1) == 0)
+          continue;
+        for (int dv = 0; dv < scale; ++dv)
+          for (int du = 0; du < scale; ++du) {
+            const int x = left + column * scale + du, y = v + row * scale + dv;
+            if (x >= 0 && x < image.width && y >= 0 && y < image.height)
+              image.set(x, y, r, g, b);
+          }
+      }
+  }
 }
 
 } // namespace cad_tracking

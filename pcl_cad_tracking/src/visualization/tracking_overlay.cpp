@@ -1,5 +1,7 @@
 #include <pcl/cad_tracking/visualization/tracking_overlay.h>
 
+#include "pixel_text.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -17,7 +19,7 @@ namespace {
 constexpr int kBarMarginPx = 80; // bar 14 px, then labels of up to 6 glyphs of 8 px
 constexpr int kBarLeftPx = 6;
 constexpr int kBarWidthPx = 14;
-constexpr int kGlyphScale = 2; // 3 x 5 glyphs drawn 6 x 10 pixels
+constexpr int kGlyphScale = 2; // 3 x 5 glyphs drawn 6 x 10 pixels (drawPixelText)
 
 void
 checkSizes(const DepthFrame& raw_depth, const DepthFrame& model_depth, const char* who)
@@ -27,52 +29,6 @@ checkSizes(const DepthFrame& raw_depth, const DepthFrame& model_depth, const cha
     throw std::invalid_argument(std::string(who) + ": the raw frame is " + std::to_string(raw_depth.width) + " x " +
                                 std::to_string(raw_depth.height) + ", the model's render " +
                                 std::to_string(model_depth.width) + " x " + std::to_string(model_depth.height));
-}
-
-/** A 3 x 5 pixel font for the colour bar's labels: each glyph is five rows of three bits, the high bit leftmost.
- * Characters without a glyph are left blank. */
-const std::array<std::uint8_t, 5>*
-glyph(char c)
-{
-  static const std::array<std::uint8_t, 5> digits[10] = {
-      {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
-      {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7}};
-  static const std::array<std::uint8_t, 5> plus = {0, 2, 7, 2, 0}, minus = {0, 0, 7, 0, 0}, dot = {0, 0, 0, 0, 2},
-                                           em = {5, 7, 7, 5, 5};
-  if (c >= '0' && c <= '9')
-    return &digits[c - '0'];
-  switch (c) {
-  case '+':
-    return &plus;
-  case '-':
-    return &minus;
-  case '.':
-    return &dot;
-  case 'M':
-    return &em;
-  default:
-    return nullptr;
-  }
-}
-
-/** Draws `text` with its top-left corner at (u, v) in white, clipped to the image. */
-void
-drawText(RgbImage& image, int u, int v, const std::string& text)
-{
-  for (const char c : text) {
-    if (const auto* rows = glyph(c))
-      for (int row = 0; row < 5; ++row)
-        for (int column = 0; column < 3; ++column)
-          if ((*rows)[static_cast<std::size_t>(row)] & (4 >> column))
-            for (int dy = 0; dy < kGlyphScale; ++dy)
-              for (int dx = 0; dx < kGlyphScale; ++dx) {
-                const int x = u + column * kGlyphScale + dx;
-                const int y = v + row * kGlyphScale + dy;
-                if (x >= 0 && x < image.width && y >= 0 && y < image.height)
-                  image.set(x, y, 255, 255, 255);
-              }
-    u += 4 * kGlyphScale;
-  }
 }
 
 std::string
@@ -196,10 +152,10 @@ signedResidualImage(const DepthFrame& raw_depth, const DepthFrame& model_depth, 
   }
   const int label_u = w + kBarLeftPx + kBarWidthPx + 4;
   if (bottom - top >= 40) {
-    drawText(image, label_u, top, "+" + formatRange(range_mm));
-    drawText(image, label_u, (top + bottom) / 2 - 5, "0");
-    drawText(image, label_u, bottom - 10, "-" + formatRange(range_mm));
-    drawText(image, w + kBarLeftPx, bottom + 6, "MM");
+    drawPixelText(image, label_u, top, "+" + formatRange(range_mm), kGlyphScale, 255, 255, 255);
+    drawPixelText(image, label_u, (top + bottom) / 2 - 5, "0", kGlyphScale, 255, 255, 255);
+    drawPixelText(image, label_u, bottom - 10, "-" + formatRange(range_mm), kGlyphScale, 255, 255, 255);
+    drawPixelText(image, w + kBarLeftPx, bottom + 6, "MM", kGlyphScale, 255, 255, 255);
   }
   return image;
 }
