@@ -16,7 +16,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <atomic>
 #include <memory>
+#include <thread>
+#include <vector>
 #include <string>
 
 using namespace pcl::cad_tracking;
@@ -183,6 +186,47 @@ TEST_F(OniRoundTrip, TrackerFollowsCastleSimuPlayedBack)
     std::printf("castle-simu from ONI, frame %d: %.4f mm, %.5f deg\n", i, error.translation_m * 1e3,
                 error.rotation_deg);
   }
+}
+
+TEST_F(OniRoundTrip, PlaybackReadsOnThroughTheWrapAndSurvivesManyClosesUnderCpuLoad)
+{
+  if (!castleSimuInstalled())
+    GTEST_SKIP() << "visp-images-data is not installed";
+  const std::unique_ptr<DepthSequence> source = openCastleSimuSequence();
+  const std::string oni = path("castle.oni");
+  const int frames = 5;
+  recordOni("castle-simu", oni, frames);
+
+  // Any order of reads gives the recorded frames: forward, back (through the player's wrap), the same one twice.
+  {
+    const std::unique_ptr<DepthSequence> played = openOniSequence(oni);
+    for (const int index : {0, 1, 2, 3, 4, 1, 1, 4, 0, 3})
+      expectSameMillimetres(source->frame(index).depth, played->frame(index).depth, "frame " + std::to_string(index));
+  }
+
+  // Debian's libOniFile segfaulted in its player thread when a playback was closed while that thread ran (about one
+  // close in 300 with the CPU busy: CI lost a run to it). Busy threads here make that timing likely.
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> busy;
+  for (int i = 0; i < 3; ++i)
+    busy.emplace_back([&stop] {
+      volatile double sink = 0.0;
+      while (!stop.load(std::memory_order_relaxed))
+        sink = sink + 1.0;
+    });
+  const int playbacks = 150;
+  int completed = 0;
+  for (int playback = 0; playback < playbacks; ++playback) {
+    const std::unique_ptr<DepthSequence> played = openOniSequence(oni);
+    for (int i = 0; i < frames; ++i)
+      played->frame(i);
+    if (played->frame(playback % frames).depth.countValid() > 0)
+      ++completed;
+  }
+  stop = true;
+  for (std::thread& thread : busy)
+    thread.join();
+  EXPECT_EQ(completed, playbacks);
 }
 
 TEST_F(OniRoundTrip, BadFilesAreInputErrorsNamingThem)

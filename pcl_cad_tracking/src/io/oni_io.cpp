@@ -110,6 +110,25 @@ registrationModeName(openni::ImageRegistrationMode mode)
   return mode == openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR ? "depth registered to colour" : "registration off";
 }
 
+/** Ends an OniFile playback in the one state Debian's libOniFile (OpenNI 2.2) survives it. Its player thread walks
+ * the device's stream list without a lock at the top of each loop (every 10 ms while no stream runs), and destroying
+ * a stream deletes the list's node: a segfault in that thread, seen under CPU load in about one close in 300 with
+ * repeat off (the thread then spins on that walk once the recording ends). Repeating (see OniSequence::open()), the
+ * thread waits for the next read inside its locked part, which it reaches a moment after it delivered a frame; so
+ * the stream is destroyed only while it runs and after that moment (settle_ms). Closing the device before destroying
+ * the stream, or stopping it first, is worse: the thread then hands OpenNI2 a frame for a stream it has let go of. */
+void
+closePlayback(openni::Device& device, openni::VideoStream& stream)
+{
+  constexpr int settle_ms = 10;
+  if (stream.isValid()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(settle_ms));
+    stream.destroy(); // stops the stream itself, within the same call
+  }
+  if (device.isValid())
+    device.close();
+}
+
 /** An ONI file played back through OniFile. */
 class OniSequence : public DepthSequence
 {
@@ -213,12 +232,10 @@ protected:
   SequenceFrame loadFrame(int index) const override
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (index < next_index_) {
-      close();
-      open();
-    }
+    // The player repeats (see open()), so any frame is reached by reading on: an earlier one after the wrap.
     openni::VideoFrameRef frame;
-    while (next_index_ <= index) {
+    const int reads = (index - next_index_ + frames_) % frames_ + 1;
+    for (int read = 0; read < reads; ++read) {
       // waitForAnyStream() pokes the player (speed -1) and, unlike readFrame(), gives up: a recording that ends
       // before its stated number of frames is an error, not a hang.
       openni::VideoStream* streams[] = {&stream_};
@@ -230,7 +247,14 @@ protected:
                              " s: a truncated recording");
       if (stream_.readFrame(&frame) != openni::STATUS_OK || !frame.isValid())
         throw InputError(path_, 0, openniError("frame " + std::to_string(next_index_) + " cannot be read"));
-      ++next_index_;
+      // OniFile numbers a recording's frames from 1. Repeating, a recording that holds fewer frames than its
+      // header states wraps early: that shows here instead of as a wrong frame.
+      if (frame.getFrameIndex() != next_index_ + 1)
+        throw InputError(path_, 0,
+                         "frame " + std::to_string(next_index_) + " of " + std::to_string(frames_) +
+                             ": OniFile delivered the recording's frame " + std::to_string(frame.getFrameIndex() - 1) +
+                             " (a truncated or damaged recording)");
+      next_index_ = (next_index_ + 1) % frames_;
     }
     if (frame.getWidth() != intrinsics_.width || frame.getHeight() != intrinsics_.height)
       throw InputError(path_, 0,
@@ -266,15 +290,17 @@ private:
     }
     // Speed -1: the player delivers a frame when one is read, never skips one, whatever the reader's pace.
     playback->setSpeed(-1.0f);
-    playback->setRepeatEnabled(false);
+    // Repeat, although a DepthSequence ends: without it OniFile's player thread spins once the last frame is read,
+    // walking its stream list without a lock, and closePlayback()'s stream destroy then races it (a segfault in
+    // libOniFile's thread, seen under CPU load). Repeating, the thread waits inside its locked part for the next read.
+    playback->setRepeatEnabled(true);
     if (!device_.hasSensor(openni::SENSOR_DEPTH) ||
         stream_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK) {
       device_.close();
       throw InputError(path_, 0, openniError("the recording holds no depth stream"));
     }
     if (stream_.start() != openni::STATUS_OK) {
-      stream_.destroy();
-      device_.close();
+      closePlayback(device_, stream_);
       throw InputError(path_, 0, openniError("its depth stream does not start"));
     }
     next_index_ = 0;
@@ -282,19 +308,14 @@ private:
 
   void close() const
   {
-    if (stream_.isValid()) {
-      stream_.stop();
-      stream_.destroy();
-    }
-    if (device_.isValid())
-      device_.close();
+    closePlayback(device_, stream_);
   }
 
   std::string path_;
   OpenNiSession session_;
   mutable std::mutex mutex_;
   mutable openni::Device device_;
-  mutable openni::VideoStream stream_;
+  mutable openni::VideoStream stream_; // after device_: destroyed before it, closePlayback()'s order
   mutable int next_index_ = 0;
   int frames_ = 0;
   int pixel_format_ = 0;
@@ -352,11 +373,9 @@ countOniFrames(const std::string& oni_path)
     return 0;
   openni::VideoStream stream;
   int count = 0;
-  if (stream.create(device, openni::SENSOR_DEPTH) == openni::STATUS_OK) {
+  if (stream.create(device, openni::SENSOR_DEPTH) == openni::STATUS_OK)
     count = device.getPlaybackControl()->getNumberOfFrames(stream);
-    stream.destroy();
-  }
-  device.close();
+  closePlayback(device, stream);
   return count;
 }
 

@@ -93,10 +93,13 @@ struct OniRecording
 OniRecording recordOni(const std::string& sequence_spec, const std::string& oni_path, int max_frames = 0);
 
 /** \brief Plays an ONI file back as a DepthSequence through OpenNI2's OniFile driver: PlaybackControl speed -1
- * (each frame when read, reproducible) and repeat off. Depth in metres, NaN for OpenNI's 0; DEPTH_1_MM and
- * DEPTH_100_UM streams. Frames are read in order; asking for an earlier frame than the last one rewinds (reopens the
- * file), so increasing indices, as pcl_cad_track asks for them, cost one read each. frame() is serialized by a
- * mutex (OpenNI's playback has one position). PlaybackControl::seek() is not used: at speed -1 OniFile 2.2 never
+ * (each frame when read, reproducible) and repeat on. Depth in metres, NaN for OpenNI's 0; DEPTH_1_MM and
+ * DEPTH_100_UM streams. Frames are read in order: increasing indices, as pcl_cad_track asks for them, cost one read
+ * each; an earlier frame is reached by reading on through the player's wrap to frame 0 (up to size() reads), never
+ * by reopening (closing an OniFile playback is what its player thread can crash on: see closePlayback() in
+ * oni_io.cpp). Every frame's OniFile frame index is checked against the one asked for, so a recording shorter than
+ * its header says is an error, not a repeated frame. frame() is serialized by a mutex (OpenNI's playback has one
+ * position). PlaybackControl::seek() is not used: at speed -1 OniFile 2.2 never
  * completes a seek (its player thread waits for a frame request while seek() waits for it).
  *
  * Intrinsics, in this order: the sidecar `path + ".yaml"` when present; else `intrinsics` (values or a file); else
