@@ -11,6 +11,7 @@
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
@@ -25,11 +26,13 @@
 #include <boost/filesystem.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,7 +52,11 @@ printHelp(const char* program)
       "                       baseline: each frame aligned to the previous one; the model is used only for the\n"
       "                       initial pose and for the metrics)\n"
       "  -sequence SPEC       castle-simu (default), castel, a TUM RGB-D folder, a folder of organized PCD files,\n"
-      "                       or an OpenNI2 recording FILE.oni (pcl_cad_record_oni; intrinsics from FILE.oni.yaml)\n"
+      "                       an OpenNI2 recording FILE.oni (pcl_cad_record_oni; intrinsics from FILE.oni.yaml),\n"
+      "                       or openni2: the first connected OpenNI2 camera, live (real time: frames the tracker\n"
+      "                       cannot keep up with are dropped and counted; ends with -frames or when the camera\n"
+      "                       stops delivering for 3 s; intrinsics from -intrinsics or the camera's field of view)\n"
+      "  -device URI          the OpenNI2 camera with this URI, live (as openni2; see OpenNI2's device list)\n"
       "  -model PART          CAD model part (PATH[@16 numbers][@scale=S]); repeat to combine; default: the\n"
       "                       sequence's own model (ViSP datasets)\n"
       "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
@@ -220,7 +227,13 @@ main(int argc, char** argv)
     // Every option is read before anything is opened, so that a typo costs no time.
     std::string method = "model", spec = "castle-simu", initial_pose_text, out_dir;
     command_line.choice("-method", method, {"model", "frame_to_frame"});
-    command_line.text("-sequence", spec, "castle-simu, castel or a sequence folder");
+    command_line.text("-sequence", spec, "castle-simu, castel, a sequence folder, FILE.oni or openni2");
+    std::string device_uri;
+    if (command_line.text("-device", device_uri, "an OpenNI2 device URI")) {
+      if (command_line.given("-sequence"))
+        command_line.fail("-device names the camera to track live; -sequence names another source");
+      spec = "openni2:" + device_uri;
+    }
     const std::vector<std::string> part_specs = command_line.texts("-model", "a CAD model part (see -h)");
     const examples::IntrinsicsArguments intrinsics_arguments = examples::readIntrinsicsArguments(command_line, false);
     const bool initial_pose_given =
@@ -323,6 +336,8 @@ main(int argc, char** argv)
                         (intrinsics_arguments.given() ? " (" + intrinsics_arguments.source() + ")" : "") +
                         " have no lens distortion to remove");
     const int num_frames = frames_given ? frames_asked : sequence->size();
+    // A live camera has no length: it runs until -frames, or until it stops delivering (EndOfSequence).
+    const bool live = liveCameraCounts(*sequence).has_value();
     if (out_dir.empty())
       out_dir = "out/track_" + sequence->name() + (method == "model" ? "" : "_" + method);
     if (!boost::filesystem::is_directory(out_dir))
@@ -372,7 +387,10 @@ main(int argc, char** argv)
       evaluation_options.initialize_by_relocalization = auto_init;
       evaluation_options.relocalize_after_uncertain_frames = relocalize_after_uncertain_frames;
     }
-    ProgressBar progress("tracking " + sequence->name(), num_frames);
+    std::optional<ProgressBar> progress;
+    if (!live || frames_given)
+      progress.emplace("tracking " + sequence->name(), num_frames);
+    auto last_live_status = std::chrono::steady_clock::now();
     if (!overlay_dir.empty() && !boost::filesystem::is_directory(overlay_dir))
       boost::filesystem::create_directories(overlay_dir);
     std::unique_ptr<TrackingViewer> viewer;
@@ -397,11 +415,23 @@ main(int argc, char** argv)
         if (viewer_closed && !closed_before)
           pcl::console::print_info("\nviewer closed at frame %d; tracking goes on to the end\n", record.frame);
       }
-      progress.update(record.frame + 1);
+      if (progress) {
+        progress->update(record.frame + 1);
+      } else if (std::chrono::steady_clock::now() - last_live_status > std::chrono::seconds(1)) {
+        last_live_status = std::chrono::steady_clock::now();
+        const LiveCameraCounts counts = *liveCameraCounts(*sequence);
+        std::fprintf(stderr, "\rlive %s: %d frames tracked, %d dropped, %s   ", sequence->name().c_str(),
+                     counts.taken_frames, counts.dropped_frames, trackingStateName(record.state));
+      }
     };
     const TrackingEvaluation evaluation =
         evaluateTracking(*sequence, *tracker, *renderer, initial_pose, evaluation_options);
-    progress.finish();
+    if (progress)
+      progress->finish();
+    else
+      std::fprintf(stderr, "\n"); // ends the live status line
+    // What was evaluated: all num_frames, or fewer when a live camera stopped first.
+    const int evaluated_frames = static_cast<int>(evaluation.frames.size());
 
     std::ofstream trajectory(out_dir + "/trajectory_tum.txt");
     trajectory << "# timestamp tx ty tz qx qy qz qw (model_from_camera, metres), pcl_cad_track "
@@ -441,7 +471,7 @@ main(int argc, char** argv)
 
     // Summary in the papers' terms.
     std::printf("\npcl_cad_track: %s, method %s, %d frames, %zu triangles, iterations", sequence->name().c_str(),
-                evaluation.method.c_str(), num_frames, model.numTriangles());
+                evaluation.method.c_str(), evaluated_frames, model.numTriangles());
     for (const int n : options.iterations_per_level)
       std::printf(" %d", n);
     std::printf(", rejection %.0f mm / %.0f deg, %s%s%s, %s renderer, %d thread(s)\n", options.max_distance_m * 1e3,
@@ -454,8 +484,20 @@ main(int argc, char** argv)
                   intrinsics_arguments.source().c_str(), intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy,
                   intrinsics.width, intrinsics.height);
     std::printf("frames tracked: %d of %d, failures: %zu, resets (20 cm / 10 deg): %zu\n",
-                num_frames - static_cast<int>(evaluation.failed_frames.size()), num_frames,
+                evaluated_frames - static_cast<int>(evaluation.failed_frames.size()), evaluated_frames,
                 evaluation.failed_frames.size(), evaluation.reset_frames.size());
+    if (live) {
+      // Real time: the frames the camera delivered while the tracker was busy are gone, and said so.
+      const LiveCameraCounts counts = *liveCameraCounts(*sequence);
+      const long long delivered = counts.taken_frames > 0 ? counts.last_device_index - counts.first_device_index + 1 : 0;
+      std::printf("live camera: tracked %d of the %lld frames it delivered meanwhile (device frames %lld-%lld), "
+                  "dropped %d (%.1f %%): %s\n",
+                  counts.taken_frames, delivered, counts.first_device_index, counts.last_device_index,
+                  counts.dropped_frames, delivered > 0 ? 100.0 * counts.dropped_frames / delivered : 0.0,
+                  evaluation.end_of_sequence.empty()
+                      ? ("stopped after -frames " + std::to_string(num_frames)).c_str()
+                      : evaluation.end_of_sequence.c_str());
+    }
     int state_counts[3] = {0, 0, 0};
     for (const FrameEvaluation& record : evaluation.frames)
       ++state_counts[static_cast<int>(record.state)];

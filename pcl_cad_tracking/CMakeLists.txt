@@ -44,9 +44,15 @@ get_filename_component(PCL_CAD_TRACKING_OPENNI2_DIR "${PCL_CAD_TRACKING_OPENNI2_
 set(PCL_CAD_TRACKING_ONI_DRIVER_DIR ${CMAKE_BINARY_DIR}/lib/OpenNI2/Drivers)
 file(MAKE_DIRECTORY ${PCL_CAD_TRACKING_ONI_DRIVER_DIR})
 file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_REAL} ${CMAKE_BINARY_DIR}/lib/libOpenNI2.so.0 SYMBOLIC)
-# Debian's OpenNI2 loads the files matching lib*.so.0 there (its XN_SHARED_LIBRARY_POSTFIX), hence the names.
-file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_DIR}/OpenNI2/Drivers/libOniFile.so.0
-     ${PCL_CAD_TRACKING_ONI_DRIVER_DIR}/libOniFile.so.0 SYMBOLIC)
+# Debian's OpenNI2 loads the files matching lib*.so.0 there (its XN_SHARED_LIBRARY_POSTFIX), hence the names. With
+# OniFile come Debian's camera drivers (PS1080: PrimeSense, Asus Xtion, Kinect-like; PSLink), so that
+# `pcl_cad_track -sequence openni2` finds a plugged-in camera from the build tree too; not DummyDevice, a test driver.
+foreach(driver OniFile PS1080 PSLink)
+  if(EXISTS ${PCL_CAD_TRACKING_OPENNI2_DIR}/OpenNI2/Drivers/lib${driver}.so.0)
+    file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_DIR}/OpenNI2/Drivers/lib${driver}.so.0
+         ${PCL_CAD_TRACKING_ONI_DRIVER_DIR}/lib${driver}.so.0 SYMBOLIC)
+  endif()
+endforeach()
 set_target_properties(pcl_cad_tracking PROPERTIES BUILD_RPATH ${CMAKE_BINARY_DIR}/lib)
 
 # The virtual device (pcl_cad_tracking://SPEC serves openDepthSequence(SPEC)): an OpenNI2 driver, loaded by OpenNI2

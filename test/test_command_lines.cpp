@@ -138,6 +138,7 @@ shortest(double value)
 }
 
 const std::vector<std::string> all_programs = {"pcl_cad_track",
+                                               "pcl_cad_record_oni",
                                                "pcl_cad_render",
                                                "pcl_cad_simulate",
                                                "pcl_cad_simulation_realism",
@@ -300,6 +301,8 @@ TEST_F(CommandLines, TrackRefusesWhatTheSequenceCannotHonour)
                    {"-corrected_gt needs ground truth, and castel has none"});
   expectUsageError("pcl_cad_track", {"-sequence", "castle-simu", "-frames", "41"},
                    {"-frames 41: castle-simu has 40 frames"});
+  expectUsageError("pcl_cad_track", {"-device", "pcl_cad_tracking-camera://30/castle-simu", "-sequence", "castel"},
+                   {"-device names the camera to track live; -sequence names another source"});
   expectUsageError("pcl_cad_track", {"-sequence", "castle-simu", "-undistort"},
                    {"-undistort: the intrinsics of castle-simu have no lens distortion to remove"});
   expectUsageError("pcl_cad_track",

@@ -6,6 +6,7 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/io/end_of_sequence.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
@@ -16,7 +17,15 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <sys/wait.h>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -227,6 +236,170 @@ TEST_F(OniRoundTrip, PlaybackReadsOnThroughTheWrapAndSurvivesManyClosesUnderCpuL
   for (std::thread& thread : busy)
     thread.join();
   EXPECT_EQ(completed, playbacks);
+}
+
+TEST_F(OniRoundTrip, TheLiveCameraRunsOnItsOwnClockAndASlowReaderLosesFramesAndIsToldSo)
+{
+  if (!castleSimuInstalled())
+    GTEST_SKIP() << "visp-images-data is not installed";
+  const std::unique_ptr<DepthSequence> source = openCastleSimuSequence();
+  LiveCameraOptions options;
+  options.frame_timeout_s = 0.5;
+  for (const int reader_ms : {0, 100}) {
+    const std::unique_ptr<DepthSequence> camera =
+        openOpenNi2Camera(oniVirtualCameraUri("castle-simu", 30), {}, options);
+    EXPECT_EQ(camera->size(), std::numeric_limits<int>::max());
+    EXPECT_FALSE(camera->hasGroundTruth());
+    int taken = 0;
+    std::string end;
+    try {
+      for (int i = 0; i < camera->size(); ++i) {
+        const SequenceFrame frame = camera->frame(i);
+        // The frame is the source's frame the device index names (1-based), exact in millimetres.
+        const long long device_index = liveCameraCounts(*camera)->last_device_index;
+        expectSameMillimetres(source->frame(static_cast<int>(device_index - 1)).depth, frame.depth,
+                              "device frame " + std::to_string(device_index));
+        EXPECT_DOUBLE_EQ(frame.timestamp_s,
+                         std::llround(source->frameHeader(static_cast<int>(device_index - 1)).timestamp_s * 1e6) * 1e-6);
+        ++taken;
+        std::this_thread::sleep_for(std::chrono::milliseconds(reader_ms));
+      }
+    } catch (const EndOfSequence& error) {
+      end = error.what();
+    }
+    const LiveCameraCounts counts = *liveCameraCounts(*camera);
+    std::printf("reader %d ms per frame: took %d, dropped %d, device frames %lld-%lld; %s\n", reader_ms,
+                counts.taken_frames, counts.dropped_frames, counts.first_device_index, counts.last_device_index,
+                end.c_str());
+    EXPECT_NE(end.find("delivered no frame for 0.5 s"), std::string::npos) << end;
+    EXPECT_EQ(counts.taken_frames, taken);
+    // Every frame the camera delivered from the first taken to the last was either taken or counted as dropped.
+    EXPECT_EQ(counts.taken_frames + counts.dropped_frames, counts.last_device_index - counts.first_device_index + 1);
+    EXPECT_EQ(counts.last_device_index, source->size()); // the camera delivers to its last frame regardless
+    if (reader_ms == 0) {
+      EXPECT_GE(counts.taken_frames, source->size() / 2); // a reader faster than the camera takes most frames
+    } else {
+      // 100 ms per frame against a 33 ms camera: about two of three frames are lost, and the counts say so.
+      EXPECT_LE(counts.taken_frames, source->size() / 2);
+      EXPECT_GE(counts.dropped_frames, source->size() / 2);
+    }
+    // The last frames taken stay readable (the overlay reads a frame again); older ones are an InputError.
+    EXPECT_NO_THROW(camera->frame(taken - 1));
+    if (taken > 4)
+      expectInputError([&] { camera->frame(0); }, "pcl_cad_tracking-camera://30/castle-simu");
+  }
+}
+
+TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDropped)
+{
+  if (!castleSimuInstalled())
+    GTEST_SKIP() << "visp-images-data is not installed";
+  const std::unique_ptr<DepthSequence> source = openCastleSimuSequence();
+  const std::filesystem::path program = std::filesystem::read_symlink("/proc/self/exe").parent_path() / "pcl_cad_track";
+  ASSERT_TRUE(std::filesystem::exists(program)) << program;
+  const Eigen::Matrix4d start = source->frame(0).ground_truth_camera_from_model->matrix();
+  std::string initial_pose;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      char number[32];
+      std::snprintf(number, sizeof(number), "%.17g", start(r, c));
+      initial_pose += (initial_pose.empty() ? "" : ",") + std::string(number);
+    }
+  const std::string models = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu/Models/";
+  const std::string common = " -model " + models + "chateau.cao -model " + models +
+                             "cube.cao@-1,0,0,-0.2,0,0,1,0.12,0,1,0,-0.15,0,0,0,1 -intrinsics " +
+                             PCL_CAD_TRACKING_DATASETS_DIR + "/castle_simu/depth_camera.yaml -initial_pose " +
+                             initial_pose + " -no_auto_init -renderer software";
+  // -sequence openni2 opens the first connected camera: the virtual one the environment plugs in, at 10 fps (an idle
+  // machine keeps up after the first frame: 37 of 40 tracked, all within 0.6 mm) and at 1000 fps (no machine keeps
+  // up). What the test holds on any machine: every frame is tracked or counted as dropped, and a pose that a jump
+  // over dropped frames spoils is flagged, never reported as tracking.
+  for (const int fps : {10, 1000}) {
+    const std::string out = path("live_" + std::to_string(fps));
+    const std::string log = out + ".log";
+    const std::string command = std::string(oniVirtualCameraEnvironmentVariable()) + "=" +
+                                oniVirtualCameraUri("castle-simu", fps) + " " + program.string() +
+                                " -sequence openni2" + common + " -out " + out + " > " + log + " 2>&1";
+    const int status = std::system(command.c_str());
+    std::ifstream log_file(log);
+    const std::string output((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
+    const std::size_t line_at = output.find("live camera: tracked ");
+    ASSERT_NE(line_at, std::string::npos) << output;
+    const std::string line = output.substr(line_at, output.find('\n', line_at) - line_at);
+    std::printf("%d fps: %s\n", fps, line.c_str());
+    int tracked = 0, dropped = 0;
+    long long delivered = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "live camera: tracked %d of the %lld frames it delivered meanwhile", &tracked,
+                          &delivered),
+              2)
+        << line;
+    const std::size_t dropped_at = line.find("dropped ");
+    ASSERT_NE(dropped_at, std::string::npos);
+    dropped = std::atoi(line.c_str() + dropped_at + 8);
+    EXPECT_EQ(tracked + dropped, delivered) << line;
+    EXPECT_NE(line.find("the camera stopped"), std::string::npos) << line;
+    if (fps == 1000) {
+      EXPECT_GT(dropped, 0) << line; // 40 frames in 40 ms: no tracker takes them all
+    }
+
+    // The tracker's state per Castle-simu frame (frames.csv, by timestamp): a pose that is wrong must be flagged.
+    std::map<int, std::string> state_of_frame;
+    {
+      std::ifstream csv(out + "/frames.csv");
+      std::string header, record;
+      std::getline(csv, header);
+      std::vector<std::string> names;
+      std::istringstream header_fields(header);
+      for (std::string name; std::getline(header_fields, name, ',');)
+        names.push_back(name);
+      const auto column = [&](const std::string& name) {
+        return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+      };
+      while (std::getline(csv, record)) {
+        std::vector<std::string> fields;
+        std::istringstream record_fields(record);
+        for (std::string field; std::getline(record_fields, field, ',');)
+          fields.push_back(field);
+        if (fields.size() > column("state"))
+          state_of_frame[static_cast<int>(std::lround(std::stod(fields[column("timestamp_s")]) * 30.0))] =
+              fields[column("tracked")] == "1" ? fields[column("state")] : "failed";
+      }
+    }
+    // Each pose of the trajectory is that of the frame the camera delivered at its timestamp.
+    std::ifstream trajectory(out + "/trajectory_tum.txt");
+    std::string row;
+    int poses = 0;
+    double worst_mm = 0.0;
+    while (std::getline(trajectory, row)) {
+      if (row.empty() || row[0] == '#')
+        continue;
+      std::istringstream fields(row);
+      double t, x, y, z, qx, qy, qz, qw;
+      ASSERT_TRUE(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << row;
+      const int frame = static_cast<int>(std::lround(t * 30.0)); // Castle-simu's timestamps: frame / 30 s
+      ASSERT_GE(frame, 0);
+      ASSERT_LT(frame, source->size());
+      Eigen::Isometry3d model_from_camera = Eigen::Isometry3d::Identity();
+      model_from_camera.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+      model_from_camera.translation() = Eigen::Vector3d(x, y, z);
+      const PoseError error =
+          computePoseError(*source->frame(frame).ground_truth_camera_from_model, model_from_camera.inverse());
+      worst_mm = std::max(worst_mm, error.translation_m * 1e3);
+      if (error.translation_m > 0.01) { // lost over a jump of many frames: it must say so
+        EXPECT_NE(state_of_frame[frame], "tracking")
+            << fps << " fps, frame " << frame << ": " << error.translation_m * 1e3 << " mm off, reported as tracking";
+      }
+      if (poses == 0) {
+        EXPECT_EQ(frame, 0); // the stream starts when the tracker asks for its first frame
+        EXPECT_LT(error.translation_m, 1e-3) << "the first frame, tracked from its ground truth";
+      }
+      ++poses;
+    }
+    EXPECT_EQ(poses, tracked);
+    std::printf("%d fps: %d poses, worst %.3f mm from the ground truth of their frames\n", fps, poses, worst_mm);
+
+  }
 }
 
 TEST_F(OniRoundTrip, BadFilesAreInputErrorsNamingThem)

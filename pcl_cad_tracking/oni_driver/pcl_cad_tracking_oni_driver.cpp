@@ -4,8 +4,12 @@
 // millimetre is what OniFile / PS1080 recordings carry and what every OpenNI2 tool reads; sub-millimetre depth
 // (rendered sequences) is rounded, and the round trip is exact against the source rounded the same way.
 //
-// Frames are served on request, not on a clock: the stream command oni_command_serve_frame delivers the frame it
-// names before it returns, so a recorder sees every frame exactly once however slow the sequence's files load.
+// `pcl_cad_tracking://SPEC` serves frames on request, not on a clock: the stream command oni_command_serve_frame
+// delivers the frame it names before it returns, so a recorder sees every frame exactly once however slow the
+// sequence's files load. `pcl_cad_tracking-camera://FPS/SPEC` is a live camera instead: once started, the stream
+// delivers frame i at i / FPS seconds on a thread of its own, whether or not anyone reads, so a reader that is slower
+// than the camera loses frames exactly as with a real one (OpenNI2 keeps only the newest frame of a stream), and
+// after the last frame it goes quiet.
 // Intrinsics: the horizontal and vertical fields of view (ONI_STREAM_PROPERTY_HORIZONTAL_FOV / VERTICAL_FOV, radians,
 // hfov = 2 atan(w / (2 fx))), the only calibration OpenNI2's Recorder writes (xnFOV); recordOni() writes the exact
 // ones beside the recording.
@@ -21,12 +25,19 @@
 #define XN_DELETE(pointer) delete (pointer)
 #include <Driver/OniDriverAPI.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <memory>
+#include <mutex>
+#include <stdexcept>
 #include <string>
+#include <thread>
 
 namespace {
 
@@ -35,14 +46,51 @@ using pcl::cad_tracking::DepthSequence;
 constexpr int nominal_fps = 30;
 
 OniVideoMode
-videoModeOf(const pcl::cad_tracking::CameraIntrinsics& intrinsics)
+videoModeOf(const pcl::cad_tracking::CameraIntrinsics& intrinsics, int camera_fps)
 {
   OniVideoMode mode{};
   mode.pixelFormat = ONI_PIXEL_FORMAT_DEPTH_1_MM;
   mode.resolutionX = intrinsics.width;
   mode.resolutionY = intrinsics.height;
-  mode.fps = nominal_fps;
+  mode.fps = camera_fps > 0 ? camera_fps : nominal_fps;
   return mode;
+}
+
+/** What a URI of this driver names: the sequence spec and the camera rate (0 for frames on request); empty spec when
+ * the URI is not this driver's or is malformed. */
+struct VirtualDeviceUri
+{
+  std::string spec;
+  int camera_fps = 0;
+};
+
+VirtualDeviceUri
+parseVirtualDeviceUri(const char* uri)
+{
+  VirtualDeviceUri parsed;
+  if (uri == nullptr || std::strlen(uri) >= ONI_MAX_STR)
+    return parsed;
+  const std::string text = uri;
+  const std::string on_request = pcl::cad_tracking::oniVirtualDeviceScheme();
+  const std::string camera = pcl::cad_tracking::oniVirtualCameraScheme();
+  if (text.compare(0, on_request.size(), on_request) == 0) {
+    parsed.spec = text.substr(on_request.size());
+  } else if (text.compare(0, camera.size(), camera) == 0) {
+    const std::size_t slash = text.find('/', camera.size());
+    if (slash == std::string::npos)
+      return parsed;
+    const std::string fps = text.substr(camera.size(), slash - camera.size());
+    if (fps.empty() || fps.size() > 4 || fps.find_first_not_of("0123456789") != std::string::npos)
+      return parsed;
+    parsed.camera_fps = std::atoi(fps.c_str());
+    if (parsed.camera_fps < 1 || parsed.camera_fps > 1000)
+      return VirtualDeviceUri();
+    parsed.spec = text.substr(slash + 1);
+  }
+  // A device that is itself an OpenNI2 camera would open OpenNI2 from inside its driver.
+  if (parsed.spec.rfind("openni2", 0) == 0)
+    return VirtualDeviceUri();
+  return parsed;
 }
 
 template <typename Value>
@@ -58,21 +106,45 @@ writeProperty(const Value& value, void* data, int* data_size)
 class SequenceStream : public oni::driver::StreamBase
 {
 public:
-  SequenceStream(const DepthSequence& sequence, oni::driver::DriverServices& services)
+  /** camera_fps 0: frames on request (oni_command_serve_frame); otherwise a live camera at that rate. */
+  SequenceStream(const DepthSequence& sequence, oni::driver::DriverServices& services, int camera_fps)
       : sequence_(sequence)
       , intrinsics_(sequence.intrinsics())
-      , mode_(videoModeOf(intrinsics_))
+      , mode_(videoModeOf(intrinsics_, camera_fps))
       , services_(services)
+      , camera_fps_(camera_fps)
   {}
+
+  ~SequenceStream() override
+  {
+    stop();
+  }
 
   OniStatus start() override
   {
+    if (started_)
+      return ONI_STATUS_OK;
     started_ = true;
+    if (camera_fps_ > 0) {
+      {
+        std::lock_guard<std::mutex> lock(camera_mutex_);
+        camera_stopping_ = false;
+      }
+      camera_ = std::thread([this] { runCamera(); });
+    }
     return ONI_STATUS_OK;
   }
   void stop() override
   {
     started_ = false;
+    if (camera_.joinable()) {
+      {
+        std::lock_guard<std::mutex> lock(camera_mutex_);
+        camera_stopping_ = true;
+      }
+      camera_wakeup_.notify_all();
+      camera_.join();
+    }
   }
 
   OniBool isPropertySupported(int property) override
@@ -145,12 +217,12 @@ public:
 
   OniBool isCommandSupported(int command) override
   {
-    return command == pcl::cad_tracking::oni_command_serve_frame ? TRUE : FALSE;
+    return command == pcl::cad_tracking::oni_command_serve_frame && camera_fps_ == 0 ? TRUE : FALSE;
   }
 
   OniStatus invoke(int command, void* data, int data_size) override
   {
-    if (command != pcl::cad_tracking::oni_command_serve_frame)
+    if (command != pcl::cad_tracking::oni_command_serve_frame || camera_fps_ > 0)
       return ONI_STATUS_NOT_SUPPORTED;
     if (data == nullptr || data_size != static_cast<int>(sizeof(int)))
       return ONI_STATUS_BAD_PARAMETER;
@@ -170,6 +242,26 @@ public:
   }
 
 private:
+  /** The live camera's clock: frame i at start + i / fps, on time however long the previous one took to load (a
+   * frame due while the thread was still loading is delivered at once: the camera never runs ahead). */
+  void runCamera()
+  {
+    const auto start = std::chrono::steady_clock::now();
+    for (int index = 0; index < sequence_.size(); ++index) {
+      const auto due = start + std::chrono::microseconds(static_cast<long long>(index) * 1000000 / camera_fps_);
+      std::unique_lock<std::mutex> lock(camera_mutex_);
+      if (camera_wakeup_.wait_until(lock, due, [this] { return camera_stopping_; }))
+        return;
+      lock.unlock();
+      try {
+        serve(index);
+      } catch (const std::exception& error) {
+        // A frame the sequence cannot read is a frame the camera does not deliver; the reader sees the gap.
+        services_.errorLoggerAppend("pcl_cad_tracking camera: %s", error.what());
+      }
+    }
+  }
+
   void serve(int index)
   {
     const pcl::cad_tracking::SequenceFrame loaded = sequence_.frame(index);
@@ -203,17 +295,23 @@ private:
   pcl::cad_tracking::CameraIntrinsics intrinsics_;
   OniVideoMode mode_;
   oni::driver::DriverServices& services_;
-  bool started_ = false;
+  int camera_fps_ = 0;
+  std::atomic<bool> started_{false};
+  std::thread camera_;
+  std::mutex camera_mutex_;
+  std::condition_variable camera_wakeup_;
+  bool camera_stopping_ = false;
 };
 
 class SequenceDevice : public oni::driver::DeviceBase
 {
 public:
-  SequenceDevice(std::unique_ptr<DepthSequence> sequence, oni::driver::DriverServices& services)
+  SequenceDevice(std::unique_ptr<DepthSequence> sequence, oni::driver::DriverServices& services, int camera_fps)
       : sequence_(std::move(sequence))
       , services_(services)
+      , camera_fps_(camera_fps)
   {
-    mode_ = videoModeOf(sequence_->intrinsics());
+    mode_ = videoModeOf(sequence_->intrinsics(), camera_fps_);
     sensor_.sensorType = ONI_SENSOR_DEPTH;
     sensor_.numSupportedVideoModes = 1;
     sensor_.pSupportedVideoModes = &mode_;
@@ -230,7 +328,7 @@ public:
   {
     if (type != ONI_SENSOR_DEPTH)
       return nullptr;
-    return new SequenceStream(*sequence_, services_);
+    return new SequenceStream(*sequence_, services_, camera_fps_);
   }
 
   void destroyStream(oni::driver::StreamBase* stream) override
@@ -253,6 +351,7 @@ public:
 private:
   std::unique_ptr<DepthSequence> sequence_;
   oni::driver::DriverServices& services_;
+  int camera_fps_ = 0;
   OniVideoMode mode_{};
   OniSensorInfo sensor_{};
 };
@@ -264,26 +363,33 @@ public:
       : oni::driver::DriverBase(services)
   {}
 
+  OniStatus initialize(oni::driver::DeviceConnectedCallback connected,
+                       oni::driver::DeviceDisconnectedCallback disconnected,
+                       oni::driver::DeviceStateChangedCallback state_changed, void* cookie) override
+  {
+    const OniStatus status = oni::driver::DriverBase::initialize(connected, disconnected, state_changed, cookie);
+    // A virtual camera named in the environment is "plugged in": enumerated like a real one (see oni_io.h).
+    const char* camera = std::getenv(pcl::cad_tracking::oniVirtualCameraEnvironmentVariable());
+    if (status == ONI_STATUS_OK && camera != nullptr && parseVirtualDeviceUri(camera).camera_fps > 0)
+      announce(camera);
+    return status;
+  }
+
   OniStatus tryDevice(const char* uri) override
   {
-    const std::string scheme = pcl::cad_tracking::oniVirtualDeviceScheme();
-    if (uri == nullptr || std::strncmp(uri, scheme.c_str(), scheme.size()) != 0 || std::strlen(uri) == scheme.size() ||
-        std::strlen(uri) >= ONI_MAX_STR)
+    if (parseVirtualDeviceUri(uri).spec.empty())
       return ONI_STATUS_ERROR;
-    OniDeviceInfo info{};
-    std::snprintf(info.uri, sizeof(info.uri), "%s", uri);
-    std::snprintf(info.vendor, sizeof(info.vendor), "%s", "pcl_cad_tracking");
-    std::snprintf(info.name, sizeof(info.name), "%s", "depth sequence");
-    deviceConnected(&info);
+    announce(uri);
     return ONI_STATUS_OK;
   }
 
   oni::driver::DeviceBase* deviceOpen(const char* uri, const char* /*mode*/) override
   {
-    const std::string scheme = pcl::cad_tracking::oniVirtualDeviceScheme();
     try {
-      const std::string spec = std::string(uri).substr(scheme.size());
-      return new SequenceDevice(pcl::cad_tracking::openDepthSequence(spec), getServices());
+      const VirtualDeviceUri parsed = parseVirtualDeviceUri(uri);
+      if (parsed.spec.empty())
+        throw std::invalid_argument(std::string("not a pcl_cad_tracking device URI: ") + (uri ? uri : "(null)"));
+      return new SequenceDevice(pcl::cad_tracking::openDepthSequence(parsed.spec), getServices(), parsed.camera_fps);
     } catch (const std::exception& error) {
       getServices().errorLoggerAppend("pcl_cad_tracking: %s", error.what());
       return nullptr;
@@ -296,6 +402,17 @@ public:
   }
 
   void shutdown() override {}
+
+private:
+  void announce(const char* uri)
+  {
+    const bool camera = parseVirtualDeviceUri(uri).camera_fps > 0;
+    OniDeviceInfo info{};
+    std::snprintf(info.uri, sizeof(info.uri), "%s", uri);
+    std::snprintf(info.vendor, sizeof(info.vendor), "%s", "pcl_cad_tracking");
+    std::snprintf(info.name, sizeof(info.name), "%s", camera ? "virtual depth camera" : "depth sequence");
+    deviceConnected(&info);
+  }
 };
 
 } // namespace

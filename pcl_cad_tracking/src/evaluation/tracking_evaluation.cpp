@@ -1,4 +1,5 @@
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
+#include <pcl/cad_tracking/io/end_of_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
 
 #include <algorithm>
@@ -56,7 +57,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
   evaluation.metric_a = DifferenceHistogram(kPooledBinWidth_m, kPooledRange_m);
   evaluation.metric_b = DifferenceHistogram(kPooledBinWidth_m, kPooledRange_m);
   evaluation.method = tracker.method();
-  evaluation.frames.reserve(static_cast<std::size_t>(num_frames));
+  // A live camera's size() is only an upper bound (it ends with EndOfSequence), so the reservation is capped.
+  evaluation.frames.reserve(static_cast<std::size_t>(std::min(num_frames, 1 << 14)));
   tracker.reset(initial_camera_from_model);
   DepthFrame rendered_at_estimate, rendered_at_truth;
   TrackingReport report; // reused: the tracker then allocates nothing of its own per frame
@@ -71,7 +73,12 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
     record.frame = i;
     SequenceFrame frame;
     try {
-      frame = sequence.frame(i);
+      try {
+        frame = sequence.frame(i);
+      } catch (const EndOfSequence& end) {
+        evaluation.end_of_sequence = end.what();
+        break;
+      }
       if (initialized) {
         tracker.track(frame.depth, report);
       } else {

@@ -434,6 +434,11 @@ openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
     return withGivenIntrinsics(openVispCastelSequence(), options.intrinsics);
   if (detail::lowerCaseExtension(spec) == ".oni")
     return openOniSequence(spec, options.intrinsics);
+  // A connected camera, live: the first one, or the one a URI names (openni2:URI).
+  if (spec == "openni2")
+    return openOpenNi2Camera("", options.intrinsics, options.live_camera);
+  if (spec.rfind("openni2:", 0) == 0)
+    return openOpenNi2Camera(spec.substr(8), options.intrinsics, options.live_camera);
   std::error_code error;
   const fs::path folder(spec);
   if (!fs::is_directory(folder, error))

@@ -1,4 +1,5 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/io/end_of_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 
@@ -18,6 +19,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace pcl {
 namespace cad_tracking {
@@ -36,13 +38,17 @@ openniError(const std::string& what)
   return what + (extended != nullptr && *extended != '\0' ? std::string(": ") + extended : std::string());
 }
 
-/** OpenNI2 counts initialize() and shutdown() calls; one of these per user keeps them paired. */
+/** OpenNI2 counts initialize() and shutdown() calls; one of these per user keeps them paired. The first one in a
+ * process also takes a reference it never gives back: OpenNI2 loads every driver of its folder at its first
+ * initialize() and unloads them at the last shutdown(), and Debian's camera drivers take about 0.3 s each to load
+ * (PS1080 and PSLink, measured), which every recording opened would otherwise pay again. */
 class OpenNiSession
 {
 public:
   OpenNiSession()
   {
-    if (openni::OpenNI::initialize() != openni::STATUS_OK)
+    static const bool process_reference = openni::OpenNI::initialize() == openni::STATUS_OK;
+    if (!process_reference || openni::OpenNI::initialize() != openni::STATUS_OK)
       throw std::runtime_error(openniError("OpenNI2 failed to initialize (drivers in " + oniDriverFolder() + ")"));
   }
   ~OpenNiSession()
@@ -110,6 +116,44 @@ registrationModeName(openni::ImageRegistrationMode mode)
   return mode == openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR ? "depth registered to colour" : "registration off";
 }
 
+/** Intrinsics of an OpenNI2 depth stream of `width` x `height` pixels: the given ones (values or a file) when there
+ * are any, else from the stream's fields of view, fx = w / (2 tan(hfov / 2)), fy likewise, cx = (w - 1) / 2,
+ * cy = (h - 1) / 2 (OpenNI2 states no principal point). `described` says which. */
+CameraIntrinsics
+intrinsicsOfStream(const std::string& what, openni::VideoStream& stream, int width, int height,
+                   const IntrinsicsSource& source, const std::string& nothing_given, std::string& described)
+{
+  CameraIntrinsics intrinsics;
+  if (source.intrinsics || !source.path.empty()) {
+    IntrinsicsSource sized = source;
+    if (sized.intrinsics && sized.intrinsics->width == 0 && sized.intrinsics->height == 0) {
+      sized.intrinsics->width = width;
+      sized.intrinsics->height = height;
+    }
+    intrinsics = sized.path.empty() ? *sized.intrinsics : loadCameraIntrinsics(sized.path, width, height);
+    intrinsics.validate(what + " with given intrinsics");
+    if (intrinsics.width != width || intrinsics.height != height)
+      throw std::invalid_argument(what + ": the given intrinsics are for " + std::to_string(intrinsics.width) + " x " +
+                                  std::to_string(intrinsics.height) + " pixels, the depth stream is " +
+                                  std::to_string(width) + " x " + std::to_string(height));
+    described = "given intrinsics";
+    return intrinsics;
+  }
+  const double hfov = stream.getHorizontalFieldOfView();
+  const double vfov = stream.getVerticalFieldOfView();
+  if (!(hfov > 0.0 && hfov < M_PI) || !(vfov > 0.0 && vfov < M_PI))
+    throw InputError(what, 0, nothing_given + ", and no field of view in the depth stream");
+  intrinsics.width = width;
+  intrinsics.height = height;
+  intrinsics.fx = focalFromFieldOfView(width, hfov);
+  intrinsics.fy = focalFromFieldOfView(height, vfov);
+  intrinsics.cx = (width - 1) / 2.0;
+  intrinsics.cy = (height - 1) / 2.0;
+  intrinsics.validate(what);
+  described = "intrinsics from the depth stream's field of view (cx = (w-1)/2, cy = (h-1)/2)";
+  return intrinsics;
+}
+
 /** Ends an OniFile playback in the one state Debian's libOniFile (OpenNI 2.2) survives it. Its player thread walks
  * the device's stream list without a lock at the top of each loop (every 10 ms while no stream runs), and destroying
  * a stream deletes the list's node: a segfault in that thread, seen under CPU load in about one close in 300 with
@@ -162,35 +206,12 @@ public:
                          "states " + std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height) +
                              " pixels, the recording " + path_ + " is " + std::to_string(width) + " x " +
                              std::to_string(height));
-    } else if (source.intrinsics || !source.path.empty()) {
-      IntrinsicsSource sized = source;
-      if (sized.intrinsics && sized.intrinsics->width == 0 && sized.intrinsics->height == 0) {
-        sized.intrinsics->width = width;
-        sized.intrinsics->height = height;
-      }
-      intrinsics_ = sized.path.empty() ? *sized.intrinsics : loadCameraIntrinsics(sized.path, width, height);
-      intrinsics_.validate(path_ + " with given intrinsics");
-      if (intrinsics_.width != width || intrinsics_.height != height)
-        throw std::invalid_argument(path_ + ": the given intrinsics are for " + std::to_string(intrinsics_.width) +
-                                    " x " + std::to_string(intrinsics_.height) + " pixels, the recording is " +
-                                    std::to_string(width) + " x " + std::to_string(height));
-      intrinsics_source_ = "given intrinsics";
     } else {
-      const double hfov = stream_.getHorizontalFieldOfView();
-      const double vfov = stream_.getVerticalFieldOfView();
-      if (!(hfov > 0.0 && hfov < M_PI) || !(vfov > 0.0 && vfov < M_PI))
-        throw InputError(path_, 0,
-                         "no sidecar " + sidecar + ", no given intrinsics, and no field of view in the recording");
-      intrinsics_.width = width;
-      intrinsics_.height = height;
-      intrinsics_.fx = focalFromFieldOfView(width, hfov);
-      intrinsics_.fy = focalFromFieldOfView(height, vfov);
-      intrinsics_.cx = (width - 1) / 2.0;
-      intrinsics_.cy = (height - 1) / 2.0;
-      intrinsics_.validate(path_);
-      intrinsics_source_ = "intrinsics from the recording's field of view (cx = (w-1)/2, cy = (h-1)/2: the ONI "
-                           "file does not carry the principal point; give -intrinsics or a " +
-                           sidecar + " for exact ones)";
+      intrinsics_ = intrinsicsOfStream(path_, stream_, width, height, source,
+                                       "no sidecar " + sidecar + ", no given intrinsics", intrinsics_source_);
+      if (intrinsics_source_ != "given intrinsics")
+        intrinsics_source_ += " (the ONI file does not carry the principal point; give -intrinsics or a " + sidecar +
+                              " for exact ones)";
     }
     intrinsics_.depth_scale_m_per_unit = unit_m;
     pcl::console::print_info("%s: %d frames, %d x %d, %s, %s\n", path_.c_str(), frames_, width, height,
@@ -324,6 +345,220 @@ private:
   std::string registration_;
 };
 
+/** A connected OpenNI2 device, read live: see openOpenNi2Camera(). */
+class LiveCameraSequence : public DepthSequence
+{
+public:
+  LiveCameraSequence(const std::string& uri, const IntrinsicsSource& source, const LiveCameraOptions& options)
+      : options_(options)
+  {
+    if (options_.max_frames < 0)
+      throw std::invalid_argument("openOpenNi2Camera: max_frames must be 0 (until the camera stops) or positive");
+    if (!(options_.frame_timeout_s > 0.0) || !(options_.frame_timeout_s <= 3600.0))
+      throw std::invalid_argument("openOpenNi2Camera: frame_timeout_s must be in (0, 3600] s");
+    const char* open_uri = uri.empty() ? openni::ANY_DEVICE : uri.c_str();
+    if (device_.open(open_uri) != openni::STATUS_OK) {
+      openni::Array<openni::DeviceInfo> devices;
+      openni::OpenNI::enumerateDevices(&devices);
+      const std::string what = !uri.empty()             ? "OpenNI2 cannot open " + uri
+                               : devices.getSize() == 0 ? std::string("no OpenNI2 camera is connected")
+                                                        : "none of the " + std::to_string(devices.getSize()) +
+                                                              " connected OpenNI2 devices opens";
+      throw std::runtime_error(openniError(what) + " (drivers loaded from " + oniDriverFolder() + ")");
+    }
+    const openni::DeviceInfo& info = device_.getDeviceInfo();
+    uri_ = info.getUri();
+    name_ = std::string(info.getVendor()) + " " + info.getName();
+    if (device_.getPlaybackControl() != nullptr) {
+      device_.close();
+      throw std::invalid_argument(uri_ + " is a recording: play it with -sequence FILE.oni (frame by frame)");
+    }
+    if (!device_.hasSensor(openni::SENSOR_DEPTH) || stream_.create(device_, openni::SENSOR_DEPTH) != openni::STATUS_OK) {
+      device_.close();
+      throw std::runtime_error(openniError(uri_ + " has no depth stream"));
+    }
+    // Depth mirroring (PS1080's default) would flip the image against the pinhole model; refused where it sticks.
+    if (stream_.getMirroringEnabled())
+      stream_.setMirroringEnabled(false);
+    if (stream_.getMirroringEnabled()) {
+      close();
+      throw std::runtime_error(uri_ + ": its depth stream is mirrored and cannot be set unmirrored");
+    }
+    const openni::VideoMode mode = stream_.getVideoMode();
+    const int pixel_format = mode.getPixelFormat();
+    if (pixel_format != openni::PIXEL_FORMAT_DEPTH_1_MM && pixel_format != openni::PIXEL_FORMAT_DEPTH_100_UM) {
+      close();
+      throw std::runtime_error(uri_ + ": the depth stream's pixel format (" + std::to_string(pixel_format) +
+                               ") is neither DEPTH_1_MM nor DEPTH_100_UM");
+    }
+    fps_ = mode.getFps();
+    try {
+      intrinsics_ = intrinsicsOfStream(uri_, stream_, mode.getResolutionX(), mode.getResolutionY(), source,
+                                       "no given intrinsics", intrinsics_source_);
+    } catch (...) {
+      close();
+      throw;
+    }
+    intrinsics_.depth_scale_m_per_unit = pixel_format == openni::PIXEL_FORMAT_DEPTH_100_UM ? 0.0001 : 0.001;
+    registration_ = registrationModeName(device_.getImageRegistrationMode());
+    pcl::console::print_info("%s (%s): live, %d x %d at %d fps, %s, %s\n", uri_.c_str(), name_.c_str(),
+                             intrinsics_.width, intrinsics_.height, fps_, intrinsics_source_.c_str(),
+                             registration_.c_str());
+  }
+
+  ~LiveCameraSequence() override
+  {
+    close();
+  }
+
+  std::string name() const override
+  {
+    return "openni2";
+  }
+  int size() const override
+  {
+    return options_.max_frames > 0 ? options_.max_frames : std::numeric_limits<int>::max();
+  }
+  CameraIntrinsics intrinsics() const override
+  {
+    return intrinsics_;
+  }
+  std::optional<Eigen::Isometry3d> initialCameraFromModel() const override
+  {
+    return std::nullopt;
+  }
+  bool hasGroundTruth() const override
+  {
+    return false;
+  }
+
+  LiveCameraCounts counts() const
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return counts_;
+  }
+  std::string description() const
+  {
+    return uri_ + " (" + name_ + "), " + std::to_string(fps_) + " fps, " + intrinsics_source_ + "; " + registration_;
+  }
+
+protected:
+  SequenceFrame loadFrame(int index) const override
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const SequenceFrame& held : held_)
+      if (held.index == index)
+        return held;
+    if (index < counts_.taken_frames)
+      throw InputError(uri_, 0,
+                       "frame " + std::to_string(index) + " of the live stream is gone (only the last " +
+                           std::to_string(held_.size()) + " are kept)");
+    SequenceFrame taken;
+    while (counts_.taken_frames <= index)
+      taken = takeNewest(counts_.taken_frames);
+    return taken;
+  }
+
+  SequenceFrame loadFrameHeader(int index) const override
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const SequenceFrame& held : held_)
+      if (held.index == index) {
+        SequenceFrame header = held;
+        header.depth = DepthFrame();
+        return header;
+      }
+    SequenceFrame header;
+    header.index = index;
+    header.path = uri_;
+    return header;
+  }
+
+private:
+  /** Waits for a frame the tracker has not seen and takes the newest: OpenNI2 keeps one frame per stream, so the
+   * frames the camera delivered meanwhile are gone, and the device's frame indices say how many. */
+  SequenceFrame takeNewest(int index) const
+  {
+    // The stream starts when the first frame is asked for, not when the camera opens: what the reader sets up in
+    // between (a tracker, its renderer) would otherwise cost the first frames.
+    if (!started_) {
+      if (stream_.start() != openni::STATUS_OK)
+        throw std::runtime_error(openniError(uri_ + ": its depth stream does not start"));
+      started_ = true;
+    }
+    openni::VideoStream* streams[] = {&stream_};
+    int ready = -1;
+    const int timeout_ms = static_cast<int>(std::lround(options_.frame_timeout_s * 1000.0));
+    if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK)
+      throw EndOfSequence(uri_ + " delivered no frame for " + fixedText(options_.frame_timeout_s) +
+                          " s: the camera stopped");
+    openni::VideoFrameRef frame;
+    if (stream_.readFrame(&frame) != openni::STATUS_OK || !frame.isValid())
+      throw InputError(uri_, 0, openniError("frame " + std::to_string(index) + " cannot be read"));
+    const long long device_index = frame.getFrameIndex();
+    if (counts_.taken_frames > 0 && device_index > counts_.last_device_index)
+      counts_.dropped_frames += static_cast<int>(device_index - counts_.last_device_index - 1);
+    if (counts_.taken_frames == 0)
+      counts_.first_device_index = device_index;
+    counts_.last_device_index = device_index;
+    ++counts_.taken_frames;
+
+    SequenceFrame taken;
+    taken.index = index;
+    taken.timestamp_s = static_cast<double>(frame.getTimestamp()) * 1e-6;
+    taken.path = uri_ + " frame " + std::to_string(device_index);
+    if (frame.getWidth() != intrinsics_.width || frame.getHeight() != intrinsics_.height)
+      throw InputError(uri_, 0,
+                       "frame " + std::to_string(device_index) + " is " + std::to_string(frame.getWidth()) + " x " +
+                           std::to_string(frame.getHeight()) + " pixels, the stream's mode " +
+                           std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height));
+    taken.depth = DepthFrame(frame.getWidth(), frame.getHeight());
+    const auto* data = static_cast<const openni::DepthPixel*>(frame.getData());
+    const int stride_px = frame.getStrideInBytes() / static_cast<int>(sizeof(openni::DepthPixel));
+    const float unit_m = static_cast<float>(intrinsics_.depth_scale_m_per_unit);
+    for (int v = 0; v < frame.getHeight(); ++v)
+      for (int u = 0; u < frame.getWidth(); ++u) {
+        const openni::DepthPixel raw =
+            data[static_cast<std::size_t>(v) * static_cast<std::size_t>(stride_px) + static_cast<std::size_t>(u)];
+        if (raw != 0)
+          taken.depth.at(u, v) = static_cast<float>(raw) * unit_m;
+      }
+    // The last few stay readable: pcl_cad_track's overlay and viewer read a frame again after tracking it.
+    held_.push_back(taken);
+    if (held_.size() > kHeldFrames)
+      held_.erase(held_.begin());
+    return taken;
+  }
+
+  static std::string fixedText(double value)
+  {
+    std::ostringstream text;
+    text << value;
+    return text.str();
+  }
+
+  void close() const
+  {
+    // A live device's driver thread is the driver's own (no OniFile player): OpenNI2's usual order.
+    stream_.destroy();
+    if (device_.isValid())
+      device_.close();
+  }
+
+  static constexpr std::size_t kHeldFrames = 3;
+  LiveCameraOptions options_;
+  OpenNiSession session_;
+  std::string uri_, name_, intrinsics_source_, registration_;
+  int fps_ = 0;
+  CameraIntrinsics intrinsics_;
+  mutable std::mutex mutex_;
+  mutable openni::Device device_;
+  mutable openni::VideoStream stream_;
+  mutable bool started_ = false;
+  mutable LiveCameraCounts counts_;
+  mutable std::vector<SequenceFrame> held_;
+};
+
 /** One recording of `frames` frames of the virtual device `uri` to `oni_path`. */
 void
 recordOniOnce(const std::string& uri, const std::string& sequence_spec, const std::string& oni_path, int frames,
@@ -442,8 +677,25 @@ openOniSequence(const std::string& path, const IntrinsicsSource& intrinsics)
 std::string
 describeOniSequence(const DepthSequence& sequence)
 {
-  const auto* oni = dynamic_cast<const OniSequence*>(&sequence);
-  return oni != nullptr ? oni->description() : std::string();
+  if (const auto* oni = dynamic_cast<const OniSequence*>(&sequence))
+    return oni->description();
+  if (const auto* live = dynamic_cast<const LiveCameraSequence*>(&sequence))
+    return live->description();
+  return std::string();
+}
+
+std::unique_ptr<DepthSequence>
+openOpenNi2Camera(const std::string& uri, const IntrinsicsSource& intrinsics, const LiveCameraOptions& options)
+{
+  return std::make_unique<LiveCameraSequence>(uri, intrinsics, options);
+}
+
+std::optional<LiveCameraCounts>
+liveCameraCounts(const DepthSequence& sequence)
+{
+  if (const auto* live = dynamic_cast<const LiveCameraSequence*>(&sequence))
+    return live->counts();
+  return std::nullopt;
 }
 
 } // namespace cad_tracking

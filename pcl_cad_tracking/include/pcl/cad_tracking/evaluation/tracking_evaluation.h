@@ -94,6 +94,9 @@ struct TrackingEvaluation
    * corrected ground truth). Frames reset to the ground truth are in: their estimate is the tracker's own. */
   std::vector<Eigen::Isometry3d> tracked_estimates, tracked_ground_truths;
   Eigen::Isometry3d final_camera_from_model = Eigen::Isometry3d::Identity(); ///< the tracker's pose at the end
+  /** Why the run ended before num_frames: the EndOfSequence message of a sequence without a fixed length (a live
+   * camera that stopped delivering); empty when every frame asked for was evaluated. */
+  std::string end_of_sequence;
 };
 
 /** \brief Options of evaluateTracking(). */
@@ -136,7 +139,8 @@ bool adoptRelocalizedPose(DepthTracker& tracker, const DepthFrame& raw_depth, co
  * allocates nothing of its own per frame; render the model at the estimate with `model_renderer` for metric B against
  * the raw depth (the undistorted frame, TrackerOptions::raw_filter.undistort, when the tracker used it); where there
  * is ground truth, compute the pose error, render the model at the ground truth for metric A, and reset the tracker to
- * the ground truth when the error exceeds the limits.
+ * the ground truth when the error exceeds the limits. A sequence without a fixed length (a live camera) ends the run
+ * early by throwing EndOfSequence from frame(); TrackingEvaluation::end_of_sequence then says why.
  *
  * The renderer is the evaluation's, not the tracker's: a tracker without a model (FrameToFrameTracker) is measured the
  * way the paper measures KinectFusion, with the CAD model rendered at its estimates. For CadModelTracker pass its own

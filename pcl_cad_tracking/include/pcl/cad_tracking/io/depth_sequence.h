@@ -289,6 +289,13 @@ struct PcdFolderOptions
 std::unique_ptr<DepthSequence> openPcdFolderSequence(const std::string& folder, const PcdFolderOptions& options);
 
 /** \brief Options of openDepthSequence(); each applies only to the kinds of sequence named. */
+/** \brief Options of a live camera (openOpenNi2Camera() in io/oni_io.h). */
+struct LiveCameraOptions
+{
+  int max_frames = 0;           ///< frames to take before the sequence ends; 0: until the camera stops
+  double frame_timeout_s = 3.0; ///< no new frame for this long: the camera has stopped (EndOfSequence)
+};
+
 struct DepthSequenceOptions
 {
   /** TUM and PCD folders (required there); for the ViSP datasets, when set, replaces the dataset's own intrinsics
@@ -298,6 +305,7 @@ struct DepthSequenceOptions
   double tum_depth_units_per_metre = 5000.0;            ///< TUM
   double tum_max_ground_truth_time_difference_s = 0.02; ///< TUM
   double pcd_frames_per_second = 30.0;                  ///< PCD folders
+  LiveCameraOptions live_camera;                        ///< `openni2`, `openni2:URI`
 };
 
 /** \brief Opens the sequence a command line names. `spec` is one of
@@ -305,6 +313,9 @@ struct DepthSequenceOptions
  *   names in the working directory is reached as `./castel`;
  * - a file ending in `.oni` (any case): an OpenNI2 recording, played back by openOniSequence() (io/oni_io.h) with
  *   `options.intrinsics` used when the recording has no sidecar `FILE.oni.yaml`;
+ * - `openni2` or `openni2:URI`: a connected OpenNI2 camera, live (openOpenNi2Camera() in io/oni_io.h: real time, frames
+ *   dropped when the reader is slower than the camera, the end when it stops delivering), the first one or the one
+ *   URI names;
  * - a folder, recognised by its content, checked in this order: a Castle-simu root (`Depth/` and `CameraPose/`), a
  *   castel root (a `castel/` frame folder), a TUM RGB-D folder (`depth.txt`), a folder of `*.pcd` files.
  * \throws InputError naming `spec` when it is neither a dataset name nor a folder, or a folder of none of these

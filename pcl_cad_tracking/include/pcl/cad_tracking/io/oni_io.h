@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace pcl {
@@ -29,6 +30,32 @@ inline const char*
 oniVirtualDeviceScheme()
 {
   return "pcl_cad_tracking://";
+}
+
+/** \brief URI scheme of the virtual driver's live cameras: `pcl_cad_tracking-camera://FPS/SPEC` streams
+ * openDepthSequence(SPEC) on its own clock, frame i at i / FPS seconds after the stream starts, whether or not anyone
+ * reads it, the way a connected camera does; after the last frame it delivers nothing more (an unplugged camera).
+ * Build one with oniVirtualCameraUri(). */
+inline const char*
+oniVirtualCameraScheme()
+{
+  return "pcl_cad_tracking-camera://";
+}
+
+/** \brief The virtual live camera that streams openDepthSequence(`sequence_spec`) at `fps` frames per second. */
+inline std::string
+oniVirtualCameraUri(const std::string& sequence_spec, int fps)
+{
+  return oniVirtualCameraScheme() + std::to_string(fps) + "/" + sequence_spec;
+}
+
+/** \brief Environment variable: when it holds a virtual camera URI (oniVirtualCameraUri()), the virtual driver
+ * announces that camera as connected, so that openni::ANY_DEVICE (`pcl_cad_track -sequence openni2`) finds it the way
+ * it finds a plugged-in camera. Lets tests run the live path end to end without hardware. */
+inline const char*
+oniVirtualCameraEnvironmentVariable()
+{
+  return "PCL_CAD_TRACKING_VIRTUAL_CAMERA";
 }
 
 /** \brief File name of the virtual device's driver inside OpenNI2's driver folder. */
@@ -110,8 +137,35 @@ OniRecording recordOni(const std::string& sequence_spec, const std::string& oni_
  *         depth stream */
 std::unique_ptr<DepthSequence> openOniSequence(const std::string& path, const IntrinsicsSource& intrinsics = {});
 
-/** \brief For a sequence from openOniSequence(): where its intrinsics came from and its registration mode, one
- * line; empty for any other sequence. */
+/** \brief What a live camera delivered and what was taken of it (liveCameraCounts()). */
+struct LiveCameraCounts
+{
+  int taken_frames = 0;   ///< frames handed out by frame(), one per index
+  int dropped_frames = 0; ///< frames the device delivered between two taken ones: the reader was too slow for them
+  long long first_device_index = 0, last_device_index = 0; ///< the device's frame indices of the first and last taken
+};
+
+/** \brief Opens a connected OpenNI2 device (any driver in oniDriverFolder(): Debian's PS1080 and PSLink for PrimeSense
+ * and Asus cameras, the virtual camera oniVirtualCameraUri()) as a live DepthSequence: `uri` names it, empty opens
+ * openni::ANY_DEVICE, the first connected one. Depth mirroring is switched off (refused where it cannot be).
+ *
+ * Live means real time: the depth stream starts at the first frame() call (not at opening, so that setting up a
+ * tracker costs no frames), and frame(i) for the next index waits for a frame the tracker has not seen and takes the newest
+ * one (OpenNI2 keeps one frame per stream), so whatever the camera delivered while the tracker was busy is dropped,
+ * counted from the device's frame indices (liveCameraCounts()). The last 3 frames taken stay readable; an earlier one
+ * is an InputError. size() is options.max_frames, or INT_MAX; the sequence ends with EndOfSequence when no frame comes
+ * for options.frame_timeout_s. Intrinsics: `intrinsics` when given, else the stream's fields of view with the
+ * principal point at the centre (as openOniSequence()). No ground truth, no initial pose.
+ * \throws std::runtime_error when no device opens or it has no usable depth stream; std::invalid_argument for a
+ *         recording (play it with openOniSequence()) or bad options */
+std::unique_ptr<DepthSequence> openOpenNi2Camera(const std::string& uri, const IntrinsicsSource& intrinsics = {},
+                                                 const LiveCameraOptions& options = {});
+
+/** \brief For a sequence from openOpenNi2Camera(): what it took and dropped so far; nullopt for any other sequence. */
+std::optional<LiveCameraCounts> liveCameraCounts(const DepthSequence& sequence);
+
+/** \brief For a sequence from openOniSequence() or openOpenNi2Camera(): where its intrinsics came from and its
+ * registration mode (for a camera also its URI and rate), one line; empty for any other sequence. */
 std::string describeOniSequence(const DepthSequence& sequence);
 
 } // namespace cad_tracking
