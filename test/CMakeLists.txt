@@ -16,6 +16,11 @@ foreach(source ${PCL_CAD_TRACKING_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The reproducers of bad input beside the repository (those too large for test/data/reliability among them); the
+# test skips them when a clone has no such folder.
+target_compile_definitions(test_reliability PRIVATE
+  PCL_CAD_TRACKING_SHARED_RELIABILITY_DIR="${PROJECT_SOURCE_DIR}/../shared/reliability")
+
 # The installed package as an outside project sees it: cmake --install, find_package(pcl_cad_tracking), pkg-config and
 # the .deb (see consumer/run_consumer_test.sh). Needs the whole build (the programs are installed too).
 add_test(NAME package_consumer

@@ -245,11 +245,16 @@ void
 DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics, const DepthPyramidOptions& options)
 {
   intrinsics.validate("DepthPyramid::build");
-  if (depth.width != intrinsics.width || depth.height != intrinsics.height ||
-      depth.depth_m.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height))
+  if (depth.width != intrinsics.width || depth.height != intrinsics.height)
     throw std::invalid_argument("DepthPyramid::build: depth frame is " + std::to_string(depth.width) + " x " +
                                 std::to_string(depth.height) + " but the intrinsics are for " +
                                 std::to_string(intrinsics.width) + " x " + std::to_string(intrinsics.height));
+  if (depth.depth_m.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height))
+    throw std::invalid_argument("DepthPyramid::build: the depth frame holds " + std::to_string(depth.depth_m.size()) +
+                                " values, but its size " + std::to_string(depth.width) + " x " +
+                                std::to_string(depth.height) + " needs " +
+                                std::to_string(static_cast<std::size_t>(depth.width) *
+                                               static_cast<std::size_t>(depth.height)));
   if (options.num_levels < 1 || options.num_levels > 16)
     throw std::invalid_argument("DepthPyramid::build: num_levels must be in [1, 16], got " +
                                 std::to_string(options.num_levels));

@@ -65,9 +65,6 @@ sizeText(int width, int height)
 // ---------------------------------------------------------------------------------------------------------------
 // Files, sizes and validation shared by every reader.
 
-/** Calibration files are a few kB. The cap keeps a wrong path (a video, a point cloud) from being parsed. */
-constexpr std::size_t max_calibration_file_bytes = std::size_t{1} << 20;
-
 std::string
 readWholeFile(const std::string& path)
 {
@@ -719,13 +716,12 @@ fromOpenCvYamlDocument(const std::string& path, const YAML::Node& root, int widt
 // XML through boost::property_tree.
 
 /** boost::property_tree's XML parser (rapidxml) recurses once per element level without a limit: measured on Debian
- * 12, 100,000 nested elements (300 kB) crash it. Calibration files nest a few levels, so anything deeper than
- * max_depth is refused before parsing. The scan follows tags, comments, CDATA sections and quoted attribute values
- * well enough to count element depth; the parser itself judges the XML. */
+ * 12, 50,000 nested elements (350 kB) crash it. Calibration files nest a few levels, so anything deeper than
+ * max_calibration_xml_depth is refused before parsing. The scan follows tags, comments, CDATA sections and quoted
+ * attribute values well enough to count element depth; the parser itself judges the XML. */
 void
 rejectDeepXml(const std::string& path, const std::string& content)
 {
-  constexpr int max_depth = 256;
   const auto skipPast = [&content](std::size_t from, const char* terminator) {
     const std::size_t at = content.find(terminator, from);
     return at == std::string::npos ? content.size() : at + std::char_traits<char>::length(terminator);
@@ -764,10 +760,12 @@ rejectDeepXml(const std::string& path, const std::string& content)
         }
       }
       const bool self_closing = j < content.size() && content[j - 1] == '/';
-      if (!self_closing && ++depth > max_depth) {
+      if (!self_closing && ++depth > max_calibration_xml_depth) {
         const int line =
             1 + static_cast<int>(std::count(content.begin(), content.begin() + static_cast<std::ptrdiff_t>(i), '\n'));
-        throw InputError(path, line, "XML nested deeper than " + std::to_string(max_depth) + " elements");
+        throw InputError(path, line,
+                         "XML nested deeper than " + std::to_string(max_calibration_xml_depth) +
+                             " elements (max_calibration_xml_depth)");
       }
       i = j + 1;
     }

@@ -3,6 +3,7 @@
 #include <pcl/cad_tracking/io/input_error.h>
 
 #include "../common/text_parsing.h"
+#include "../model/cao_reader.h"
 
 #include <pcl/PCLPointCloud2.h>
 #include <pcl/common/io.h>
@@ -15,24 +16,24 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <csetjmp>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <system_error>
 #include <vector>
 
 namespace pcl {
 namespace cad_tracking {
 namespace {
-
-/** Largest image side any reader accepts; far beyond depth sensors, small enough that a lying header cannot make us
- * allocate gigabytes. */
-constexpr std::uint32_t max_side_px = 1u << 15;
 
 void
 requirePositiveFinite(double value, const char* what)
@@ -49,21 +50,50 @@ requireNonEmpty(const DepthFrame& frame, const char* what)
     throw std::invalid_argument(std::string(what) + ": the frame is empty or its size does not match its data");
 }
 
-/** Opens `path` for binary reading and returns its size in bytes; missing and empty files are InputErrors. */
+/** Opens `path` for binary reading and returns its size in bytes. Missing and empty files, directories and anything
+ * but a regular file are InputErrors: a directory opens as a stream of 2^63 - 1 bytes (PCL's header reader then
+ * never returns) and a device such as /dev/zero never ends. */
 std::uint64_t
 openForReading(const std::string& path, std::ifstream& file)
 {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  const fs::file_status status = fs::status(path, error);
+  if (error || !fs::exists(status))
+    throw InputError(path, 0, "cannot open the file (missing or unreadable)");
+  if (fs::is_directory(status))
+    throw InputError(path, 0, "is a directory, not a depth image file");
+  if (!fs::is_regular_file(status))
+    throw InputError(path, 0, "is not a regular file (a device, pipe or socket), so it is no depth image file");
+  const std::uintmax_t size = fs::file_size(path, error);
+  if (error)
+    throw InputError(path, 0, "cannot determine the file size: " + error.message());
+  if (size == 0)
+    throw InputError(path, 0, "the file is empty");
+  if (size > max_depth_file_bytes)
+    throw InputError(path, 0,
+                     "the file has " + std::to_string(size) + " bytes, more than the " +
+                         std::to_string(max_depth_file_bytes) + " (max_depth_file_bytes) a depth frame may have");
   file.open(path, std::ios::binary);
   if (!file)
     throw InputError(path, 0, "cannot open the file (missing or unreadable)");
-  file.seekg(0, std::ios::end);
-  const std::streamoff size = file.tellg();
-  file.seekg(0, std::ios::beg);
-  if (size < 0)
-    throw InputError(path, 0, "cannot determine the file size");
-  if (size == 0)
-    throw InputError(path, 0, "the file is empty");
   return static_cast<std::uint64_t>(size);
+}
+
+/** Throws InputError when a header's image size is beyond the caps of depth_frame_io.h. */
+void
+requirePlausibleImageSize(const std::string& path, std::uint64_t width, std::uint64_t height, const std::string& what)
+{
+  if (width > max_depth_image_side_px || height > max_depth_image_side_px)
+    throw InputError(path, 0,
+                     "implausible " + what + " size " + std::to_string(width) + " x " + std::to_string(height) +
+                         ": a side is above " + std::to_string(max_depth_image_side_px) +
+                         " px (max_depth_image_side_px)");
+  if (width * height > max_depth_image_pixels)
+    throw InputError(path, 0,
+                     "implausible " + what + " size " + std::to_string(width) + " x " + std::to_string(height) + " = " +
+                         std::to_string(width * height) + " pixels, more than " +
+                         std::to_string(max_depth_image_pixels) + " (max_depth_image_pixels)");
 }
 
 std::vector<unsigned char>
@@ -270,8 +300,7 @@ loadVispDepthBin(const std::string& path, double depth_scale_m_per_unit)
     throw InputError(path, 0, "truncated or corrupt header: " + claim);
   if (file_bytes > expected_bytes)
     throw InputError(path, 0, "trailing bytes after the image (or a corrupt header): " + claim);
-  if (width > max_side_px || height > max_side_px)
-    throw InputError(path, 0, "implausible image size " + std::to_string(width) + " x " + std::to_string(height));
+  requirePlausibleImageSize(path, width, height, "image");
 
   std::vector<unsigned char> raw(static_cast<std::size_t>(expected_bytes - header_bytes));
   file.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()));
@@ -334,7 +363,7 @@ loadDepthPng(const std::string& path, double units_per_metre)
   if (handles.info == nullptr)
     throw std::runtime_error("loadDepthPng: libpng could not allocate an info struct");
   png_set_read_fn(handles.png, &source, pngReadFromMemory);
-  png_set_user_limits(handles.png, max_side_px, max_side_px);
+  png_set_user_limits(handles.png, max_depth_image_side_px, max_depth_image_side_px);
 
   PngHeader header;
   if (!readPngHeader(handles.png, handles.info, &header))
@@ -345,6 +374,18 @@ loadDepthPng(const std::string& path, double units_per_metre)
                          describePngKind(header.bit_depth, header.color_type));
   if (header.row_bytes != 2 * static_cast<png_size_t>(header.width))
     throw InputError(path, 0, "corrupt PNG: unexpected row size");
+  requirePlausibleImageSize(path, header.width, header.height, "PNG");
+  // The pixels are allocated from IHDR alone, so a 1 kB file claiming 32768 x 32768 would cost 2 GiB before libpng
+  // finds the data missing. Deflate cannot compress better than 1032:1 (RFC 1951: a 258-byte match in at least 2
+  // bits), so a file smaller than the image's sample bytes over 1032 cannot hold the image.
+  constexpr std::uint64_t max_deflate_ratio = 1032;
+  const std::uint64_t filtered_bytes = static_cast<std::uint64_t>(header.height) * header.row_bytes;
+  if (static_cast<std::uint64_t>(bytes.size()) * max_deflate_ratio < filtered_bytes)
+    throw InputError(path, 0,
+                     "truncated or corrupt PNG: IHDR claims " + std::to_string(header.width) + " x " +
+                         std::to_string(header.height) + " pixels, i.e. " + std::to_string(filtered_bytes) +
+                         " bytes of image data, which the file's " + std::to_string(bytes.size()) +
+                         " bytes cannot hold even at deflate's largest compression ratio (1032:1)");
 
   std::vector<unsigned char> pixels(header.row_bytes * header.height);
   std::vector<png_bytep> rows(header.height);
@@ -433,32 +474,146 @@ readOrganizedCloud(const std::string& path, pcl::PCDReader& reader)
 
 } // namespace
 
-DepthFrame
-loadOrganizedPcd(const std::string& path)
+namespace {
+
+/** What loadOrganizedPcd() needs of a PCD header. */
+struct PcdHeader
 {
-  {
-    // PCL reports a missing or empty file only on the console; check first for a clear InputError.
-    std::ifstream probe;
-    openForReading(path, probe);
+  std::vector<std::string> field_names;
+  std::uint64_t width = 0;
+  std::uint64_t height = 0;
+};
+
+/** Parses and checks a PCD header and the size of the data it announces against the file, before PCL sees the file:
+ * PCL sizes its buffers from WIDTH, HEIGHT and the fields alone, so a 200-byte file claiming 10000 x 10000 points
+ * costs gigabytes, and a body shorter than its header (or a COUNT that overflows PCL's point size) is read out of
+ * bounds. See loadOrganizedPcd() for the rules. */
+PcdHeader
+checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_bytes)
+{
+  PcdHeader header;
+  std::vector<std::uint64_t> sizes, counts;
+  std::vector<std::string> types;
+  std::uint64_t points = 0;
+  bool have_points = false, have_width = false, have_height = false;
+  std::string data;
+  int line_number = 0;
+  int size_line = 0;
+  std::string line;
+  // A header is a few hundred bytes; the limit keeps a binary file without line ends from being read as one line.
+  constexpr std::size_t max_header_line_bytes = 1 << 16;
+  const auto readUnsigned = [&](const std::string& token, std::uint64_t& value) {
+    const char* const end = token.data() + token.size();
+    const std::from_chars_result result = std::from_chars(token.data(), end, value);
+    return result.ec == std::errc() && result.ptr == end;
+  };
+  const auto words = [](const std::string& text) {
+    std::vector<std::string> result;
+    std::size_t begin = 0;
+    while (begin < text.size()) {
+      while (begin < text.size() && std::isspace(static_cast<unsigned char>(text[begin])))
+        ++begin;
+      std::size_t end = begin;
+      while (end < text.size() && !std::isspace(static_cast<unsigned char>(text[end])))
+        ++end;
+      if (end > begin)
+        result.push_back(text.substr(begin, end - begin));
+      begin = end;
+    }
+    return result;
+  };
+  while (data.empty()) {
+    line.clear();
+    char c = 0;
+    bool got_line_end = false;
+    while (file.get(c)) {
+      if (c == '\n') {
+        got_line_end = true;
+        break;
+      }
+      if (line.size() >= max_header_line_bytes)
+        throw InputError(path, line_number + 1, "malformed PCD header: a header line longer than 64 kB");
+      line.push_back(c);
+    }
+    if (!got_line_end && line.empty())
+      throw InputError(path, line_number, "malformed PCD header: the file ends before the DATA line");
+    ++line_number;
+    const std::vector<std::string> tokens = words(line);
+    if (tokens.empty() || tokens[0].front() == '#')
+      continue;
+    const std::string& key = tokens[0];
+    const std::vector<std::string> values(tokens.begin() + 1, tokens.end());
+    const auto one_unsigned = [&](std::uint64_t& value) {
+      if (values.size() != 1 || !readUnsigned(values[0], value))
+        throw InputError(path, line_number,
+                         "malformed PCD header: " + key + " must be one non-negative integer, got " +
+                             detail::quoteForMessage(line));
+    };
+    if (key == "VERSION" || key == "VIEWPOINT") {
+      continue; // not needed for a depth frame, and PCL checks them itself
+    } else if (key == "FIELDS" || key == "COLUMNS") {
+      header.field_names = values;
+    } else if (key == "SIZE") {
+      size_line = line_number;
+      for (const std::string& value : values) {
+        std::uint64_t size = 0;
+        if (!readUnsigned(value, size) || (size != 1 && size != 2 && size != 4 && size != 8))
+          throw InputError(path, line_number,
+                           "malformed PCD header: field size " + detail::quoteForMessage(value) +
+                               " is not 1, 2, 4 or 8 bytes");
+        sizes.push_back(size);
+      }
+    } else if (key == "TYPE") {
+      for (const std::string& value : values) {
+        if (value != "I" && value != "U" && value != "F")
+          throw InputError(path, line_number,
+                           "malformed PCD header: field type " + detail::quoteForMessage(value) +
+                               " is not I, U or F");
+        types.push_back(value);
+      }
+    } else if (key == "COUNT") {
+      for (const std::string& value : values) {
+        std::uint64_t count = 0;
+        if (!readUnsigned(value, count) || count < 1 || count > max_pcd_field_count)
+          throw InputError(path, line_number,
+                           "malformed PCD header: field count " + detail::quoteForMessage(value) +
+                               " is not an integer from 1 to " + std::to_string(max_pcd_field_count) +
+                               " (max_pcd_field_count)");
+        counts.push_back(count);
+      }
+    } else if (key == "WIDTH") {
+      one_unsigned(header.width);
+      have_width = true;
+    } else if (key == "HEIGHT") {
+      one_unsigned(header.height);
+      have_height = true;
+    } else if (key == "POINTS") {
+      one_unsigned(points);
+      have_points = true;
+    } else if (key == "DATA") {
+      if (values.size() != 1 || (values[0] != "ascii" && values[0] != "binary" && values[0] != "binary_compressed"))
+        throw InputError(path, line_number,
+                         "malformed PCD header: DATA must be ascii, binary or binary_compressed, got " +
+                             detail::quoteForMessage(line));
+      data = values[0];
+    } else {
+      throw InputError(path, line_number, "malformed PCD header: unknown line " + detail::quoteForMessage(line));
+    }
   }
-  pcl::PCDReader reader;
-  pcl::PCLPointCloud2 header;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
-  int pcd_version = 0;
-  int data_type = 0;
-  unsigned int data_index = 0;
-  int result = -1;
-  try {
-    result = reader.readHeader(path, header, origin, orientation, pcd_version, data_type, data_index);
-  } catch (const std::exception& error) {
-    throw InputError(path, 0, std::string("malformed PCD header: ") + error.what());
-  }
-  if (result < 0)
-    throw InputError(path, 0, "malformed PCD header (PCL error " + std::to_string(result) + ")");
+  const std::size_t fields = header.field_names.size();
+  if (fields == 0)
+    throw InputError(path, line_number, "malformed PCD header: no FIELDS line before DATA");
+  if (counts.empty())
+    counts.assign(fields, 1); // COUNT is optional; PCL takes 1 for each field
+  if (sizes.size() != fields || types.size() != fields || counts.size() != fields)
+    throw InputError(path, size_line > 0 ? size_line : line_number,
+                     "malformed PCD header: " + std::to_string(fields) + " FIELDS but " +
+                         std::to_string(sizes.size()) + " SIZE, " + std::to_string(types.size()) + " TYPE and " +
+                         std::to_string(counts.size()) + " COUNT entries");
+  if (!have_width || !have_height)
+    throw InputError(path, line_number, "malformed PCD header: no WIDTH and HEIGHT lines before DATA");
   const auto hasField = [&header](const std::string& name) {
-    return std::any_of(header.fields.begin(), header.fields.end(),
-                       [&name](const pcl::PCLPointField& field) { return field.name == name; });
+    return std::find(header.field_names.begin(), header.field_names.end(), name) != header.field_names.end();
   };
   if (!hasField("x") || !hasField("y") || !hasField("z"))
     throw InputError(path, 0, "the PCD has no x, y, z fields");
@@ -466,10 +621,81 @@ loadOrganizedPcd(const std::string& path)
     throw InputError(path, 0,
                      "the point cloud is unorganized (width " + std::to_string(header.width) + ", height " +
                          std::to_string(header.height) + "); a depth frame needs an organized cloud, height > 1");
-  if (header.width > max_side_px || header.height > max_side_px)
+  requirePlausibleImageSize(path, header.width, header.height, "organized cloud");
+  const std::uint64_t cloud_points = header.width * header.height;
+  if (have_points && points != cloud_points)
     throw InputError(path, 0,
-                     "implausible organized cloud size " + std::to_string(header.width) + " x " +
-                         std::to_string(header.height));
+                     "malformed PCD header: WIDTH x HEIGHT = " + std::to_string(header.width) + " x " +
+                         std::to_string(header.height) + " = " + std::to_string(cloud_points) +
+                         " points, but POINTS says " + std::to_string(points));
+
+  std::uint64_t point_bytes = 0, values_per_point = 0;
+  for (std::size_t i = 0; i < fields; ++i) {
+    point_bytes += sizes[i] * counts[i];
+    values_per_point += counts[i];
+  }
+  const std::streamoff data_begin = file.tellg();
+  if (data_begin < 0)
+    throw InputError(path, 0, "the PCD data cannot be located");
+  const std::uint64_t data_bytes = file_bytes - static_cast<std::uint64_t>(data_begin);
+  const std::string claim = std::to_string(header.width) + " x " + std::to_string(header.height) + " points of " +
+                            std::to_string(point_bytes) + " bytes";
+  if (data == "binary") {
+    const std::uint64_t needed_bytes = cloud_points * point_bytes;
+    if (data_bytes < needed_bytes)
+      throw InputError(path, 0,
+                       "truncated PCD: the header announces " + claim + ", i.e. " + std::to_string(needed_bytes) +
+                           " bytes of binary data, but the file holds " + std::to_string(data_bytes) +
+                           " after the header");
+  } else if (data == "binary_compressed") {
+    std::array<unsigned char, 8> preamble{};
+    if (data_bytes < preamble.size() || !file.read(reinterpret_cast<char*>(preamble.data()), 8))
+      throw InputError(path, 0, "truncated PCD: binary_compressed data without its 8-byte size preamble");
+    const auto readUint32 = [&preamble](std::size_t at) {
+      return static_cast<std::uint64_t>(preamble[at]) | static_cast<std::uint64_t>(preamble[at + 1]) << 8 |
+             static_cast<std::uint64_t>(preamble[at + 2]) << 16 | static_cast<std::uint64_t>(preamble[at + 3]) << 24;
+    };
+    const std::uint64_t compressed_bytes = readUint32(0), uncompressed_bytes = readUint32(4);
+    if (uncompressed_bytes != cloud_points * point_bytes)
+      throw InputError(path, 0,
+                       "corrupt PCD: the header announces " + claim + ", i.e. " +
+                           std::to_string(cloud_points * point_bytes) +
+                           " bytes uncompressed, but the compressed data says it holds " +
+                           std::to_string(uncompressed_bytes));
+    if (data_bytes - preamble.size() < compressed_bytes)
+      throw InputError(path, 0,
+                       "truncated PCD: the compressed data announces " + std::to_string(compressed_bytes) +
+                           " bytes, but the file holds " + std::to_string(data_bytes - preamble.size()) +
+                           " after the header");
+  } else {
+    // Each value takes at least one character and one separator (space or line end), the very last value none.
+    const std::uint64_t needed_bytes = 2 * cloud_points * values_per_point - 1;
+    if (data_bytes < needed_bytes)
+      throw InputError(path, 0,
+                       "truncated PCD: the header announces " + std::to_string(header.width) + " x " +
+                           std::to_string(header.height) + " points of " + std::to_string(values_per_point) +
+                           " values, which take at least " + std::to_string(needed_bytes) +
+                           " bytes of ASCII data, but the file holds " + std::to_string(data_bytes) +
+                           " after the header");
+  }
+  return header;
+}
+
+} // namespace
+
+DepthFrame
+loadOrganizedPcd(const std::string& path)
+{
+  PcdHeader header;
+  {
+    std::ifstream file;
+    const std::uint64_t file_bytes = openForReading(path, file);
+    header = checkPcdHeader(path, file, file_bytes);
+  }
+  pcl::PCDReader reader;
+  const auto hasField = [&header](const std::string& name) {
+    return std::find(header.field_names.begin(), header.field_names.end(), name) != header.field_names.end();
+  };
   if (hasField("rgba") || hasField("rgb"))
     return readOrganizedCloud<pcl::PointXYZRGBA>(path, reader);
   return readOrganizedCloud<pcl::PointXYZ>(path, reader);

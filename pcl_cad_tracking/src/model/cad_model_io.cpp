@@ -41,13 +41,18 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <limits>
 #include <mutex>
 #include <string>
+#include <system_error>
+#include <utility>
 #include <vector>
 
 namespace pcl {
@@ -147,6 +152,11 @@ public:
     return size_ - offset_;
   }
 
+  std::uintmax_t offset() const
+  {
+    return offset_;
+  }
+
   bool skip(std::uintmax_t bytes)
   {
     if (bytes > remaining())
@@ -187,10 +197,14 @@ private:
 
 struct PlyProperty
 {
+  std::string name;
   bool is_list = false;
   int count_bytes = 0; // size of a list's length field
   bool count_is_signed = false;
   int value_bytes = 0; // size of a scalar, or of one list item
+  bool value_is_integer = false;
+  bool value_is_signed = false;
+  bool is_point_ids = false; // the face element's vertex_indices: checked against the vertex count
 };
 
 struct PlyElement
@@ -214,6 +228,7 @@ plyTypeBytes(const std::string& type, bool& is_integer, bool& is_signed)
   if (type == "int" || type == "uint" || type == "int32" || type == "uint32")
     return 4;
   is_integer = false;
+  is_signed = true;
   if (type == "float" || type == "float32")
     return 4;
   if (type == "double" || type == "float64")
@@ -239,19 +254,56 @@ splitWords(const std::string& line)
   return words;
 }
 
-/** Verifies the PLY header and that the data holds every value it announces. */
-void
+/** Decodes an integer of `bytes` bytes (1, 2 or 4) in file byte order. */
+std::int64_t
+decodePlyInteger(std::array<unsigned char, 8> raw, int bytes, bool is_signed, bool swap)
+{
+  if (swap)
+    std::reverse(raw.begin(), raw.begin() + bytes);
+  if (bytes == 1)
+    return is_signed ? static_cast<std::int8_t>(raw[0]) : raw[0];
+  if (bytes == 2) {
+    std::uint16_t value = 0;
+    std::memcpy(&value, raw.data(), 2);
+    return is_signed ? static_cast<std::int16_t>(value) : value;
+  }
+  std::uint32_t value = 0;
+  std::memcpy(&value, raw.data(), 4);
+  return is_signed ? static_cast<std::int64_t>(static_cast<std::int32_t>(value)) : value;
+}
+
+/** What loadCadModel() must do besides handing the file to vtkPLYReader. */
+struct PlyCheck
+{
+  bool ascii_without_final_line_end = false;
+};
+
+/** Verifies the PLY header and the whole body against it, the way VTK's reader will read it, since that reader
+ * trusts both: it crashes on a face element without vertex_indices, indexes the vertex array with unchecked ids,
+ * reads ASCII elements one line each into a 4096-byte buffer (a short line or a long one misaligns or overruns it)
+ * and crashes on an ASCII file whose last line lacks its line end. */
+PlyCheck
 validatePly(const std::string& path)
 {
   std::ifstream stream(path, std::ios::binary);
   std::string line;
   int line_number = 0;
-  const auto next_line = [&] {
+  const auto read_line = [&] {
     if (!std::getline(stream, line))
-      throw InputError(path, line_number, "the PLY header has no 'end_header' line (truncated?)");
+      return false;
     ++line_number;
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
+    if (line.size() > max_ply_ascii_line_bytes)
+      throw InputError(path, line_number,
+                       "line of " + std::to_string(line.size()) + " bytes, longer than the " +
+                           std::to_string(max_ply_ascii_line_bytes) +
+                           " (max_ply_ascii_line_bytes) that VTK's PLY reader can read as one line");
+    return true;
+  };
+  const auto next_line = [&] {
+    if (!read_line())
+      throw InputError(path, line_number, "the PLY header has no 'end_header' line (truncated?)");
     return splitWords(line);
   };
   if (next_line() != std::vector<std::string>{"ply"})
@@ -277,27 +329,63 @@ validatePly(const std::string& path)
       if (!detail::parseFiniteDouble(words[2], count) || count < 0.0 || count != std::floor(count))
         throw InputError(path, line_number,
                          "the count of PLY element '" + words[1] + "' is not a non-negative integer");
+      const double cap = static_cast<double>(words[1] == "vertex" ? max_cad_model_points : max_cad_model_cells);
+      if (count > cap)
+        throw InputError(path, line_number,
+                         "PLY element '" + words[1] + "' announces " + words[2] + " entries, more than " +
+                             std::to_string(static_cast<std::uint64_t>(cap)) +
+                             (words[1] == "vertex" ? " (max_cad_model_points)" : " (max_cad_model_cells)"));
       elements.push_back({words[1], static_cast<std::uintmax_t>(count), {}});
     } else if (words[0] == "property" && !elements.empty() &&
                (words.size() == 3 || (words.size() == 5 && words[1] == "list"))) {
       PlyProperty property;
-      bool is_integer = false, is_signed = false;
       if (words[1] == "list") {
+        bool is_integer = false;
         property.is_list = true;
+        property.name = words[4];
         property.count_bytes = plyTypeBytes(words[2], is_integer, property.count_is_signed);
         if (property.count_bytes == 0 || !is_integer)
           throw InputError(path, line_number, "PLY list length type '" + words[2] + "' is not an integer type");
-        property.value_bytes = plyTypeBytes(words[3], is_integer, is_signed);
-      } else
-        property.value_bytes = plyTypeBytes(words[1], is_integer, is_signed);
+        property.value_bytes = plyTypeBytes(words[3], property.value_is_integer, property.value_is_signed);
+      } else {
+        property.name = words[2];
+        property.value_bytes = plyTypeBytes(words[1], property.value_is_integer, property.value_is_signed);
+      }
       if (property.value_bytes == 0)
         throw InputError(path, line_number, "unknown PLY property type in " + detail::quoteForMessage(line));
+      property.is_point_ids = elements.back().name == "face" && property.name == "vertex_indices";
+      if (property.is_point_ids && (!property.is_list || !property.value_is_integer))
+        throw InputError(path, line_number, "the 'vertex_indices' of PLY faces must be a list of integers");
       elements.back().properties.push_back(property);
     } else
       throw InputError(path, line_number, "unexpected PLY header line " + detail::quoteForMessage(line));
   }
   if (format == Format::unknown)
     throw InputError(path, 0, "the PLY header has no 'format' line");
+  std::uintmax_t num_points = 0;
+  for (const PlyElement& element : elements) {
+    const auto has = [&element](const std::string& name) {
+      return std::any_of(element.properties.begin(), element.properties.end(),
+                         [&name](const PlyProperty& property) { return property.name == name; });
+    };
+    if (element.name == "vertex") {
+      num_points = element.count;
+      if (element.count > 0 && !(has("x") && has("y") && has("z")))
+        throw InputError(path, 0, "the PLY 'vertex' element lacks an 'x', 'y' or 'z' property");
+    }
+    if (element.name == "face" && element.count > 0 && !has("vertex_indices"))
+      throw InputError(path, 0,
+                       "the PLY 'face' element has no 'vertex_indices' list, which VTK's PLY reader needs (a "
+                       "corrupt header?)");
+  }
+  const auto bad_point_id = [&](const PlyElement& element, std::uintmax_t entry, std::int64_t id, int at_line,
+                                const std::string& where) {
+    return InputError(path, at_line,
+                      "'" + element.name + "' element " + std::to_string(entry + 1) + " uses vertex " +
+                          std::to_string(id) + where + ", but the file has " + std::to_string(num_points) +
+                          " vertices (indices 0 to " + std::to_string(static_cast<std::int64_t>(num_points) - 1) +
+                          ")");
+  };
 
   const auto truncated = [&](const PlyElement& element, std::uintmax_t entry) {
     return InputError(path, 0,
@@ -305,33 +393,58 @@ validatePly(const std::string& path)
                           "' elements but the data ends within element " + std::to_string(entry + 1));
   };
   if (format == Format::ascii) {
-    // One token after the other, wherever the line breaks fall; a list's length says how many tokens follow.
-    std::string token;
+    // One element per line, as VTK's reader takes them: a line with fewer values than the element needs would make
+    // it read past the values it has.
     for (const PlyElement& element : elements)
-      for (std::uintmax_t entry = 0; entry < element.count; ++entry)
+      for (std::uintmax_t entry = 0; entry < element.count; ++entry) {
+        if (!read_line())
+          throw truncated(element, entry);
+        const std::vector<std::string> words = splitWords(line);
+        std::size_t next = 0;
+        const auto missing = [&] {
+          return InputError(path, line_number,
+                            "'" + element.name + "' element " + std::to_string(entry + 1) + " has " +
+                                std::to_string(words.size()) +
+                                " values on its line, fewer than the header's properties need (PLY ASCII holds "
+                                "one element per line)");
+        };
         for (const PlyProperty& property : element.properties) {
           std::uintmax_t values = 1;
           if (property.is_list) {
+            if (next >= words.size())
+              throw missing();
+            const std::string& token = words[next++];
             double length = 0.0;
-            if (!(stream >> token))
-              throw truncated(element, entry);
             if (!detail::parseFiniteDouble(token, length) || length < 0.0 || length != std::floor(length))
-              throw InputError(path, 0,
+              throw InputError(path, line_number,
                                "PLY list length " + detail::quoteForMessage(token) + " in '" + element.name +
                                    "' element " + std::to_string(entry + 1) + " is not a non-negative integer");
             values = static_cast<std::uintmax_t>(length);
           }
           for (std::uintmax_t value = 0; value < values; ++value) {
+            if (next >= words.size())
+              throw missing();
+            const std::string& token = words[next++];
             double number = 0.0;
-            if (!(stream >> token))
-              throw truncated(element, entry);
             if (!detail::parseFiniteDouble(token, number))
-              throw InputError(path, 0,
+              throw InputError(path, line_number,
                                detail::quoteForMessage(token) + " in '" + element.name + "' element " +
                                    std::to_string(entry + 1) + " is not a number");
+            if (property.is_point_ids &&
+                (number < 0.0 || number >= static_cast<double>(num_points) || number != std::floor(number)))
+              throw bad_point_id(element, entry, static_cast<std::int64_t>(number), line_number, "");
           }
         }
-    return;
+      }
+    // VTK's ASCII reader crashes on a last line without its line end; loadCadModel() then adds it.
+    PlyCheck check;
+    std::error_code error;
+    const std::uintmax_t size_bytes = std::filesystem::file_size(path, error);
+    std::ifstream tail(path, std::ios::binary);
+    char last = '\n';
+    if (!error && size_bytes > 0 && tail.seekg(static_cast<std::streamoff>(size_bytes - 1)) && tail.get(last))
+      check.ascii_without_final_line_end = last != '\n';
+    return check;
   }
 
   std::error_code error;
@@ -360,30 +473,29 @@ validatePly(const std::string& path)
             throw truncated(element, entry);
           continue;
         }
-        std::array<unsigned char, 4> raw{};
+        std::array<unsigned char, 8> raw{};
         if (!data.read(raw.data(), static_cast<std::size_t>(property.count_bytes)))
           throw truncated(element, entry);
-        if (swap)
-          std::reverse(raw.begin(), raw.begin() + property.count_bytes);
-        std::int64_t length = 0;
-        if (property.count_bytes == 1)
-          length = property.count_is_signed ? static_cast<std::int8_t>(raw[0]) : raw[0];
-        else if (property.count_bytes == 2) {
-          std::uint16_t value = 0;
-          std::memcpy(&value, raw.data(), 2);
-          length = property.count_is_signed ? static_cast<std::int16_t>(value) : value;
-        } else {
-          std::uint32_t value = 0;
-          std::memcpy(&value, raw.data(), 4);
-          length = property.count_is_signed ? static_cast<std::int32_t>(value) : value;
-        }
+        const std::int64_t length = decodePlyInteger(raw, property.count_bytes, property.count_is_signed, swap);
         if (length < 0)
           throw InputError(path, 0,
                            "negative list length in '" + element.name + "' element " + std::to_string(entry + 1));
-        if (!data.skip(static_cast<std::uintmax_t>(length) * static_cast<std::uintmax_t>(property.value_bytes)))
-          throw truncated(element, entry);
+        if (!property.is_point_ids) {
+          if (!data.skip(static_cast<std::uintmax_t>(length) * static_cast<std::uintmax_t>(property.value_bytes)))
+            throw truncated(element, entry);
+          continue;
+        }
+        for (std::int64_t k = 0; k < length; ++k) {
+          const std::uintmax_t offset = data.offset();
+          if (!data.read(raw.data(), static_cast<std::size_t>(property.value_bytes)))
+            throw truncated(element, entry);
+          const std::int64_t id = decodePlyInteger(raw, property.value_bytes, property.value_is_signed, swap);
+          if (id < 0 || static_cast<std::uintmax_t>(id) >= num_points)
+            throw bad_point_id(element, entry, id, 0, " at byte offset " + std::to_string(offset));
+        }
       }
   }
+  return {};
 }
 
 /** A binary STL is exactly an 80-byte header, a 4-byte triangle count and 50 bytes per triangle; an ASCII one
@@ -536,6 +648,490 @@ validateVrml(const std::string& path)
                      std::string("this '") + open_brackets.back().bracket + "' is never closed (truncated?)");
 }
 
+/** OBJ indices are 1-based, or negative: relative to the vertices defined so far (-1 the last). vtkOBJReader uses
+ * them unchecked, so an index beyond the vertices (v), texture coordinates (vt) or normals (vn) is read out of
+ * bounds. Checked per face, line and point statement with its line number. */
+void
+validateObj(const std::string& path)
+{
+  std::ifstream stream(path, std::ios::binary);
+  std::string line;
+  int line_number = 0;
+  // Counts so far, for negative indices, and in the whole file, for positive ones (which may point ahead).
+  std::array<std::uint64_t, 3> defined_so_far{}; // v, vt, vn
+  std::array<std::uint64_t, 3> defined_total{};
+  const std::array<const char*, 3> names = {"vertex", "texture coordinate", "normal"};
+  const std::array<const char*, 3> plural_names = {"vertices", "texture coordinates", "normals"};
+  const auto kind_of = [](const std::string& keyword) {
+    return keyword == "v" ? 0 : keyword == "vt" ? 1 : keyword == "vn" ? 2 : -1;
+  };
+  while (std::getline(stream, line)) {
+    const std::vector<std::string> words = splitWords(line);
+    if (!words.empty() && kind_of(words[0]) >= 0)
+      ++defined_total[static_cast<std::size_t>(kind_of(words[0]))];
+  }
+  const std::uint64_t total_points = defined_total[0];
+  if (total_points > max_cad_model_points)
+    throw InputError(path, 0,
+                     "defines " + std::to_string(total_points) + " vertices, more than " +
+                         std::to_string(max_cad_model_points) + " (max_cad_model_points)");
+  stream.clear();
+  stream.seekg(0);
+  std::uint64_t cells = 0;
+  while (std::getline(stream, line)) {
+    ++line_number;
+    const std::vector<std::string> words = splitWords(line);
+    if (words.empty())
+      continue;
+    if (kind_of(words[0]) >= 0) {
+      ++defined_so_far[static_cast<std::size_t>(kind_of(words[0]))];
+      continue;
+    }
+    if (words[0] != "f" && words[0] != "l" && words[0] != "p")
+      continue;
+    if (++cells > max_cad_model_cells)
+      throw InputError(path, line_number,
+                       "more than " + std::to_string(max_cad_model_cells) +
+                           " faces, lines and points (max_cad_model_cells)");
+    for (std::size_t w = 1; w < words.size(); ++w) {
+      // "v", "v/vt", "v//vn" or "v/vt/vn"
+      std::size_t begin = 0;
+      for (std::size_t kind = 0; kind < 3 && begin <= words[w].size(); ++kind) {
+        const std::size_t slash = words[w].find('/', begin);
+        const std::size_t length = slash == std::string::npos ? std::string::npos : slash - begin;
+        const std::string token = words[w].substr(begin, length);
+        begin = slash == std::string::npos ? words[w].size() + 1 : slash + 1;
+        if (token.empty() && kind > 0)
+          continue;
+        std::int64_t index = 0;
+        const char* const end = token.data() + token.size();
+        const std::from_chars_result result = std::from_chars(token.data(), end, index);
+        if (token.empty() || result.ec != std::errc() || result.ptr != end)
+          throw InputError(path, line_number,
+                           detail::quoteForMessage(words[w]) + " in this '" + words[0] +
+                               "' statement is not an index (expected v, v/vt, v//vn or v/vt/vn)");
+        const std::int64_t resolved =
+            index < 0 ? static_cast<std::int64_t>(defined_so_far[kind]) + index + 1 : index; // 1-based
+        const std::uint64_t available = index < 0 ? defined_so_far[kind] : defined_total[kind];
+        if (index == 0 || resolved < 1 || static_cast<std::uint64_t>(resolved) > available)
+          throw InputError(path, line_number,
+                           std::string(names[kind]) + " index " + token + " is out of range: " +
+                               (index < 0 ? "only " + std::to_string(available) + " " + plural_names[kind] +
+                                                " are defined before this line"
+                                          : "the file defines " + std::to_string(available) + " " +
+                                                plural_names[kind] + " (indices 1 to " + std::to_string(available) +
+                                                ", or -1 for the last one defined)"));
+      }
+    }
+  }
+}
+
+/** The legacy VTK format (`.vtk`) puts counts before data, and vtkPolyDataReader allocates from them before it reads
+ * (POLYGONS 1000000000 1000000000 over 8 bytes of data: 3.8 GB) and trusts the point ids; the triangle filter then
+ * reads out of bounds. This parses the geometry: the header, POINTS, the four cell sections (legacy "n size" layout
+ * or VTK 5's OFFSETS / CONNECTIVITY), FIELD data and METADATA, and checks POINT_DATA and CELL_DATA counts; the
+ * attribute arrays after those are sized by the point and cell counts, which are then known to be right. */
+class LegacyVtkValidator
+{
+public:
+  explicit LegacyVtkValidator(std::string path)
+      : path_(std::move(path))
+  {}
+
+  void validate()
+  {
+    std::ifstream stream(path_, std::ios::binary);
+    content_.assign(std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>());
+    if (nextLine().compare(0, 22, "# vtk DataFile Version") != 0)
+      throw InputError(path_, 1, "not a legacy VTK file: the first line must start with '# vtk DataFile Version'");
+    nextLine(); // the title
+    const std::string encoding = detail::lowerCase(detail::trimmed(nextLine()));
+    if (encoding != "ascii" && encoding != "binary")
+      throw InputError(path_, 3, "the third line of a legacy VTK file must be ASCII or BINARY");
+    binary_ = encoding == "binary";
+    if (detail::lowerCase(token()) != "dataset")
+      fail("expected 'DATASET POLYDATA' after the header");
+    if (detail::lowerCase(token()) != "polydata")
+      return; // another dataset type: loadCadModel() names it through VTK's generic reader
+    std::string keyword;
+    while (!(keyword = detail::lowerCase(token())).empty()) {
+      if (keyword == "points") {
+        num_points_ = count("POINTS", max_cad_model_points, "max_cad_model_points");
+        have_points_ = true;
+        skipValues(num_points_ * 3, typeBytes(token()), "POINTS");
+      } else if (keyword == "vertices" || keyword == "lines" || keyword == "polygons" ||
+                 keyword == "triangle_strips") {
+        readCells(keyword);
+      } else if (keyword == "field") {
+        readField();
+      } else if (keyword == "metadata") {
+        skipMetadata();
+      } else if (keyword == "point_data" || keyword == "cell_data") {
+        const int at_line = line_;
+        const std::uint64_t n = count(keyword == "point_data" ? "POINT_DATA" : "CELL_DATA",
+                                      keyword == "point_data" ? max_cad_model_points : max_cad_model_cells,
+                                      keyword == "point_data" ? "max_cad_model_points" : "max_cad_model_cells");
+        const std::uint64_t expected = keyword == "point_data" ? num_points_ : num_cells_;
+        if (n != expected)
+          throw InputError(path_, at_line,
+                           (keyword == "point_data" ? std::string("POINT_DATA ") : std::string("CELL_DATA ")) +
+                               std::to_string(n) + " does not match the " + std::to_string(expected) +
+                               (keyword == "point_data" ? " points" : " cells") + " of the file");
+        break; // the attribute arrays are sized by these counts, now checked
+      } else {
+        fail("unexpected " + detail::quoteForMessage(keyword) + " in the polydata (expected POINTS, VERTICES, "
+             "LINES, POLYGONS, TRIANGLE_STRIPS, FIELD, POINT_DATA or CELL_DATA)");
+      }
+    }
+    if (max_id_ >= 0 && static_cast<std::uint64_t>(max_id_) >= num_points_)
+      throw InputError(path_, max_id_line_,
+                       max_id_section_ + " uses point id " + std::to_string(max_id_) + ", but the file has " +
+                           std::to_string(num_points_) + " points (ids 0 to " +
+                           std::to_string(static_cast<std::int64_t>(num_points_) - 1) + ")");
+    (void)have_points_;
+  }
+
+private:
+  [[noreturn]] void fail(const std::string& problem) const
+  {
+    throw InputError(path_, line_, problem);
+  }
+
+  bool atEnd() const
+  {
+    return at_ >= content_.size();
+  }
+
+  std::string nextLine()
+  {
+    const std::size_t end = std::min(content_.find('\n', at_), content_.size());
+    std::string text = content_.substr(at_, end - at_);
+    at_ = end + 1;
+    ++line_;
+    if (!text.empty() && text.back() == '\r')
+      text.pop_back();
+    return text;
+  }
+
+  /** The next whitespace-separated token; "" at the end of the file. */
+  std::string token()
+  {
+    while (at_ < content_.size() && std::isspace(static_cast<unsigned char>(content_[at_]))) {
+      if (content_[at_] == '\n')
+        ++line_;
+      ++at_;
+    }
+    const std::size_t begin = at_;
+    while (at_ < content_.size() && !std::isspace(static_cast<unsigned char>(content_[at_])))
+      ++at_;
+    return content_.substr(begin, at_ - begin);
+  }
+
+  std::uint64_t count(const std::string& what, std::uint64_t cap, const char* cap_name)
+  {
+    const std::string text = token();
+    std::uint64_t value = 0;
+    const char* const end = text.data() + text.size();
+    const std::from_chars_result result = std::from_chars(text.data(), end, value);
+    if (text.empty() || result.ec != std::errc() || result.ptr != end)
+      fail("the count of " + what + " " + detail::quoteForMessage(text) + " is not a non-negative integer");
+    if (value > cap)
+      fail(what + " announces " + text + ", more than " + std::to_string(cap) + " (" + cap_name + ")");
+    return value;
+  }
+
+  /** Bytes of a legacy data type in BINARY files (VTK writes them big-endian, 4 bytes for int and vtkIdType). */
+  int typeBytes(const std::string& type) const
+  {
+    const std::string t = detail::lowerCase(type);
+    if (t == "bit")
+      fail("bit arrays are not supported in model files");
+    if (t == "char" || t == "unsigned_char")
+      return 1;
+    if (t == "short" || t == "unsigned_short")
+      return 2;
+    if (t == "int" || t == "unsigned_int" || t == "float" || t == "vtkidtype" || t == "vtktypeint32" ||
+        t == "vtktypeuint32")
+      return 4;
+    if (t == "long" || t == "unsigned_long" || t == "double" || t == "vtktypeint64" || t == "vtktypeuint64")
+      return 8;
+    fail("unknown data type " + detail::quoteForMessage(type));
+  }
+
+  /** Moves past the line end that ends a keyword line in BINARY files, where the raw data starts. */
+  void startBinaryData()
+  {
+    const std::size_t end = content_.find('\n', at_);
+    if (end == std::string::npos)
+      fail("the file ends before the binary data");
+    at_ = end + 1;
+    ++line_;
+  }
+
+  void skipValues(std::uint64_t values, int bytes, const std::string& what)
+  {
+    if (binary_) {
+      startBinaryData();
+      const std::uint64_t needed = values * static_cast<std::uint64_t>(bytes);
+      if (needed > content_.size() - std::min(at_, content_.size()))
+        fail(what + " announces " + std::to_string(values) + " values, " + std::to_string(needed) +
+             " bytes, but the file holds " + std::to_string(content_.size() - std::min(at_, content_.size())) +
+             " after this line (truncated?)");
+      at_ += needed;
+      return;
+    }
+    // Each ASCII value takes a character and a separator: more values than that are a lie of the count.
+    if (values > (content_.size() - std::min(at_, content_.size()) + 1) / 2)
+      fail(what + " announces " + std::to_string(values) + " values, more than the " +
+           std::to_string(content_.size() - std::min(at_, content_.size())) +
+           " bytes after this line can hold (truncated?)");
+    for (std::uint64_t i = 0; i < values; ++i)
+      if (token().empty())
+        fail(what + " announces " + std::to_string(values) + " values but the file ends after " +
+             std::to_string(i) + " (truncated?)");
+  }
+
+  /** One value of a cell section: ASCII token or BINARY big-endian integer of `bytes` bytes. */
+  std::int64_t integer(int bytes, const std::string& what)
+  {
+    if (binary_) {
+      if (content_.size() - std::min(at_, content_.size()) < static_cast<std::size_t>(bytes))
+        fail(what + ": the binary data ends early (truncated?)");
+      std::int64_t value = 0;
+      std::uint64_t raw = 0;
+      for (int i = 0; i < bytes; ++i)
+        raw = raw << 8 | static_cast<unsigned char>(content_[at_++]);
+      if (bytes == 4)
+        value = static_cast<std::int32_t>(static_cast<std::uint32_t>(raw));
+      else if (bytes == 2)
+        value = static_cast<std::int16_t>(static_cast<std::uint16_t>(raw));
+      else if (bytes == 1)
+        value = static_cast<std::int8_t>(static_cast<std::uint8_t>(raw));
+      else
+        value = static_cast<std::int64_t>(raw);
+      return value;
+    }
+    const std::string text = token();
+    std::int64_t value = 0;
+    const char* const end = text.data() + text.size();
+    const std::from_chars_result result = std::from_chars(text.data(), end, value);
+    if (text.empty())
+      fail(what + ": the file ends early (truncated?)");
+    if (result.ec != std::errc() || result.ptr != end)
+      fail(detail::quoteForMessage(text) + " in " + what + " is not an integer");
+    return value;
+  }
+
+  void notePointId(std::int64_t id, const std::string& section)
+  {
+    if (id < 0)
+      fail(section + " uses the negative point id " + std::to_string(id));
+    if (id > max_id_) {
+      max_id_ = id;
+      max_id_line_ = line_;
+      max_id_section_ = section;
+    }
+  }
+
+  void readCells(const std::string& keyword)
+  {
+    std::string section = keyword;
+    std::transform(section.begin(), section.end(), section.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+    // The first count is the cells, or in VTK 5's layout the offsets (cells + 1): checked once the layout is known.
+    const std::uint64_t first = count(section, std::numeric_limits<std::uint64_t>::max(), "");
+    const std::uint64_t size = count(section, std::numeric_limits<std::uint64_t>::max(), "");
+    const auto require_cells_within_cap = [&](std::uint64_t cells) {
+      if (cells > max_cad_model_cells)
+        fail(section + " announces " + std::to_string(cells) + " cells, more than " +
+             std::to_string(max_cad_model_cells) + " (max_cad_model_cells)");
+    };
+    // VTK 5's layout: "POLYGONS offsets connectivity" then OFFSETS and CONNECTIVITY arrays.
+    const std::size_t saved_at = at_;
+    const int saved_line = line_;
+    if (detail::lowerCase(token()) == "offsets") {
+      if (first == 0)
+        fail(section + " with OFFSETS needs at least one offset");
+      require_cells_within_cap(first - 1);
+      const int offset_bytes = typeBytes(token());
+      if (binary_)
+        startBinaryData();
+      else if (first > (content_.size() - std::min(at_, content_.size()) + 1) / 2)
+        fail(section + " announces " + std::to_string(first) + " offsets, more than the file can hold");
+      std::int64_t previous = 0;
+      for (std::uint64_t i = 0; i < first; ++i) {
+        const std::int64_t offset = integer(offset_bytes, section + " OFFSETS");
+        if ((i == 0 && offset != 0) || offset < previous || static_cast<std::uint64_t>(offset) > size)
+          fail(section + " OFFSETS value " + std::to_string(offset) + " (number " + std::to_string(i + 1) +
+               ") is not in order from 0 to the connectivity size " + std::to_string(size));
+        previous = offset;
+      }
+      if (static_cast<std::uint64_t>(previous) != size)
+        fail(section + " OFFSETS end at " + std::to_string(previous) + ", not at the connectivity size " +
+             std::to_string(size));
+      if (detail::lowerCase(token()) != "connectivity")
+        fail("expected CONNECTIVITY after the OFFSETS of " + section);
+      const int id_bytes = typeBytes(token());
+      if (binary_)
+        startBinaryData();
+      else if (size > (content_.size() - std::min(at_, content_.size()) + 1) / 2)
+        fail(section + " announces " + std::to_string(size) + " point ids, more than the file can hold");
+      for (std::uint64_t i = 0; i < size; ++i)
+        notePointId(integer(id_bytes, section + " CONNECTIVITY"), section);
+      num_cells_ += first - 1;
+      return;
+    }
+    at_ = saved_at;
+    line_ = saved_line;
+    require_cells_within_cap(first);
+    if (binary_)
+      startBinaryData();
+    // An ASCII value takes at least a character and a separator, a binary one 4 bytes.
+    const std::uint64_t left_bytes = content_.size() - std::min(at_, content_.size());
+    if (binary_ ? size * 4 > left_bytes : size > (left_bytes + 1) / 2)
+      fail(section + " announces " + std::to_string(first) + " cells in " + std::to_string(size) +
+           " values, more than the " + std::to_string(left_bytes) + " bytes after this line can hold (truncated?)");
+    std::uint64_t used = 0;
+    for (std::uint64_t cell = 0; cell < first; ++cell) {
+      const std::int64_t n = integer(4, section);
+      if (n < 0 || used + 1 + static_cast<std::uint64_t>(n) > size)
+        fail(section + " cell " + std::to_string(cell + 1) + " has " + std::to_string(n) +
+             " points, which overruns the section's size " + std::to_string(size));
+      used += 1 + static_cast<std::uint64_t>(n);
+      for (std::int64_t k = 0; k < n; ++k)
+        notePointId(integer(4, section), section + " cell " + std::to_string(cell + 1));
+    }
+    if (used != size)
+      fail(section + " announces " + std::to_string(size) + " values but its " + std::to_string(first) +
+           " cells hold " + std::to_string(used));
+    num_cells_ += first;
+  }
+
+  void readField()
+  {
+    token(); // its name
+    const std::uint64_t arrays = count("FIELD", 1024, "1024 arrays");
+    for (std::uint64_t a = 0; a < arrays; ++a) {
+      const std::string name = token();
+      if (detail::lowerCase(name) == "null_array")
+        continue;
+      const std::uint64_t components = count("FIELD array components", 1024, "1024");
+      const std::uint64_t tuples = count("FIELD array tuples", max_cad_model_cells * 4, "4 x max_cad_model_cells");
+      skipValues(components * tuples, typeBytes(token()), "FIELD array " + detail::quoteForMessage(name));
+      skipOptionalMetadata();
+    }
+  }
+
+  /** METADATA blocks end at an empty line. */
+  void skipMetadata()
+  {
+    nextLine(); // the rest of the METADATA line
+    while (!atEnd() && !detail::trimmed(nextLine()).empty()) {
+    }
+  }
+
+  void skipOptionalMetadata()
+  {
+    const std::size_t saved_at = at_;
+    const int saved_line = line_;
+    if (detail::lowerCase(token()) == "metadata") {
+      skipMetadata();
+      return;
+    }
+    at_ = saved_at;
+    line_ = saved_line;
+  }
+
+  std::string path_;
+  std::string content_;
+  std::size_t at_ = 0;
+  int line_ = 1; // the line at_ is on
+  bool binary_ = false;
+  bool have_points_ = false;
+  std::uint64_t num_points_ = 0;
+  std::uint64_t num_cells_ = 0;
+  std::int64_t max_id_ = -1;
+  int max_id_line_ = 0;
+  std::string max_id_section_;
+};
+
+/** vtkXMLPolyDataReader allocates from each Piece's NumberOfPoints and NumberOf{Verts,Lines,Strips,Polys} before
+ * it reads the arrays; those counts are checked against the caps here. Ids are checked after reading
+ * (requirePointIdsInRange), since the arrays may be base64 or compressed. */
+void
+validateVtp(const std::string& path)
+{
+  std::ifstream stream(path, std::ios::binary);
+  const std::string content((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
+  // Appended raw data may hold anything, "<Piece" included.
+  const std::size_t text_end = std::min(content.find("<AppendedData"), content.size());
+  for (std::size_t at = content.find("<Piece"); at < text_end; at = content.find("<Piece", at + 1)) {
+    const std::size_t tag_end = std::min(content.find('>', at), text_end);
+    const std::string tag = content.substr(at, tag_end - at);
+    const int line =
+        1 + static_cast<int>(std::count(content.begin(), content.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+    for (const char* attribute :
+         {"NumberOfPoints", "NumberOfVerts", "NumberOfLines", "NumberOfStrips", "NumberOfPolys"}) {
+      const std::string key = std::string(attribute) + "=\"";
+      const std::size_t key_at = tag.find(key);
+      if (key_at == std::string::npos)
+        continue;
+      const std::size_t value_begin = key_at + key.size();
+      const std::string value = tag.substr(value_begin, tag.find('"', value_begin) - value_begin);
+      std::uint64_t number = 0;
+      const char* const end = value.data() + value.size();
+      const std::from_chars_result result = std::from_chars(value.data(), end, number);
+      if (value.empty() || result.ec != std::errc() || result.ptr != end)
+        throw InputError(path, line,
+                         std::string(attribute) + "=" + detail::quoteForMessage(value) +
+                             " of a Piece is not a non-negative integer");
+      const bool points = std::strcmp(attribute, "NumberOfPoints") == 0;
+      const std::uint64_t cap = points ? max_cad_model_points : max_cad_model_cells;
+      if (number > cap)
+        throw InputError(path, line,
+                         std::string(attribute) + "=\"" + value + "\" of a Piece is more than " +
+                             std::to_string(cap) + (points ? " (max_cad_model_points)" : " (max_cad_model_cells)"));
+    }
+  }
+}
+
+/** VTK's triangle filter, and our vertex map below, index the points by the ids in the cells without a check: an id
+ * beyond the points (a corrupt file) is read out of bounds. Checked on what any reader produced. */
+void
+requirePointIdsInRange(vtkPolyData* polydata, const std::string& path, const std::string& where)
+{
+  const vtkIdType num_points = polydata->GetNumberOfPoints();
+  if (static_cast<std::uint64_t>(num_points) > max_cad_model_points)
+    throw InputError(path, 0,
+                     where + "has " + std::to_string(num_points) + " points, more than " +
+                         std::to_string(max_cad_model_points) + " (max_cad_model_points)");
+  const std::array<std::pair<vtkCellArray*, const char*>, 4> sections = {{{polydata->GetVerts(), "vertex"},
+                                                                          {polydata->GetLines(), "line"},
+                                                                          {polydata->GetPolys(), "polygon"},
+                                                                          {polydata->GetStrips(), "triangle strip"}}};
+  for (const auto& [cells, name] : sections) {
+    if (cells == nullptr)
+      continue;
+    if (static_cast<std::uint64_t>(cells->GetNumberOfCells()) > max_cad_model_cells)
+      throw InputError(path, 0,
+                       where + "has " + std::to_string(cells->GetNumberOfCells()) + " " + name +
+                           " cells, more than " + std::to_string(max_cad_model_cells) + " (max_cad_model_cells)");
+    vtkSmartPointer<vtkCellArrayIterator> cell = vtk::TakeSmartPointer(cells->NewIterator());
+    vtkIdType index = 0;
+    for (cell->GoToFirstCell(); !cell->IsDoneWithTraversal(); cell->GoToNextCell(), ++index) {
+      vtkIdType size = 0;
+      const vtkIdType* ids = nullptr;
+      cell->GetCurrentCell(size, ids);
+      for (vtkIdType k = 0; k < size; ++k)
+        if (ids[k] < 0 || ids[k] >= num_points)
+          throw InputError(path, 0,
+                           where + std::string(name) + " " + std::to_string(index + 1) + " uses point id " +
+                               std::to_string(ids[k]) + ", but there are " + std::to_string(num_points) +
+                               " points (ids 0 to " + std::to_string(num_points - 1) + ")");
+    }
+  }
+}
+
 /** Runs a reader and returns its polydata; VTK's complaints become InputError. */
 vtkSmartPointer<vtkPolyData>
 readPolyData(vtkAlgorithm* reader, VtkMessageCollector& messages, const std::string& path)
@@ -562,8 +1158,9 @@ readPolyData(vtkAlgorithm* reader, VtkMessageCollector& messages, const std::str
  * and then scaled to metres. Only points that a triangle uses are kept. */
 void
 appendTriangles(vtkPolyData* polydata, const vtkMatrix4x4* file_from_data, double unit_scale_m_per_unit,
-                VtkMessageCollector& messages, const std::string& path, TriangleMesh& mesh)
+                VtkMessageCollector& messages, const std::string& path, const std::string& where, TriangleMesh& mesh)
 {
+  requirePointIdsInRange(polydata, path, where);
   vtkNew<vtkTriangleFilter> triangulate;
   messages.observe(triangulate);
   triangulate->SetInputData(polydata);
@@ -617,7 +1214,7 @@ loadWithReader(vtkAlgorithm* reader, const std::string& path, double unit_scale_
   vtkNew<VtkMessageCollector> messages;
   const vtkSmartPointer<vtkPolyData> polydata = readPolyData(reader, *messages, path);
   TriangleMesh mesh;
-  appendTriangles(polydata, nullptr, unit_scale_m_per_unit, *messages, path, mesh);
+  appendTriangles(polydata, nullptr, unit_scale_m_per_unit, *messages, path, "", mesh);
   if (mesh.empty()) {
     // Some readers report unreadable content only as a warning, or only on the console (the legacy VTK reader's
     // "mismatch of datasize"), and return nothing.
@@ -657,6 +1254,7 @@ loadVrml(const std::string& path, double unit_scale_m_per_unit)
     throwReadError(path, *messages, "");
 
   TriangleMesh mesh;
+  int shape = 0;
   vtkActorCollection* actors = renderer->GetActors();
   actors->InitTraversal();
   while (vtkActor* actor = actors->GetNextActor()) {
@@ -677,7 +1275,9 @@ loadVrml(const std::string& path, double unit_scale_m_per_unit)
     // The actor's matrix holds the VRML Transform nodes around the shape, in file units.
     vtkNew<vtkMatrix4x4> file_from_shape;
     actor->GetMatrix(file_from_shape);
-    appendTriangles(polydata, file_from_shape, unit_scale_m_per_unit, *messages, path, mesh);
+    ++shape;
+    appendTriangles(polydata, file_from_shape, unit_scale_m_per_unit, *messages, path,
+                    "shape " + std::to_string(shape) + ": ", mesh);
   }
   if (mesh.empty()) {
     const std::string vtk_message = messages->firstMessage();
@@ -717,9 +1317,16 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
     return loadVrml(path, unit_scale_m_per_unit);
   }
   if (extension == ".ply") {
-    validatePly(path);
+    const PlyCheck check = validatePly(path);
     vtkNew<vtkPLYReader> reader;
     reader->SetFileName(path.c_str());
+    if (check.ascii_without_final_line_end) {
+      std::ifstream stream(path, std::ios::binary);
+      std::string text((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
+      text.push_back('\n');
+      reader->SetInputString(text);
+      reader->ReadFromInputStringOn();
+    }
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
   if (extension == ".stl") {
@@ -730,11 +1337,13 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
   if (extension == ".obj") {
+    validateObj(path);
     vtkNew<vtkOBJReader> reader;
     reader->SetFileName(path.c_str());
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
   if (extension == ".vtk") {
+    LegacyVtkValidator(path).validate();
     vtkNew<vtkPolyDataReader> reader;
     vtkNew<VtkMessageCollector> header_messages;
     header_messages->observe(reader);
@@ -753,6 +1362,7 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
     }
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
+  validateVtp(path);
   vtkNew<vtkXMLPolyDataReader> reader;
   vtkNew<VtkMessageCollector> xml_messages;
   // The XML reader parses through helper objects of its own; these hooks route their complaints to us too.

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -51,6 +52,11 @@ requireReadableFile(const std::string& path)
     throw InputError(path, 0, "file size cannot be read: " + error.message());
   if (size_bytes == 0)
     throw InputError(path, 0, "file is empty");
+  if (size_bytes > max_cad_model_file_bytes)
+    throw InputError(path, 0,
+                     "file has " + std::to_string(size_bytes) + " bytes, more than the " +
+                         std::to_string(max_cad_model_file_bytes) +
+                         " (max_cad_model_file_bytes) a model file may have");
   // The readers below report an unopenable file in their own, vaguer words (VTK's PLY reader only warns), so ask
   // the operating system first.
   if (!std::ifstream(path, std::ios::binary))
@@ -90,9 +96,11 @@ namespace fs = std::filesystem;
  * well below the depth noise of consumer sensors. */
 constexpr int kSegmentsPerCircle = 32;
 
-/** Distinct files nest far less deeply than this; the limit only guards the stack against pathological input that
- * the cycle check cannot see (ever new symbolic links). */
-constexpr std::size_t kMaxIncludeDepth = 64;
+/** What one loadCaoModel() call has spent so far, against max_cao_file_loads and max_cao_triangles. */
+struct CaoBudget
+{
+  std::uint64_t file_loads = 1; // the top-level file
+};
 
 /** Geometry of one file and its includes in that file's units. Double precision until the final conversion, so
  * that millimetre files with large coordinates lose nothing to the include placements. */
@@ -244,9 +252,10 @@ triangulatePolygon(const std::vector<Eigen::Vector3d>& polygon)
 class CaoFileParser
 {
 public:
-  CaoFileParser(std::string path, std::vector<std::string>& include_stack)
+  CaoFileParser(std::string path, std::vector<std::string>& include_stack, CaoBudget& budget)
       : path_(std::move(path))
       , include_stack_(include_stack)
+      , budget_(budget)
   {}
 
   CaoGeometry parse()
@@ -266,6 +275,10 @@ public:
       fail(lines_[cursor_], "unexpected content " + detail::quoteForMessage(lines_[cursor_].text) +
                                 " after the circles section, the last section of a .cao file");
     emitOwnGeometry(geometry);
+    if (geometry.triangles.size() > max_cao_triangles)
+      throw InputError(path_, 0,
+                       "has " + std::to_string(geometry.triangles.size()) + " triangles with its includes, more than " +
+                           std::to_string(max_cao_triangles) + " (max_cao_triangles)");
     return geometry;
   }
 
@@ -388,11 +401,23 @@ private:
         chain += file + " -> ";
       fail(line, "include cycle: " + chain + included_key);
     }
-    if (include_stack_.size() >= kMaxIncludeDepth)
-      fail(line, "includes nest deeper than " + std::to_string(kMaxIncludeDepth) + " files");
+    if (include_stack_.size() >= max_cao_include_depth)
+      fail(line, "includes nest deeper than " + std::to_string(max_cao_include_depth) +
+                     " files (max_cao_include_depth)");
+    // Counted before parsing: a diamond of files that each load the next twice is exponential in parses, not in
+    // file size, so the triangle cap alone would come too late (22 such levels take 2 minutes).
+    if (++budget_.file_loads > max_cao_file_loads)
+      fail(line, "load(\"" + included + "\") would be file load number " + std::to_string(budget_.file_loads) +
+                     " of this model, more than " + std::to_string(max_cao_file_loads) +
+                     " (max_cao_file_loads); do the includes fan out, a file loading another several times at "
+                     "every level?");
     include_stack_.push_back(included_key);
-    const CaoGeometry included_geometry = CaoFileParser(included_name, include_stack_).parse();
+    const CaoGeometry included_geometry = CaoFileParser(included_name, include_stack_, budget_).parse();
     include_stack_.pop_back();
+    if (geometry.triangles.size() + included_geometry.triangles.size() > max_cao_triangles)
+      fail(line, "load(\"" + included + "\") brings the model to " +
+                     std::to_string(geometry.triangles.size() + included_geometry.triangles.size()) +
+                     " triangles, more than " + std::to_string(max_cao_triangles) + " (max_cao_triangles)");
     geometry.append(included_geometry, this_from_included);
   }
 
@@ -476,6 +501,16 @@ private:
     return value;
   }
 
+  /** Coordinates end up as float: a value beyond float range would silently become infinite. */
+  double parseCoordinate(const CaoLine& line, std::size_t token, const std::string& what) const
+  {
+    const double value = parseNumber(line, token, what);
+    if (std::abs(value) > static_cast<double>(std::numeric_limits<float>::max()))
+      fail(line, "coordinate " + detail::quoteForMessage(line.tokens[token]) + " of " + what +
+                     " is beyond float range (+-3.4e38); vertices are stored as float");
+    return value;
+  }
+
   int parseIndex(const CaoLine& line, std::size_t token, std::size_t size, const std::string& indexed,
                  const std::string& what) const
   {
@@ -511,7 +546,8 @@ private:
       const CaoLine& line = readElement(count, i, "point", "points", what);
       if (line.tokens.size() != 3)
         fail(line, "expected the 3 coordinates 'x y z' of " + what + ", found " + detail::quoteForMessage(line.text));
-      points_.emplace_back(parseNumber(line, 0, what), parseNumber(line, 1, what), parseNumber(line, 2, what));
+      points_.emplace_back(parseCoordinate(line, 0, what), parseCoordinate(line, 1, what),
+                           parseCoordinate(line, 2, what));
     }
     vertex_of_point_.assign(points_.size(), -1);
   }
@@ -724,6 +760,7 @@ private:
 
   std::string path_;
   std::vector<std::string>& include_stack_;
+  CaoBudget& budget_;
   std::vector<CaoLine> lines_;
   int number_of_lines_ = 0;
   std::size_t cursor_ = 0;
@@ -743,14 +780,22 @@ loadCaoModel(const std::string& path, double unit_scale_m_per_unit)
   detail::requireReadableFile(path);
   std::error_code ignored;
   std::vector<std::string> include_stack = {fs::weakly_canonical(path, ignored).string()};
-  const CaoGeometry geometry = CaoFileParser(path, include_stack).parse();
+  CaoBudget budget;
+  const CaoGeometry geometry = CaoFileParser(path, include_stack, budget).parse();
   if (geometry.triangles.empty())
     throw InputError(path, 0,
                      "contains no triangles: no faces, cylinders or circles, in the file or the files it loads");
   TriangleMesh mesh;
   mesh.vertices_model_m.reserve(geometry.vertices.size());
-  for (const Eigen::Vector3d& vertex : geometry.vertices)
-    mesh.vertices_model_m.push_back((unit_scale_m_per_unit * vertex).cast<float>());
+  for (const Eigen::Vector3d& vertex : geometry.vertices) {
+    const Eigen::Vector3f vertex_m = (unit_scale_m_per_unit * vertex).cast<float>();
+    // Each coordinate is within float range as read, but the unit scale and the load() placements may push it out.
+    if (!vertex_m.allFinite())
+      throw InputError(path, 0,
+                       "vertex " + std::to_string(mesh.vertices_model_m.size()) +
+                           " lies beyond float range (+-3.4e38 m) after the unit scale and the load() placements");
+    mesh.vertices_model_m.push_back(vertex_m);
+  }
   mesh.triangles = geometry.triangles;
   return mesh;
 }

@@ -10,8 +10,8 @@ namespace pcl {
 namespace cad_tracking {
 namespace detail {
 
-/** \brief Throws InputError naming `path` when it does not exist, is not a regular file, is empty or cannot be
- * opened for reading. */
+/** \brief Throws InputError naming `path` when it does not exist, is not a regular file, is empty, is larger than
+ * max_cad_model_file_bytes or cannot be opened for reading. */
 void requireReadableFile(const std::string& path);
 
 /** \brief Throws InputError naming `path` when `unit_scale_m_per_unit` is not positive and finite. */

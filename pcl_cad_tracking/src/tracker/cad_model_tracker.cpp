@@ -89,6 +89,8 @@ CadModelTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   };
   if (const std::string mismatch = stages.sizeMismatch(raw_depth); !mismatch.empty())
     return fail(mismatch);
+  if (const std::string bad_pose = detail::TrackingStages::nonFinitePose(impl_->camera_from_model); !bad_pose.empty())
+    return fail(bad_pose);
   const detail::ThreadCountScope thread_count_scope(stages.options().num_threads);
 
   // The raw frame first: its pyramid counts the valid pixels, so an empty frame costs no rendering.

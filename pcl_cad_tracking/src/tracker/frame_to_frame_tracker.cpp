@@ -97,6 +97,8 @@ FrameToFrameTracker::track(const DepthFrame& raw_depth, TrackingReport& report)
   };
   if (const std::string mismatch = stages.sizeMismatch(raw_depth); !mismatch.empty())
     return fail(mismatch);
+  if (const std::string bad_pose = detail::TrackingStages::nonFinitePose(impl_->camera_from_model); !bad_pose.empty())
+    return fail(bad_pose);
   const detail::ThreadCountScope thread_count_scope(stages.options().num_threads);
 
   detail::TrackingClock::time_point stage = detail::TrackingClock::now();

@@ -107,10 +107,25 @@ TrackingStages::startReport(const Eigen::Isometry3d& camera_from_model, Tracking
 std::string
 TrackingStages::sizeMismatch(const DepthFrame& raw_depth) const
 {
-  if (raw_depth.width == intrinsics_.width && raw_depth.height == intrinsics_.height)
+  if (raw_depth.width != intrinsics_.width || raw_depth.height != intrinsics_.height)
+    return "the frame is " + std::to_string(raw_depth.width) + " x " + std::to_string(raw_depth.height) +
+           ", the intrinsics " + std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height);
+  // Width and height can be right while the values are not (a frame filled by hand or by a broken reader); the
+  // pyramid would then refuse it with a message about sizes that agree.
+  const std::size_t pixels = static_cast<std::size_t>(intrinsics_.width) * static_cast<std::size_t>(intrinsics_.height);
+  if (raw_depth.depth_m.size() != pixels)
+    return "the frame holds " + std::to_string(raw_depth.depth_m.size()) + " depth values, but its size " +
+           std::to_string(raw_depth.width) + " x " + std::to_string(raw_depth.height) + " needs " +
+           std::to_string(pixels);
+  return std::string();
+}
+
+std::string
+TrackingStages::nonFinitePose(const Eigen::Isometry3d& camera_from_model)
+{
+  if (camera_from_model.matrix().allFinite())
     return std::string();
-  return "the frame is " + std::to_string(raw_depth.width) + " x " + std::to_string(raw_depth.height) +
-         ", the intrinsics " + std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height);
+  return "the pose to track from (camera_from_model) is not finite; was reset() given a NaN or infinite pose?";
 }
 
 const DepthFrame&

@@ -87,8 +87,13 @@ public:
    * would free the strings and vectors it holds. */
   static void startReport(const Eigen::Isometry3d& camera_from_model, TrackingReport& report);
 
-  /** Why `raw_depth` cannot be tracked with these intrinsics because of its size; empty when its size matches. */
+  /** Why `raw_depth` cannot be tracked with these intrinsics because of its size, or because it holds another
+   * number of values than its width x height; empty when both match. */
   std::string sizeMismatch(const DepthFrame& raw_depth) const;
+
+  /** Why tracking cannot start from `camera_from_model` (a non-finite entry, e.g. reset() with a NaN pose, which
+   * would otherwise reach the renderer and ICP); empty when it can. */
+  static std::string nonFinitePose(const Eigen::Isometry3d& camera_from_model);
 
   /** Undistorts (TrackerOptions::raw_filter.undistort), bilateral-filters (raw_filter.bilateral) and builds `pyramid`
    * from `raw_depth`; returns the frame in the renderer's pinhole geometry (undistorted or `raw_depth` itself, never

@@ -2,14 +2,28 @@
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 
+#include <cstddef>
 #include <string>
 
 namespace pcl {
 namespace cad_tracking {
 
+/** \brief Largest calibration file any reader below opens, in bytes (1 MiB). Calibration files are a few kB; the cap
+ * keeps a wrong path (a video, a point cloud) from being parsed, and bounds the work of every parser. */
+constexpr std::size_t max_calibration_file_bytes = std::size_t{1} << 20;
+
+/** \brief Deepest element nesting of an XML calibration file (ViSP, OpenCV). boost::property_tree's XML parser
+ * (rapidxml) recurses once per level without a limit and overflows the stack at 50,000 levels (a 350 kB file);
+ * calibration files nest 3 to 5 levels. Checked by a scan of our own before that parser runs. */
+constexpr int max_calibration_xml_depth = 256;
+
+// YAML and JSON nesting is bounded by yaml-cpp's own guard (YAML::DepthGuard<2000>, counted in parser calls: about
+// 500 nested block mappings or sequences, measured), which raises YAML::DeepRecursion, reported as "nested too
+// deeply"; duplicate-key checks cost O(n log n) in the number of keys (60,000 keys: 0.4 s).
+
 // Every reader below:
-// - reads regular files of at most 1 MiB (calibration files are a few kB; anything larger, a directory, a device
-//   such as /dev/zero or a pipe is an InputError before parsing starts);
+// - reads regular files of at most max_calibration_file_bytes (calibration files are a few kB; anything larger, a
+//   directory, a device such as /dev/zero or a pipe is an InputError before parsing starts);
 // - rejects NaN, infinities and non-numeric text where a number belongs with an InputError naming the file and
 //   the key (and the line where the format has lines and the parser reports one);
 // - returns intrinsics that passed CameraIntrinsics::validate() (otherwise an InputError naming the file);

@@ -3,10 +3,30 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 
+#include <cstdint>
 #include <string>
 
 namespace pcl {
 namespace cad_tracking {
+
+// Caps of the depth-frame readers. A file's header says how much to allocate; these bound what a lying or corrupt
+// header can make a reader allocate, and each is checked before anything of that size is allocated. Every depth sensor
+// we know of stays far below them (the largest, 4K time-of-flight and stereo rigs, give 3840 x 2160 = 8.3 Mpx).
+
+/** \brief Largest image width or height any depth reader accepts, in pixels. */
+constexpr std::uint32_t max_depth_image_side_px = 1u << 15; // 32768
+
+/** \brief Largest width x height any depth reader accepts: 2^25 = 33.5 Mpx (e.g. 8192 x 4096), whose DepthFrame takes
+ * 128 MiB as float; 4 times the largest sensor frame above. */
+constexpr std::uint64_t max_depth_image_pixels = std::uint64_t{1} << 25;
+
+/** \brief Largest depth file any reader opens, in bytes (1 GiB). An ASCII PCD of max_depth_image_pixels XYZ points is
+ * about this size; binary and PNG files of that many pixels are much smaller. */
+constexpr std::uint64_t max_depth_file_bytes = std::uint64_t{1} << 30;
+
+/** \brief Largest COUNT of one PCD field, in values. PCL's own multi-value fields are far smaller (FPFH: 33, VFH: 308);
+ * the cap keeps a corrupt COUNT from sizing a point in gigabytes. */
+constexpr std::uint64_t max_pcd_field_count = 4096;
 
 /** \brief Reads a raw depth image as ViSP's model-based-tracker datasets store it (mbt-depth `Depth_*.bin`,
  * `depth_image_*.bin`).
@@ -17,9 +37,11 @@ namespace cad_tracking {
  * \param[in] path the .bin file
  * \param[in] depth_scale_m_per_unit metres per raw unit, e.g. 1 / 32767.5 = 0.000030518 for ViSP's Castle-simu
  *            sequence, 0.000124986647 for its castel sequence
- * \throws InputError naming the file: missing, empty, shorter than its header claims (truncated) or longer
- *         (trailing bytes), or a header with a zero side; the message gives the expected and actual byte counts.
- *         The header is checked against the file size before anything is allocated.
+ * \throws InputError naming the file: missing, empty, a directory or not a regular file (a device such as
+ *         /dev/zero, a pipe), larger than max_depth_file_bytes, shorter than its header claims (truncated) or longer
+ *         (trailing bytes), a header with a zero side, a side above max_depth_image_side_px or more pixels than
+ *         max_depth_image_pixels; the message gives the expected and actual byte counts. The header is checked
+ *         against the file size before anything is allocated.
  * \throws std::invalid_argument when depth_scale_m_per_unit is not positive and finite */
 DepthFrame loadVispDepthBin(const std::string& path, double depth_scale_m_per_unit);
 
@@ -38,8 +60,11 @@ void saveVispDepthBin(const std::string& path, const DepthFrame& frame, double d
  * truncated or corrupt file, becomes an InputError with libpng's reason and nothing is printed.
  * \param[in] path the .png file
  * \param[in] units_per_metre raw units per metre: 5000 for TUM RGB-D, 1000 for most sensors (millimetres)
- * \throws InputError naming the file: missing, empty, not a PNG, not 16-bit single-channel ("expected a 16-bit
- *         single-channel depth PNG, got 8-bit RGB"), truncated or corrupt
+ * \throws InputError naming the file: missing, empty, a directory or not a regular file, larger than
+ *         max_depth_file_bytes, not a PNG, not 16-bit single-channel ("expected a 16-bit single-channel depth PNG,
+ *         got 8-bit RGB"), truncated or corrupt, or an IHDR size beyond max_depth_image_side_px /
+ *         max_depth_image_pixels or beyond what the file's bytes can hold at deflate's largest compression ratio
+ *         (1032:1); the size checks come before the pixels are allocated
  * \throws std::invalid_argument when units_per_metre is not positive and finite */
 DepthFrame loadDepthPng(const std::string& path, double units_per_metre);
 
@@ -57,8 +82,15 @@ void saveDepthPng(const std::string& path, const DepthFrame& frame, double units
  * pixel (u, v). Its z in metres becomes the depth; non-finite and non-positive z become NaN (organized clouds from
  * drivers mark missing points either way). Clouds with an rgb / rgba field are loaded as PointXYZRGBA, others as
  * PointXYZ; the colour is not used.
- * \throws InputError naming the file: missing, empty, malformed or truncated PCD, no x / y / z fields, or an
- *         unorganized cloud (height 1) */
+ * The header is parsed and checked here before PCL reads the file, because PCL allocates from the header and
+ * crashes or hangs on some corrupt files: WIDTH x HEIGHT must equal POINTS and stay within max_depth_image_side_px
+ * and max_depth_image_pixels; SIZE, TYPE and COUNT must describe every field (COUNT at most max_pcd_field_count); the
+ * data must fit the file: binary data needs POINTS x (bytes per point) bytes, ASCII data at least one byte per value,
+ * and binary_compressed data the compressed size its 8-byte preamble names, which must also announce exactly
+ * POINTS x (bytes per point) bytes uncompressed.
+ * \throws InputError naming the file (and the header line where one applies): missing, empty, a directory or not a
+ *         regular file, larger than max_depth_file_bytes, malformed or truncated PCD, no x / y / z fields, sizes
+ *         beyond the caps above, or an unorganized cloud (height 1) */
 DepthFrame loadOrganizedPcd(const std::string& path);
 
 /** \brief Point type saveOrganizedPcd() writes. */

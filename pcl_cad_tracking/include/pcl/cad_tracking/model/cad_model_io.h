@@ -4,11 +4,40 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace pcl {
 namespace cad_tracking {
+
+// Caps of the CAD model readers. Counts in a file's header decide what VTK allocates, and .cao includes multiply;
+// these bound what a corrupt or hostile file can cost, and are checked before VTK sees the file where the format
+// allows (see loadCadModel()). Models for real-time tracking have thousands to a few hundred thousand triangles.
+
+/** \brief Largest model file any reader opens, in bytes (1 GiB: a binary PLY of 20 million triangles). */
+constexpr std::uint64_t max_cad_model_file_bytes = std::uint64_t{1} << 30;
+
+/** \brief Most points a model file may declare (2^24 = 16.7 million; 400 MB as VTK's double points). */
+constexpr std::uint64_t max_cad_model_points = std::uint64_t{1} << 24;
+
+/** \brief Most cells (faces, polygons, strips, lines, vertices) a model file may declare, 2^24. */
+constexpr std::uint64_t max_cad_model_cells = std::uint64_t{1} << 24;
+
+/** \brief Longest line of an ASCII PLY, in bytes without its line end: VTK's PLY reader reads lines into a 4096-byte
+ * buffer and splits longer ones, which misaligns the values that follow. */
+constexpr std::size_t max_ply_ascii_line_bytes = 4094;
+
+/** \brief Most .cao files one loadCaoModel() call parses, counting a file once per load() that reaches it. Includes
+ * can fan out: 30 files that each load the next twice would parse 2^30 files. */
+constexpr std::uint64_t max_cao_file_loads = 4096;
+
+/** \brief Deepest chain of .cao includes (a loads b loads c ...); guards the stack where the cycle check cannot see
+ * a cycle (ever new symbolic links). */
+constexpr std::size_t max_cao_include_depth = 64;
+
+/** \brief Most triangles a .cao model may have with all its includes (2^24). */
+constexpr std::uint64_t max_cao_triangles = std::uint64_t{1} << 24;
 
 /** \brief One file of a composite CAD model and where it sits in the model frame. */
 struct CadModelPart
@@ -28,8 +57,22 @@ struct CadModelPart
  * stray points do not widen the bounds. The winding of the file is kept. The unit scale applies to the whole file,
  * the translations inside it (VRML Transform, .cao load()) included.
  *
- * PLY and STL files are checked against their own header before VTK reads them, because VTK 9.1 silently drops the
- * tail of a truncated binary STL and crashes on some truncated binary PLY files; such files are InputErrors here.
+ * Files are checked in our own code before VTK reads them, because VTK 9.1 silently drops the tail of a truncated
+ * binary STL, allocates from counts in a header before it reads the data, and reads out of bounds (crashes) on point
+ * ids beyond the point count. Such files are InputErrors here, naming the line (text formats) or byte offset (binary
+ * PLY) where it applies:
+ *  - every format: a file larger than max_cad_model_file_bytes, a point id of a face that is negative or not below
+ *    the point count (checked again on what VTK read, before it is triangulated), more points or cells than
+ *    max_cad_model_points / max_cad_model_cells;
+ *  - PLY: the whole body is verified against the header (counts, list lengths, values, and in ASCII one element per
+ *    line of at most max_ply_ascii_line_bytes, as VTK reads it); a `face` element needs a `vertex_indices` list and
+ *    a `vertex` element x, y and z. A last line without its line end, on which VTK's reader crashes, is accepted:
+ *    the reader is given the text with the line end added;
+ *  - OBJ: face, line and point indices (1-based, or negative relative ones) against the vertices of the file;
+ *  - legacy VTK: the header, POINTS, the cell sections (VERTICES, LINES, POLYGONS, TRIANGLE_STRIPS, legacy or
+ *    OFFSETS / CONNECTIVITY layout) and FIELD data are parsed, counts checked against the caps and the data, ids
+ *    against the point count, and POINT_DATA / CELL_DATA counts against the points and cells;
+ *  - VTP: the NumberOfPoints / NumberOf{Verts,Lines,Strips,Polys} of each Piece against the caps.
  *
  * VRML: each shape is placed by its Transform nodes. VTK 9.1's importer ignores Transform rotations (and center
  * and scaleOrientation) and applies translation and scale in the order they are written, so files where that would
@@ -85,9 +128,14 @@ void saveMeshPly(const std::string& path, const TriangleMesh& mesh);
  * \param[in] path the `.cao` file
  * \param[in] unit_scale_m_per_unit metres per file unit; must be positive and finite
  * \return the model with its includes, vertices in metres; never empty
+ * Bounds: at most max_cao_file_loads file parses (a file loaded twice counts twice), max_cao_include_depth nested
+ * includes and max_cao_triangles triangles in all; point coordinates must lie within float range (they are stored
+ * as float), also after the unit scale and the load() placements.
+ *
  * \throws InputError naming the file and the 1-based line for malformed content (missing `V1`, non-numeric
  *         tokens, counts larger than the lines that follow, indices out of range, faces of fewer than three points,
- *         segments that do not close, degenerate cylinders or circles, include cycles, a missing included file), and
+ *         segments that do not close, degenerate cylinders or circles, include cycles, a missing included file,
+ *         a coordinate beyond float range, a load() beyond the caps above), and
  *         naming the file for a missing, empty or unreadable file or one that holds no triangles */
 TriangleMesh loadCaoModel(const std::string& path, double unit_scale_m_per_unit = 1.0);
 

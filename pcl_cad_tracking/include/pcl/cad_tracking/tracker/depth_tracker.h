@@ -177,10 +177,14 @@ public:
   /** \brief A short name for tables, file names and command lines: "model" or "frame_to_frame". */
   virtual std::string method() const = 0;
 
-  /** \brief Sets the pose the next frame starts from (initialization, or a reset to ground truth). */
+  /** \brief Sets the pose the next frame starts from (initialization, or a reset to ground truth). A pose with a
+   * non-finite entry (NaN, from a corrupt ground-truth line) is kept, and every track() from it then fails with
+   * TrackingReport::failure_reason saying so, until a finite pose is set; no exception is raised. */
   virtual void reset(const Eigen::Isometry3d& camera_from_model) = 0;
 
-  /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size). */
+  /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size). A frame of another size, or whose
+   * depth_m holds another number of values than its width x height, is a failed frame (TrackingReport::tracked
+   * false, the reason naming both), not an exception. */
   TrackingReport track(const DepthFrame& raw_depth);
 
   /** \brief The same, writing into `report`: a report reused from frame to frame keeps the capacity of its strings

@@ -1,0 +1,500 @@
+// Regression tests for the reproducers of bad input in test/data/reliability (and, when present beside the
+// repository, ../shared/reliability, where the larger ones live): files that crashed, hung or allocated gigabytes in
+// the readers, and the tracking faults of the same issue. Each must now end in an InputError naming the file and the
+// problem, or for the tracking faults in a flagged frame. Reproducers too large for the repository are generated.
+
+#include "test_support.h"
+#include "tracker_test_support.h"
+
+#include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
+#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/io/depth_frame_io.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/tracker/cad_model_tracker.h>
+#include <pcl/cad_tracking/tracker/frame_to_frame_tracker.h>
+
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <sys/resource.h>
+
+using namespace pcl::cad_tracking;
+using pcl::cad_tracking::test::contains;
+using pcl::cad_tracking::test::expectInputError;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+/** The process's peak resident set so far. The reproducers of the caps cost 1.2 to 3.8 GB before the fix; this test
+ * binary stays near 100 MB, so a peak below the limit shows that no cap was bypassed. */
+std::uint64_t
+peakRssBytes()
+{
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024; // Linux reports kilobytes
+}
+
+constexpr std::uint64_t kPeakRssLimitBytes = std::uint64_t{768} << 20;
+
+struct ReproducerSource
+{
+  const char* name;
+  const char* dir;
+};
+
+void
+PrintTo(const ReproducerSource& source, std::ostream* stream)
+{
+  *stream << source.name << " (" << source.dir << ")";
+}
+
+/** Where the reproducers are read from: the repository's copy, and the shared folder they came from. */
+class ReliabilityTest : public ::testing::TestWithParam<ReproducerSource>
+{
+protected:
+  void SetUp() override
+  {
+    dir_ = GetParam().dir;
+    if (!fs::is_directory(dir_))
+      GTEST_SKIP() << "no reproducer folder " << dir_ << " (a clone of the repository alone has only test/data)";
+    scratch_ = fs::temp_directory_path() /
+               ("pcl_cad_tracking_" + std::to_string(::getpid()) + "_reliability_" + GetParam().name + "_" +
+                ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    // Parameterized test names hold a '/'.
+    std::string scratch = scratch_.string();
+    std::replace(scratch.begin() + static_cast<std::ptrdiff_t>(fs::temp_directory_path().string().size()) + 1,
+                 scratch.end(), '/', '_');
+    scratch_ = scratch;
+    fs::remove_all(scratch_);
+    fs::create_directories(scratch_);
+  }
+
+  void TearDown() override
+  {
+    if (!scratch_.empty())
+      fs::remove_all(scratch_);
+  }
+
+  /** A reproducer of the folder. */
+  std::string file(const std::string& name) const
+  {
+    return (dir_ / name).string();
+  }
+
+  /** The reproducer if the folder has it (the shared one holds the large ones), else `text` written to a scratch
+   * file of that name. */
+  std::string fileOrGenerated(const std::string& name, const std::string& text) const
+  {
+    if (fs::is_regular_file(dir_ / name))
+      return file(name);
+    const std::string path = (scratch_ / name).string();
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+  }
+
+  std::string scratch(const std::string& name) const
+  {
+    return (scratch_ / name).string();
+  }
+
+  fs::path dir_;
+  fs::path scratch_;
+};
+
+/** Expects an InputError naming `path` (test_support.h) whose message holds each of `phrases`. */
+void
+expectRefused(const std::function<void()>& load, const std::string& path, const std::vector<std::string>& phrases)
+{
+  const InputError error = expectInputError(load, path);
+  for (const std::string& phrase : phrases)
+    EXPECT_TRUE(contains(error, phrase)) << "missing '" << phrase << "' in: " << error.what();
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// CAD models: ids beyond the points (crashes in appendTriangles and VTK), VTK reader crashes, absurd counts.
+
+TEST_P(ReliabilityTest, PlyFaceIndexBeyondTheVerticesIsRefusedWithItsLine)
+{
+  const std::string path = file("ply_ascii_index_out_of_range.ply");
+  expectRefused([&] { loadCadModel(path); }, path, {":13:", "'face' element 1 uses vertex 7", "has 3 vertices"});
+}
+
+TEST_P(ReliabilityTest, ObjFaceIndexBeyondTheVerticesIsRefusedWithItsLine)
+{
+  const std::string path = file("obj_face_index_out_of_range.obj");
+  expectRefused([&] { loadCadModel(path); }, path,
+                {":4:", "vertex index 99999999 is out of range", "defines 3 vertices"});
+}
+
+TEST_P(ReliabilityTest, VrmlCoordIndexBeyondThePointsIsRefused)
+{
+  const std::string path = file("wrl_coordindex_out_of_range.wrl");
+  expectRefused([&] { loadCadModel(path); }, path, {"shape 1", "uses point id 99999", "there are 3 points"});
+}
+
+TEST_P(ReliabilityTest, PlyWithoutFinalLineEndLoads)
+{
+  // Valid apart from the missing line end, on which VTK's reader crashed: now read with the line end added.
+  const TriangleMesh mesh = loadCadModel(file("ply_ascii_no_final_newline.ply"));
+  EXPECT_EQ(mesh.triangles.size(), 1u);
+  EXPECT_EQ(mesh.vertices_model_m.size(), 3u);
+}
+
+TEST_P(ReliabilityTest, BinaryPlyWithCorruptFacePropertyIsRefused)
+{
+  const std::string path = file("ply_binary_flip_abort.ply");
+  expectRefused([&] { loadCadModel(path); }, path, {"'face' element has no 'vertex_indices' list"});
+}
+
+TEST_P(ReliabilityTest, LegacyVtkPolygonIndexBeyondThePointsIsRefusedWithItsLine)
+{
+  const std::string path = file("vtk_polygon_index_out_of_range.vtk");
+  expectRefused([&] { loadCadModel(path); }, path, {":8:", "POLYGONS cell 1 uses point id 99999", "has 3 points"});
+}
+
+TEST_P(ReliabilityTest, VtpConnectivityBeyondThePointsIsRefused)
+{
+  const std::string path = file("vtp_mutated_segv.vtp");
+  expectRefused([&] { loadCadModel(path); }, path, {"polygon", "uses point id 100000", "there are 8 points"});
+}
+
+TEST_P(ReliabilityTest, LegacyVtkWithAbsurdCellCountIsRefusedBeforeAllocating)
+{
+  const std::string path = file("vtk_polygons_1e9_3.8GB.vtk");
+  expectRefused([&] { loadCadModel(path); }, path,
+                {":7:", "POLYGONS announces 1000000000 cells", "max_cad_model_cells"});
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_P(ReliabilityTest, CaoCoordinateBeyondFloatRangeIsRefusedWithItsLine)
+{
+  const std::string path = file("cao_coords_beyond_float.cao");
+  expectRefused([&] { loadCadModel(path); }, path, {":4:", "'1e39'", "beyond float range"});
+}
+
+TEST_P(ReliabilityTest, CaoIncludeDiamondStopsAtTheFileLoadCap)
+{
+  // 30 files, each loading the next twice: 2^30 parses before, now stopped after max_cao_file_loads. The error
+  // names the file whose load() went over the cap.
+  for (const char* top : {"cao_include_diamond/dia0.cao", "cao_include_diamond/dia8.cao"}) {
+    try {
+      loadCadModel(file(top));
+      ADD_FAILURE() << "no InputError for " << top;
+    } catch (const InputError& error) {
+      EXPECT_EQ(fs::path(error.path()).lexically_normal().parent_path(),
+                fs::path(file(top)).lexically_normal().parent_path())
+          << error.what();
+      EXPECT_GT(error.line(), 0) << error.what();
+      EXPECT_TRUE(contains(error, "max_cao_file_loads")) << error.what();
+      EXPECT_TRUE(contains(error, "load(\"dia")) << error.what();
+    }
+  }
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Depth frames: PCL reading out of bounds or allocating from the header, PNG allocating from IHDR, directories.
+
+TEST_P(ReliabilityTest, CompressedPcdWhoseSizesDisagreeIsRefused)
+{
+  const std::string path = file("pcd_binary_compressed_header_32768x2.pcd");
+  expectRefused([&] { loadOrganizedPcd(path); }, path,
+                {"786432 bytes uncompressed", "compressed data says it holds 144"});
+}
+
+TEST_P(ReliabilityTest, PcdWithCorruptCountIsRefusedWithItsLine)
+{
+  const std::string path = file("pcd_binary_mutated_segv.pcd");
+  expectRefused([&] { loadOrganizedPcd(path); }, path, {":6:", "field count", "max_pcd_field_count"});
+}
+
+TEST_P(ReliabilityTest, PcdHeadersClaimingTenThousandSquaredPointsAreRefusedBeforeAllocating)
+{
+  for (const char* name : {"pcd_header_10000x10000_ascii.pcd", "pcd_header_10000x10000_binary.pcd"}) {
+    const std::string path = file(name);
+    expectRefused([&] { loadOrganizedPcd(path); }, path, {"10000 x 10000", "max_depth_image_pixels"});
+  }
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_P(ReliabilityTest, PngIhdrClaimingGigapixelsIsRefusedBeforeAllocating)
+{
+  const std::string path = file("png_ihdr_32768x32768_2GiB.png");
+  expectRefused([&] { loadDepthPng(path, 1000.0); }, path, {"32768 x 32768", "max_depth_image_pixels"});
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_P(ReliabilityTest, DirectoriesNamedLikeFramesAreRefused)
+{
+  // Before: the .pcd never returned, the .png threw std::bad_alloc, the .bin read as 2^63 - 1 bytes.
+  for (const char* name : {"a_directory.pcd", "a_directory.png", "a_directory.bin"}) {
+    const std::string path = file(std::string("dir_as_frame/") + name);
+    expectRefused([&] { loadDepthFrame(path, 1000.0); }, path, {"is a directory"});
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Calibration files: deep XML (stack overflow in rapidxml), many YAML keys (quadratic duplicate check), deep YAML.
+
+TEST_P(ReliabilityTest, DeeplyNestedXmlIsRefusedBeforeParsing)
+{
+  std::string text = "<root>";
+  for (int i = 0; i < 50000; ++i)
+    text += "<a>";
+  const std::string path = fileOrGenerated("xml_nest_50000.xml", text);
+  expectRefused([&] { loadVispCameraXml(path); }, path, {":1:", "XML nested deeper than 256 elements"});
+}
+
+TEST_P(ReliabilityTest, YamlWithSixtyThousandKeysIsCheckedQuickly)
+{
+  std::string text;
+  for (int i = 0; i < 60000; ++i)
+    text += "k" + std::to_string(i) + ": 1\n";
+  const std::string path = fileOrGenerated("yaml_60000_keys_hang.yaml", text);
+  expectRefused([&] { loadRosCameraInfoYaml(path); }, path, {"missing key 'image_width'"});
+  // The duplicate check must still find a repeat among them, at its line.
+  const std::string duplicate = scratch("duplicate_among_60000.yaml");
+  std::ofstream(duplicate) << text << "k17: 2\n";
+  expectRefused([&] { loadRosCameraInfoYaml(duplicate); }, duplicate, {":60001:", "duplicate key 'k17'"});
+}
+
+TEST_P(ReliabilityTest, DeeplyNestedYamlIsRefused)
+{
+  // 1400 levels of block mappings fit in max_calibration_file_bytes; yaml-cpp's depth guard stops them.
+  std::string text;
+  for (int i = 0; i < 1400; ++i)
+    text += std::string(static_cast<std::size_t>(i), ' ') + "k:\n";
+  const std::string path = scratch("nested_1400.yaml");
+  std::ofstream(path) << text;
+  ASSERT_LE(fs::file_size(path), max_calibration_file_bytes);
+  expectRefused([&] { loadRosCameraInfoYaml(path); }, path, {"nested too deeply"});
+  const std::string flow = scratch("flow_100000.yaml");
+  std::ofstream(flow) << "a: " << std::string(100000, '[') << std::string(100000, ']') << "\n";
+  expectRefused([&] { loadRosCameraInfoYaml(flow); }, flow, {"nested too deeply"});
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Tracking faults: an unreadable frame of a sequence is one flagged frame.
+
+TEST_P(ReliabilityTest, DirectoryInPlaceOfATumFrameIsAFlaggedFrame)
+{
+  const std::string folder = file("tum_with_directory_frame");
+  TumSequenceOptions options;
+  options.intrinsics.intrinsics = tumDefaultIntrinsics();
+  const std::unique_ptr<DepthSequence> sequence = openTumSequence(folder, options);
+  ASSERT_EQ(sequence->size(), 3);
+  const std::string directory_frame = folder + "/depth/adir.png";
+  expectRefused([&] { sequence->frame(1); }, directory_frame, {"is a directory"});
+
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d::Constant(-0.1), Eigen::Vector3d::Constant(0.1));
+  CadModelTracker tracker(box, sequence->intrinsics(), test::softwareRendering());
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setIntrinsics(sequence->intrinsics());
+  renderer.setModel(box);
+  const TrackingEvaluation evaluation =
+      evaluateTracking(*sequence, tracker, renderer, *sequence->initialCameraFromModel());
+  ASSERT_EQ(evaluation.frames.size(), 3u); // the run went on past the bad frame
+  EXPECT_NE(std::find(evaluation.failed_frames.begin(), evaluation.failed_frames.end(), 1),
+            evaluation.failed_frames.end());
+  EXPECT_TRUE(evaluation.frames[1].failure.find("adir.png: is a directory") != std::string::npos)
+      << evaluation.frames[1].failure;
+}
+
+INSTANTIATE_TEST_SUITE_P(Reproducers, ReliabilityTest,
+                         ::testing::Values(ReproducerSource{"repository",
+                                                            PCL_CAD_TRACKING_TEST_DATA_DIR "/reliability"},
+                                           ReproducerSource{"shared", PCL_CAD_TRACKING_SHARED_RELIABILITY_DIR}),
+                         [](const ::testing::TestParamInfo<ReproducerSource>& info) { return info.param.name; });
+
+// ---------------------------------------------------------------------------------------------------------------
+// Cases beside the reproducers: the same checks on inputs generated here.
+
+class ReliabilityScratchTest : public test::ScratchDirectoryTest
+{
+};
+
+TEST_F(ReliabilityScratchTest, DevicesAreRefusedByEveryDepthReader)
+{
+  // /dev/zero never ends; it used to read as an empty file.
+  expectRefused([] { loadDepthPng("/dev/zero", 1000.0); }, "/dev/zero", {"not a regular file"});
+  expectRefused([] { loadVispDepthBin("/dev/zero", 0.001); }, "/dev/zero", {"not a regular file"});
+  expectRefused([] { loadOrganizedPcd("/dev/zero"); }, "/dev/zero", {"not a regular file"});
+}
+
+/** A PNG chunk with its length and CRC. */
+void
+appendChunk(std::string& png, const std::string& type, const std::string& data)
+{
+  const auto appendUint32 = [&png](std::uint32_t value) {
+    for (int shift = 24; shift >= 0; shift -= 8)
+      png.push_back(static_cast<char>((value >> shift) & 0xFF));
+  };
+  appendUint32(static_cast<std::uint32_t>(data.size()));
+  const std::string type_and_data = type + data;
+  png += type_and_data;
+  appendUint32(static_cast<std::uint32_t>(
+      crc32(0, reinterpret_cast<const Bytef*>(type_and_data.data()), static_cast<uInt>(type_and_data.size()))));
+}
+
+TEST_F(ReliabilityScratchTest, PngTooSmallForItsIhdrIsRefusedBeforeAllocating)
+{
+  // 8192 x 4096 is within the pixel cap (64 MiB of samples), but 100 bytes cannot hold it at any deflate ratio.
+  std::string png = "\x89PNG\r\n\x1a\n";
+  std::string ihdr;
+  for (const std::uint32_t value : {8192u, 4096u})
+    for (int shift = 24; shift >= 0; shift -= 8)
+      ihdr.push_back(static_cast<char>((value >> shift) & 0xFF));
+  ihdr += std::string("\x10\x00\x00\x00\x00", 5); // 16-bit, grayscale, deflate, adaptive filter, no interlace
+  appendChunk(png, "IHDR", ihdr);
+  appendChunk(png, "IDAT", std::string("\x78\x9c\x03\x00\x00\x00\x00\x01", 8));
+  appendChunk(png, "IEND", "");
+  const std::string path = write("small_for_ihdr.png", png);
+  expectRefused([&] { loadDepthPng(path, 1000.0); }, path, {"8192 x 4096", "deflate's largest compression ratio"});
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_F(ReliabilityScratchTest, PcdBodiesShorterThanTheirHeaderAreRefused)
+{
+  const std::string header = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 640\n"
+                             "HEIGHT 480\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 307200\n";
+  const std::string binary = write("short_binary.pcd", header + "DATA binary\n" + std::string(12, '\0'));
+  expectRefused([&] { loadOrganizedPcd(binary); }, binary, {"truncated PCD", "3686400 bytes of binary data"});
+  const std::string ascii = write("short_ascii.pcd", header + "DATA ascii\n0 0 1\n");
+  expectRefused([&] { loadOrganizedPcd(ascii); }, ascii, {"truncated PCD", "ASCII data"});
+  const std::string mismatch =
+      write("points_mismatch.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\n"
+                                   "HEIGHT 2\nPOINTS 5\nDATA ascii\n0 0 1\n0 0 1\n0 0 1\n0 0 1\n");
+  expectRefused([&] { loadOrganizedPcd(mismatch); }, mismatch, {"POINTS says 5"});
+}
+
+TEST_F(ReliabilityScratchTest, NegativeAndTextureIndicesOfObjAreChecked)
+{
+  const std::string vertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  const TriangleMesh relative = loadCadModel(write("relative.obj", vertices + "f -3 -2 -1\n"));
+  EXPECT_EQ(relative.triangles.size(), 1u);
+  const std::string before_first = write("before_first.obj", vertices + "f -4 -2 -1\n");
+  expectRefused([&] { loadCadModel(before_first); }, before_first, {":4:", "vertex index -4 is out of range"});
+  const std::string texture = write("texture.obj", vertices + "vt 0 0\nf 1/1 2/2 3/1\n");
+  expectRefused([&] { loadCadModel(texture); }, texture, {":5:", "texture coordinate index 2 is out of range"});
+}
+
+TEST_F(ReliabilityScratchTest, BinaryPlyFaceIndexIsRefusedWithItsOffset)
+{
+  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                    "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::size_t data_begin = ply.size();
+  ply += std::string(36, '\0');
+  ply.push_back('\3');
+  for (const std::int32_t id : {0, 1, -5})
+    ply.append(reinterpret_cast<const char*>(&id), 4);
+  const std::string path = write("binary_bad_id.ply", ply);
+  expectRefused([&] { loadCadModel(path); }, path,
+                {"uses vertex -5", "at byte offset " + std::to_string(data_begin + 36 + 1 + 8)});
+}
+
+TEST_F(ReliabilityScratchTest, AsciiPlyElementSplitOverLinesIsRefused)
+{
+  // VTK's reader takes one element per line; a short line made it read past the values it had.
+  const std::string path = write("split.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                              "property float y\nproperty float z\nend_header\n0 0\n0\n1 0 0\n0 1 0\n");
+  expectRefused([&] { loadCadModel(path); }, path, {":8:", "'vertex' element 1 has 2 values"});
+}
+
+TEST_F(ReliabilityScratchTest, LegacyVtkCountsBeyondTheDataAreRefused)
+{
+  const std::string header = "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\n";
+  const std::string points = write("points.vtk", header + "POINTS 1000000 float\n0 0 0 1 0 0 0 1 0\n");
+  expectRefused([&] { loadCadModel(points); }, points, {":5:", "POINTS announces 3000000 values"});
+  const std::string point_data =
+      write("point_data.vtk", header + "POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 1 4\n3 0 1 2\n"
+                                       "POINT_DATA 1000000\nSCALARS s float 1\nLOOKUP_TABLE default\n0 0 0\n");
+  expectRefused([&] { loadCadModel(point_data); }, point_data,
+                {":9:", "POINT_DATA 1000000 does not match the 3 points"});
+  const std::string good = write("good.vtk", header + "POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 1 4\n3 0 1 2\n"
+                                                      "POINT_DATA 3\nSCALARS s float 1\nLOOKUP_TABLE default\n0 0 0\n");
+  EXPECT_EQ(loadCadModel(good).triangles.size(), 1u);
+}
+
+TEST_F(ReliabilityScratchTest, CaoPlacementsThatLeaveFloatRangeAreRefused)
+{
+  write("part.cao", "V1\n3\n0 0 0\n1 0 0\n0 1 0\n0\n0\n1\n3 0 1 2\n");
+  const std::string top = write("top.cao", "V1\nload(\"part.cao\", t=[3e38; 0; 0])\nload(\"part.cao\", t=[3e38; 0; "
+                                           "0])\n0\n0\n0\n0\n");
+  // Each translation is within float range, but a unit scale of 10 pushes the vertices beyond it.
+  expectRefused([&] { loadCadModel(top, 10.0); }, top, {"beyond float range", "after the unit scale"});
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Tracking faults that live in the trackers.
+
+class TrackerFaultTest : public ::testing::Test
+{
+protected:
+  void SetUp() override
+  {
+    intrinsics_ = tumDefaultIntrinsics();
+    box_ = makeBoxMesh(Eigen::Vector3d::Constant(-0.1), Eigen::Vector3d::Constant(0.1));
+    pose_.translation() = Eigen::Vector3d(0.0, 0.0, 1.0);
+    DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+    renderer.setIntrinsics(intrinsics_);
+    renderer.setModel(box_);
+    renderer.render(pose_, frame_);
+  }
+
+  CameraIntrinsics intrinsics_;
+  TriangleMesh box_;
+  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+  DepthFrame frame_;
+};
+
+TEST_F(TrackerFaultTest, NanPoseFromResetIsAFlaggedFailure)
+{
+  // Before: CadModelTracker::track threw std::invalid_argument from the renderer; FrameToFrameTracker "tracked"
+  // and reported a NaN pose.
+  CadModelTracker model_tracker(box_, intrinsics_, test::softwareRendering());
+  FrameToFrameTracker frame_tracker(intrinsics_, test::softwareRendering());
+  Eigen::Isometry3d nan_pose = pose_;
+  nan_pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  for (DepthTracker* tracker :
+       {static_cast<DepthTracker*>(&model_tracker), static_cast<DepthTracker*>(&frame_tracker)}) {
+    tracker->reset(nan_pose);
+    for (int frame = 0; frame < 2; ++frame) {
+      TrackingReport report;
+      ASSERT_NO_THROW(report = tracker->track(frame_)) << tracker->method();
+      EXPECT_FALSE(report.tracked) << tracker->method();
+      EXPECT_NE(report.failure_reason.find("is not finite"), std::string::npos) << report.failure_reason;
+    }
+    tracker->reset(pose_); // a finite pose tracks again
+    EXPECT_TRUE(tracker->track(frame_).tracked) << tracker->method();
+  }
+}
+
+TEST_F(TrackerFaultTest, FrameWithTooFewValuesSaysHowManyItHolds)
+{
+  CadModelTracker tracker(box_, intrinsics_, test::softwareRendering());
+  tracker.reset(pose_);
+  DepthFrame short_frame = frame_;
+  short_frame.depth_m.resize(100);
+  TrackingReport report;
+  ASSERT_NO_THROW(report = tracker.track(short_frame));
+  EXPECT_FALSE(report.tracked);
+  EXPECT_NE(report.failure_reason.find("holds 100 depth values"), std::string::npos) << report.failure_reason;
+  EXPECT_NE(report.failure_reason.find("640 x 480 needs 307200"), std::string::npos) << report.failure_reason;
+}
+
+} // namespace
