@@ -154,6 +154,24 @@ intrinsicsOfStream(const std::string& what, openni::VideoStream& stream, int wid
   return intrinsics;
 }
 
+/** An OpenNI2 depth frame in metres (`unit_m` per count: 0.001 for DEPTH_1_MM), NaN where OpenNI says 0 (no depth). */
+DepthFrame
+depthOfFrame(const openni::VideoFrameRef& frame, double unit_m)
+{
+  DepthFrame depth(frame.getWidth(), frame.getHeight());
+  const auto* data = static_cast<const openni::DepthPixel*>(frame.getData());
+  const int stride_px = frame.getStrideInBytes() / static_cast<int>(sizeof(openni::DepthPixel));
+  const float unit = static_cast<float>(unit_m);
+  for (int v = 0; v < frame.getHeight(); ++v)
+    for (int u = 0; u < frame.getWidth(); ++u) {
+      const openni::DepthPixel raw =
+          data[static_cast<std::size_t>(v) * static_cast<std::size_t>(stride_px) + static_cast<std::size_t>(u)];
+      if (raw != 0)
+        depth.at(u, v) = static_cast<float>(raw) * unit;
+    }
+  return depth;
+}
+
 /** Ends an OniFile playback in the one state Debian's libOniFile (OpenNI 2.2) survives it. Its player thread walks
  * the device's stream list without a lock at the top of each loop (every 10 ms while no stream runs), and destroying
  * a stream deletes the list's node: a segfault in that thread, seen under CPU load in about one close in 300 with
@@ -285,17 +303,7 @@ protected:
     loaded.index = index;
     loaded.timestamp_s = static_cast<double>(frame.getTimestamp()) * 1e-6;
     loaded.path = path_;
-    loaded.depth = DepthFrame(frame.getWidth(), frame.getHeight());
-    const auto* data = static_cast<const openni::DepthPixel*>(frame.getData());
-    const int stride_px = frame.getStrideInBytes() / static_cast<int>(sizeof(openni::DepthPixel));
-    const float unit_m = static_cast<float>(intrinsics_.depth_scale_m_per_unit);
-    for (int v = 0; v < frame.getHeight(); ++v)
-      for (int u = 0; u < frame.getWidth(); ++u) {
-        const openni::DepthPixel raw =
-            data[static_cast<std::size_t>(v) * static_cast<std::size_t>(stride_px) + static_cast<std::size_t>(u)];
-        if (raw != 0)
-          loaded.depth.at(u, v) = static_cast<float>(raw) * unit_m;
-      }
+    loaded.depth = depthOfFrame(frame, intrinsics_.depth_scale_m_per_unit);
     return loaded;
   }
 
@@ -512,17 +520,7 @@ private:
                        "frame " + std::to_string(device_index) + " is " + std::to_string(frame.getWidth()) + " x " +
                            std::to_string(frame.getHeight()) + " pixels, the stream's mode " +
                            std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height));
-    taken.depth = DepthFrame(frame.getWidth(), frame.getHeight());
-    const auto* data = static_cast<const openni::DepthPixel*>(frame.getData());
-    const int stride_px = frame.getStrideInBytes() / static_cast<int>(sizeof(openni::DepthPixel));
-    const float unit_m = static_cast<float>(intrinsics_.depth_scale_m_per_unit);
-    for (int v = 0; v < frame.getHeight(); ++v)
-      for (int u = 0; u < frame.getWidth(); ++u) {
-        const openni::DepthPixel raw =
-            data[static_cast<std::size_t>(v) * static_cast<std::size_t>(stride_px) + static_cast<std::size_t>(u)];
-        if (raw != 0)
-          taken.depth.at(u, v) = static_cast<float>(raw) * unit_m;
-      }
+    taken.depth = depthOfFrame(frame, intrinsics_.depth_scale_m_per_unit);
     // The last few stay readable: pcl_cad_track's overlay and viewer read a frame again after tracking it.
     held_.push_back(taken);
     if (held_.size() > kHeldFrames)
