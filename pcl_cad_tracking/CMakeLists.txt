@@ -64,6 +64,24 @@ set_target_properties(pcl_cad_tracking_oni_driver PROPERTIES LIBRARY_OUTPUT_DIRE
                                                              SUFFIX ".so.0" INSTALL_RPATH "$ORIGIN/../..")
 pcl_cad_tracking_strict_warnings(pcl_cad_tracking_oni_driver)
 install(TARGETS pcl_cad_tracking_oni_driver LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/OpenNI2/Drivers)
+# Installed, the same arrangement as the build tree: a libOpenNI2.so.0 link beside the library (found first through
+# its RUNPATH $ORIGIN), so that OpenNI2 loads its drivers from <libdir>/OpenNI2/Drivers: ours, and links to Debian's
+# OniFile and camera drivers. Without it Debian's libOpenNI2 would scan only its own multiarch folder, which a
+# prefix install (or a .deb's /usr/lib) does not reach.
+set(PCL_CAD_TRACKING_DEBIAN_DRIVER_LINKS "")
+foreach(driver OniFile PS1080 PSLink)
+  if(EXISTS ${PCL_CAD_TRACKING_OPENNI2_DIR}/OpenNI2/Drivers/lib${driver}.so.0)
+    list(APPEND PCL_CAD_TRACKING_DEBIAN_DRIVER_LINKS lib${driver}.so.0)
+  endif()
+endforeach()
+install(CODE "
+  set(libdir \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}\")
+  file(MAKE_DIRECTORY \"\${libdir}/OpenNI2/Drivers\")
+  file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_REAL} \"\${libdir}/libOpenNI2.so.0\" SYMBOLIC)
+  foreach(driver ${PCL_CAD_TRACKING_DEBIAN_DRIVER_LINKS})
+    file(CREATE_LINK ${PCL_CAD_TRACKING_OPENNI2_DIR}/OpenNI2/Drivers/\${driver} \"\${libdir}/OpenNI2/Drivers/\${driver}\"
+         SYMBOLIC)
+  endforeach()")
 
 install(TARGETS pcl_cad_tracking EXPORT pcl_cad_trackingTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} NAMELINK_COMPONENT Development

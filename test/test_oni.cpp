@@ -176,6 +176,49 @@ TEST_F(OniRoundTrip, TumFolderRoundTripIsExactInMillimetres)
     expectSameMillimetres(source->frame(i).depth, played->frame(i).depth, "TUM frame " + std::to_string(i));
 }
 
+TEST_F(OniRoundTrip, APcdFolderIsRecordedWithTheIntrinsicsItIsGiven)
+{
+  if (!castleSimuInstalled())
+    GTEST_SKIP() << "visp-images-data is not installed";
+  // A folder of organized PCD clouds made of three Castle-simu frames: the clouds carry no intrinsics.
+  const std::unique_ptr<DepthSequence> castle = openCastleSimuSequence();
+  const CameraIntrinsics truth = castle->intrinsics();
+  std::filesystem::create_directories(dir_ / "pcd");
+  for (int i = 0; i < 3; ++i)
+    saveOrganizedPcd(path("pcd/frame_" + std::to_string(i) + ".pcd"), castle->frame(i).depth, truth);
+  const std::string folder = std::filesystem::absolute(path("pcd")).string();
+  EXPECT_THROW(recordOni(folder, path("none.oni")), std::exception) << "a PCD folder without intrinsics";
+
+  // Given as a file (the library) and as values (the program): the played-back frames are the folder's.
+  const std::string calibration = path("pcd_camera.yaml");
+  saveRosCameraInfoYaml(calibration, truth);
+  IntrinsicsSource from_file;
+  from_file.path = calibration;
+  const OniRecording recording = recordOni(folder, path("pcd.oni"), 0, from_file);
+  EXPECT_EQ(recording.frames, 3);
+  DepthSequenceOptions folder_options;
+  folder_options.intrinsics = from_file;
+  const std::unique_ptr<DepthSequence> source = openDepthSequence(folder, folder_options);
+  const std::unique_ptr<DepthSequence> played = openOniSequence(path("pcd.oni"));
+  EXPECT_EQ(played->intrinsics().cx, truth.cx);
+  EXPECT_EQ(played->intrinsics().fx, truth.fx);
+  for (int i = 0; i < 3; ++i)
+    expectSameMillimetres(source->frame(i).depth, played->frame(i).depth, "PCD frame " + std::to_string(i));
+
+  const std::filesystem::path program =
+      std::filesystem::read_symlink("/proc/self/exe").parent_path() / "pcl_cad_record_oni";
+  char values[160];
+  std::snprintf(values, sizeof(values), "-fx %.17g -fy %.17g -cx %.17g -cy %.17g", truth.fx, truth.fy, truth.cx,
+                truth.cy);
+  const std::string command = program.string() + " -sequence " + folder + " -out " + path("values.oni") + " " +
+                              values + " > " + path("record.log") + " 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  const std::unique_ptr<DepthSequence> from_values = openOniSequence(path("values.oni"));
+  EXPECT_EQ(from_values->intrinsics().cy, truth.cy);
+  for (int i = 0; i < 3; ++i)
+    expectSameMillimetres(source->frame(i).depth, from_values->frame(i).depth, "PCD frame " + std::to_string(i));
+}
+
 TEST_F(OniRoundTrip, TrackerFollowsCastleSimuPlayedBack)
 {
   if (!castleSimuInstalled())

@@ -62,6 +62,7 @@ struct VirtualDeviceUri
 {
   std::string spec;
   int camera_fps = 0;
+  std::string intrinsics_path; ///< after oniVirtualDeviceIntrinsicsQuery(): the sequence's intrinsics (a file)
 };
 
 VirtualDeviceUri
@@ -86,6 +87,14 @@ parseVirtualDeviceUri(const char* uri)
     if (parsed.camera_fps < 1 || parsed.camera_fps > 1000)
       return VirtualDeviceUri();
     parsed.spec = text.substr(slash + 1);
+  }
+  const std::size_t query = parsed.spec.find(pcl::cad_tracking::oniVirtualDeviceIntrinsicsQuery());
+  if (query != std::string::npos) {
+    parsed.intrinsics_path =
+        parsed.spec.substr(query + std::strlen(pcl::cad_tracking::oniVirtualDeviceIntrinsicsQuery()));
+    parsed.spec.erase(query);
+    if (parsed.intrinsics_path.empty())
+      return VirtualDeviceUri();
   }
   // A device that is itself an OpenNI2 camera would open OpenNI2 from inside its driver.
   if (parsed.spec.rfind("openni2", 0) == 0)
@@ -389,7 +398,10 @@ public:
       const VirtualDeviceUri parsed = parseVirtualDeviceUri(uri);
       if (parsed.spec.empty())
         throw std::invalid_argument(std::string("not a pcl_cad_tracking device URI: ") + (uri ? uri : "(null)"));
-      return new SequenceDevice(pcl::cad_tracking::openDepthSequence(parsed.spec), getServices(), parsed.camera_fps);
+      pcl::cad_tracking::DepthSequenceOptions options;
+      options.intrinsics.path = parsed.intrinsics_path;
+      return new SequenceDevice(pcl::cad_tracking::openDepthSequence(parsed.spec, options), getServices(),
+                                parsed.camera_fps);
     } catch (const std::exception& error) {
       getServices().errorLoggerAppend("pcl_cad_tracking: %s", error.what());
       return nullptr;

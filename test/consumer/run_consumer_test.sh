@@ -46,6 +46,14 @@ loaded=$(realpath "$loaded")
   { cat "$work/track.log"; fail "the installed pcl_cad_track failed"; }
 grep -q "frames tracked: 3 of 3" "$work/track.log" || { cat "$work/track.log"; fail "installed pcl_cad_track output"; }
 echo "installed pcl_cad_track: $(grep 'frames tracked' "$work/track.log")"
+# ONI: OpenNI2, loaded through the installed libOpenNI2.so.0 link, finds the installed virtual-device driver and
+# Debian's OniFile in <libdir>/OpenNI2/Drivers: a recording made and played back (OniFile counts its frames).
+expect_file "$prefix/$libdir/OpenNI2/Drivers/libpcl_cad_tracking_oni_driver.so.0"
+expect_file "$prefix/$libdir/OpenNI2/Drivers/libOniFile.so.0"
+"$prefix/bin/pcl_cad_record_oni" -sequence castle-simu -frames 3 -out "$work/castle.oni" >"$work/record.log" 2>&1 ||
+  { cat "$work/record.log"; fail "the installed pcl_cad_record_oni failed"; }
+grep -q "recorded 3 frames" "$work/record.log" || { cat "$work/record.log"; fail "installed pcl_cad_record_oni output"; }
+echo "installed pcl_cad_record_oni: $(head -c 60 "$work/record.log")..."
 
 build_consumer() { # prefix, build folder
   cmake -S "$source_dir/test/consumer" -B "$2" -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$1" \
@@ -79,7 +87,8 @@ done
 dpkg-deb -c "$deb" >"$work/deb.contents"
 for path in ./usr/bin/pcl_cad_track ./usr/lib/libpcl_cad_tracking.so.0.1 ./usr/lib/cmake/pcl_cad_tracking/pcl_cad_trackingConfig.cmake \
   ./usr/lib/pkgconfig/pcl_cad_tracking.pc ./usr/include/pcl_cad_tracking-0.1/pcl/cad_tracking/tracker/cad_model_tracker.h \
-  ./usr/share/doc/pcl_cad_tracking/README.md; do
+  ./usr/share/doc/pcl_cad_tracking/README.md ./usr/lib/libOpenNI2.so.0 \
+  ./usr/lib/OpenNI2/Drivers/libpcl_cad_tracking_oni_driver.so.0 ./usr/lib/OpenNI2/Drivers/libOniFile.so.0; do
   grep -q " $path" "$work/deb.contents" || fail "the package lacks $path"
 done
 dpkg-deb -x "$deb" "$work/debroot"

@@ -627,13 +627,30 @@ oniDriverFolder()
 }
 
 OniRecording
-recordOni(const std::string& sequence_spec, const std::string& oni_path, int max_frames)
+recordOni(const std::string& sequence_spec, const std::string& oni_path, int max_frames,
+          const IntrinsicsSource& intrinsics)
 {
   if (max_frames < 0)
     throw std::invalid_argument("recordOni: max_frames must be 0 (all) or positive, got " + std::to_string(max_frames));
   // The driver opens the sequence itself from the URI; opening it here too gives its size and exact intrinsics.
-  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(sequence_spec);
+  DepthSequenceOptions options;
+  options.intrinsics = intrinsics;
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(sequence_spec, options);
   const int frames = max_frames == 0 ? sequence->size() : std::min(max_frames, sequence->size());
+  CameraIntrinsics recorded_intrinsics = sequence->intrinsics();
+  recorded_intrinsics.depth_scale_m_per_unit = 0.001;
+  const std::string sidecar = oni_path + ".yaml";
+  std::string uri = std::string(oniVirtualDeviceScheme()) + sequence_spec;
+  const bool intrinsics_given = intrinsics.intrinsics || !intrinsics.path.empty();
+  if (intrinsics_given) {
+    // The driver gets them the way a player does: the sidecar, written before the recording and named in the URI.
+    saveRosCameraInfoYaml(sidecar, recorded_intrinsics, sequence->name());
+    uri += oniVirtualDeviceIntrinsicsQuery() + fs::absolute(sidecar).lexically_normal().string();
+  }
+  if (uri.size() >= static_cast<std::size_t>(ONI_MAX_STR))
+    throw std::runtime_error("recordOni: the device URI " + uri + " is " + std::to_string(uri.size()) +
+                             " characters long, OpenNI2 takes at most " + std::to_string(ONI_MAX_STR - 1) +
+                             " (shorten the sequence's or the recording's path)");
 
   OpenNiSession session;
   const std::string driver = (fs::path(oniDriverFolder()) / oniVirtualDriverFileName()).string();
@@ -641,7 +658,6 @@ recordOni(const std::string& sequence_spec, const std::string& oni_path, int max
   if (!fs::exists(driver, error))
     throw std::runtime_error("recordOni: OpenNI2 loads its drivers from " + oniDriverFolder() + ", which holds no " +
                              oniVirtualDriverFileName() + " (see oni_io.h for how the build tree arranges it)");
-  const std::string uri = std::string(oniVirtualDeviceScheme()) + sequence_spec;
   // OpenNI2's Recorder accepts frames only once its own thread has handled start() (Recorder::record() drops the
   // frames that come earlier, unreported), and says nowhere when that is. So the first frame waits a moment, and the
   // finished file is checked: OniFile must count every frame, otherwise the recording is made again, waiting longer.
@@ -660,9 +676,9 @@ recordOni(const std::string& sequence_spec, const std::string& oni_path, int max
   recording.oni_path = oni_path;
   recording.intrinsics_path = oni_path + ".yaml";
   recording.frames = frames;
-  recording.intrinsics = sequence->intrinsics();
-  recording.intrinsics.depth_scale_m_per_unit = 0.001;
-  saveRosCameraInfoYaml(recording.intrinsics_path, recording.intrinsics, sequence->name());
+  recording.intrinsics = recorded_intrinsics;
+  if (!intrinsics_given)
+    saveRosCameraInfoYaml(recording.intrinsics_path, recording.intrinsics, sequence->name());
   return recording;
 }
 

@@ -58,6 +58,13 @@ oniVirtualCameraEnvironmentVariable()
   return "PCL_CAD_TRACKING_VIRTUAL_CAMERA";
 }
 
+/** \brief What follows SPEC in a virtual device URI to give the sequence its intrinsics from a file (recordOni()). */
+inline const char*
+oniVirtualDeviceIntrinsicsQuery()
+{
+  return "?intrinsics=";
+}
+
 /** \brief File name of the virtual device's driver inside OpenNI2's driver folder. */
 inline const char*
 oniVirtualDriverFileName()
@@ -111,13 +118,17 @@ struct OniRecording
  * therefore waits before the first frame and counts the frames OniFile finds in the finished file, recording again
  * with a longer wait when any is missing. (The Recorder also leaves the file about twice as long as its records,
  * zeros after the END record; OniFile reads such files, and so does every OpenNI2 tool.)
- * \param[in] sequence_spec as openDepthSequence() takes it, with default options (its intrinsics must come from the
- *            sequence itself: a dataset, or a folder that holds a calibration file)
+ * \param[in] sequence_spec as openDepthSequence() takes it
  * \param[in] oni_path the ONI file to create or overwrite
  * \param[in] max_frames record only the first max_frames frames; 0 = all
+ * \param[in] intrinsics for sequences whose frames carry none (PCD folders, TUM folders without depth_camera.yaml) or
+ *            to replace a dataset's (openDepthSequence()'s DepthSequenceOptions::intrinsics). They reach the driver as
+ *            the sidecar, written first and named in the device URI (`pcl_cad_tracking://SPEC?intrinsics=SIDECAR`);
+ *            OpenNI2 limits a URI to 255 characters, which a longer path exceeds (an error saying so).
  * \throws InputError for an unusable sequence or a frame that fails to load (naming it)
  * \throws std::runtime_error when OpenNI2 fails (its extended error included) or the driver is not installed */
-OniRecording recordOni(const std::string& sequence_spec, const std::string& oni_path, int max_frames = 0);
+OniRecording recordOni(const std::string& sequence_spec, const std::string& oni_path, int max_frames = 0,
+                       const IntrinsicsSource& intrinsics = {});
 
 /** \brief Plays an ONI file back as a DepthSequence through OpenNI2's OniFile driver: PlaybackControl speed -1
  * (each frame when read, reproducible) and repeat on. Depth in metres, NaN for OpenNI's 0; DEPTH_1_MM and
