@@ -7,6 +7,7 @@
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/visualization/tracking_overlay.h>
+#include <pcl/cad_tracking/visualization/tracking_viewer.h>
 
 #include <gtest/gtest.h>
 #include <png.h>
@@ -297,4 +298,28 @@ TEST_F(TrackingOverlayTest, PclCadTrackShowsTheViewerAndSavesItsScreenshots)
   EXPECT_EQ(text.find("deprecated"), std::string::npos) << text;
   std::filesystem::remove_all(out);
   std::filesystem::remove(log);
+}
+
+TEST_F(TrackingOverlayTest, TheViewersKeysPauseStepAndClose)
+{
+  // The keys go through the window's VTK interactor and PCL's interactor style, as a keyboard's do.
+  const CameraIntrinsics intrinsics = dataset_->depthIntrinsics();
+  const Eigen::Isometry3d truth = dataset_->depthCameraFromModel(0);
+  const DepthFrame raw = dataset_->loadDepth(0);
+  const DepthFrame model_depth = renderer_->render(truth);
+  TrackingViewer viewer(loadCadModel(dataset_->modelParts()), intrinsics);
+  EXPECT_FALSE(viewer.paused());
+  EXPECT_TRUE(viewer.show(0, raw, model_depth, truth, TrackingState::tracking, ""));
+  viewer.pressKey("space");
+  EXPECT_TRUE(viewer.paused());
+  // Paused, show() would wait for a key; n lets exactly one frame through and the viewer stays paused.
+  viewer.pressKey("n");
+  EXPECT_TRUE(viewer.show(1, raw, model_depth, truth, TrackingState::tracking, ""));
+  EXPECT_TRUE(viewer.paused());
+  viewer.pressKey("space");
+  EXPECT_FALSE(viewer.paused());
+  EXPECT_TRUE(viewer.show(2, raw, model_depth, truth, TrackingState::tracking, ""));
+  // q closes the window: show() says so, and pcl_cad_track then stops showing.
+  viewer.pressKey("q");
+  EXPECT_FALSE(viewer.show(3, raw, model_depth, truth, TrackingState::tracking, ""));
 }

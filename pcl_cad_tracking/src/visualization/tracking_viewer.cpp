@@ -8,7 +8,10 @@
 #include <pcl/point_types.h>
 #include <pcl/visualization/pcl_visualizer.h>
 
+#include <vtkCommand.h>
 #include <vtkLogger.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderWindowInteractor.h>
 
 #include <cmath>
 #include <cstdio>
@@ -90,6 +93,26 @@ int
 TrackingViewer::screenshotsWritten() const
 {
   return impl_->screenshots;
+}
+
+void
+TrackingViewer::pressKey(const std::string& key_sym)
+{
+  vtkRenderWindowInteractor* interactor = impl_->viewer->getRenderWindow()->GetInteractor();
+  if (interactor == nullptr)
+    throw std::runtime_error("TrackingViewer::pressKey: the window has no interactor");
+  // One-character keys carry their character too: PCL's interactor style reads the key code for letters ("q").
+  const char code = key_sym.size() == 1 ? key_sym[0] : (key_sym == "space" ? ' ' : '\0');
+  interactor->SetKeyEventInformation(0, 0, code, 1, key_sym.c_str());
+  interactor->InvokeEvent(vtkCommand::KeyPressEvent, nullptr);
+  interactor->InvokeEvent(vtkCommand::CharEvent, nullptr);
+  interactor->InvokeEvent(vtkCommand::KeyReleaseEvent, nullptr);
+}
+
+bool
+TrackingViewer::paused() const
+{
+  return impl_->paused;
 }
 
 bool

@@ -53,6 +53,14 @@ public:
   /** \brief Screenshots written so far. */
   int screenshotsWritten() const;
 
+  /** \brief Presses and releases a key in the window, through its VTK interactor as the X server's key events go
+   * (PCLVisualizer's interactor style, then the viewer's keyboard callback): "space", "n", "q" as the keys above.
+   * For scripts and tests that drive the viewer without a keyboard. */
+  void pressKey(const std::string& key_sym);
+
+  /** \brief Whether the viewer is paused (space toggles it; show() then blocks until n or space). */
+  bool paused() const;
+
 private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
