@@ -64,9 +64,11 @@ printHelp(const char* program)
       "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
       "  -fx F -fy F -cx C -cy C  the same as values in pixels (no distortion) instead of a file; the image size is\n"
       "                       the frames'. A calibration file that states another size is refused\n"
-      "  -initial_pose NUMS   camera_from_model, 16 or 6 numbers; default: found in the first frames without a\n"
-      "                       prior (GlobalPoseSearch: views of the model placed on the frame, refined and\n"
-      "                       verified by the tracker), ignoring any initial pose the sequence knows\n"
+      "  -initial_pose NUMS   camera_from_model, 16 numbers (4x4 row-major, a rotation within 1e-4) or 6 (tx,ty,tz\n"
+      "                       in m, rx,ry,rz axis-angle in rad), all finite, the translation at most 1e6 m;\n"
+      "                       default: found in the first frames without a prior (GlobalPoseSearch: views of the\n"
+      "                       model placed on the frame, refined and verified by the tracker), ignoring any\n"
+      "                       initial pose the sequence knows\n"
       "  -no_auto_init        no search at all, as before: the first pose from -initial_pose or the sequence's\n"
       "                       known initial pose, and no relocalization\n"
       "  -no_relocalize       do not run the search on the frames the tracker is lost on (by default it does:\n"
@@ -124,6 +126,52 @@ fixed(double value, int decimals)
   std::ostringstream text;
   text << std::fixed << std::setprecision(decimals) << value;
   return text.str();
+}
+
+/** summarize() of the finite values only, so that an error that overflowed (an estimate far beyond any scene) leaves
+ * the summary printable instead of ending the run in it; adds the number of values left out to `left_out`. */
+ErrorStatistics
+summarizeFinite(const std::vector<double>& values, std::size_t& left_out)
+{
+  std::vector<double> finite;
+  finite.reserve(values.size());
+  for (const double value : values)
+    if (std::isfinite(value))
+      finite.push_back(value);
+  left_out += values.size() - finite.size();
+  return summarize(finite);
+}
+
+/** A cell of the summary's error table, 10 wide: fixed decimals below 1e6, %g for larger values (1e303 mm in
+ * fixed notation would be 300 digits). */
+std::string
+tableCell(double value, int decimals)
+{
+  char text[64];
+  if (std::isfinite(value) && std::abs(value) >= 1e6)
+    std::snprintf(text, sizeof(text), "%10.4g", value);
+  else
+    std::snprintf(text, sizeof(text), "%10.*f", decimals, value);
+  return text;
+}
+
+/** A table row: the label and mean, std, median and max of `statistics`. */
+void
+printStatisticsRow(const char* label, const ErrorStatistics& statistics, int decimals)
+{
+  std::printf("%-44s %s %s %s %s\n", label, tableCell(statistics.mean_abs, decimals).c_str(),
+              tableCell(statistics.std_dev_abs, decimals).c_str(), tableCell(statistics.median_abs, decimals).c_str(),
+              tableCell(statistics.max_abs, decimals).c_str());
+}
+
+/** The values with the non-finite ones as NaN, the plots' gaps. */
+std::vector<double>
+finiteOrGap(std::vector<double> values)
+{
+  for (double& value : values)
+    if (!std::isfinite(value))
+      value = std::nan("");
+  return values;
 }
 
 double
@@ -511,25 +559,24 @@ main(int argc, char** argv)
                             : ", initialized on frame " + std::to_string(evaluation.relocalized_frames.front());
     std::printf("states: tracking %d, uncertain %d, lost %d%s\n", state_counts[0], state_counts[1], state_counts[2],
                 relocalization.c_str());
+    // Errors that overflowed are left out of the statistics (and said so) rather than ending the run here.
+    std::size_t non_finite_errors = 0;
     if (!evaluation.held_frames_constrained_error_mm.empty())
       std::printf("frames with held directions: %zu (error in the constrained directions %.2f mm mean, along the held "
                   "ones %.2f mm; frames.csv has them per frame)\n",
                   evaluation.held_frames_constrained_error_mm.size(),
-                  summarize(evaluation.held_frames_constrained_error_mm).mean_abs,
-                  summarize(evaluation.held_frames_held_error_mm).mean_abs);
+                  summarizeFinite(evaluation.held_frames_constrained_error_mm, non_finite_errors).mean_abs,
+                  summarizeFinite(evaluation.held_frames_held_error_mm, non_finite_errors).mean_abs);
     if (!translation_mm.empty()) {
-      const ErrorStatistics t = summarize(translation_mm), c = summarize(evaluation.camera_position_error_mm),
-                            r = summarize(evaluation.rotation_error_deg),
-                            q = summarize(evaluation.quaternion_angle_deg);
+      const ErrorStatistics t = summarizeFinite(translation_mm, non_finite_errors),
+                            c = summarizeFinite(evaluation.camera_position_error_mm, non_finite_errors),
+                            r = summarizeFinite(evaluation.rotation_error_deg, non_finite_errors),
+                            q = summarizeFinite(evaluation.quaternion_angle_deg, non_finite_errors);
       std::printf("%-44s %10s %10s %10s %10s\n", "error vs ground truth", "mean", "std", "median", "max");
-      std::printf("%-44s %10.4f %10.4f %10.4f %10.4f\n", "translation ||tg - tc|| (mm)", t.mean_abs, t.std_dev_abs,
-                  t.median_abs, t.max_abs);
-      std::printf("%-44s %10.4f %10.4f %10.4f %10.4f\n", "camera position (mm)", c.mean_abs, c.std_dev_abs,
-                  c.median_abs, c.max_abs);
-      std::printf("%-44s %10.5f %10.5f %10.5f %10.5f\n", "rotation acos((tr(Rg Rc^T)-1)/2) (deg)", r.mean_abs,
-                  r.std_dev_abs, r.median_abs, r.max_abs);
-      std::printf("%-44s %10.5f %10.5f %10.5f %10.5f\n", "quaternion angle difference (deg)", q.mean_abs, q.std_dev_abs,
-                  q.median_abs, q.max_abs);
+      printStatisticsRow("translation ||tg - tc|| (mm)", t, 4);
+      printStatisticsRow("camera position (mm)", c, 4);
+      printStatisticsRow("rotation acos((tr(Rg Rc^T)-1)/2) (deg)", r, 5);
+      printStatisticsRow("quaternion angle difference (deg)", q, 5);
       if (corrected_ground_truth && evaluation.tracked_estimates.size() >= 3) {
         // The first paper's "corrected ground truth" (Section 4.1): the isometry that best maps the ground-truth
         // trajectory onto the estimated one, removing a constant calibration offset from the comparison.
@@ -544,10 +591,11 @@ main(int argc, char** argv)
         // Only positions: camera centres alone leave the isometry's rotation weakly determined on a short, nearly
         // straight trajectory (0.18 deg off on Castle-simu), which would swamp the rotation errors it is meant to
         // clean.
-        const ErrorStatistics cp = summarize(corrected_mm);
-        std::printf("%-44s %10.4f %10.4f %10.4f %10.4f\n", "camera position, corrected GT (mm)", cp.mean_abs,
-                    cp.std_dev_abs, cp.median_abs, cp.max_abs);
+        printStatisticsRow("camera position, corrected GT (mm)", summarizeFinite(corrected_mm, non_finite_errors), 4);
       }
+      if (non_finite_errors > 0)
+        std::printf("(%zu error values that are not finite numbers are left out of these statistics)\n",
+                    non_finite_errors);
       std::printf("metric A (GT render - estimate render): coarse outliers %.3f %%, median |d| %.4f mm\n",
                   100.0 * all_a.coarse_outlier_ratio, all_a.median_abs_m * 1e3);
     }
@@ -584,11 +632,21 @@ main(int argc, char** argv)
         translation_per_frame_mm.push_back(record.error ? record.error->translation_m * 1e3 : std::nan(""));
         rotation_per_frame_deg.push_back(record.error ? record.error->rotation_deg : std::nan(""));
       }
-      plotErrorsPerFrame(out_dir + "/errors.png", translation_per_frame_mm, rotation_per_frame_deg,
-                         evaluation.reset_frames,
-                         "pcl_cad_track " + (method == "model" ? "" : "-method " + method + " ") + "on " +
-                             sequence->name() + ": error vs ground truth (translation ||tg - tc||)");
-      written.push_back("errors.png");
+      // A non-finite error is a gap like a frame without one; a plot needs one finite value in each series.
+      translation_per_frame_mm = finiteOrGap(std::move(translation_per_frame_mm));
+      rotation_per_frame_deg = finiteOrGap(std::move(rotation_per_frame_deg));
+      const auto has_finite = [](const std::vector<double>& values) {
+        return std::any_of(values.begin(), values.end(), [](double value) { return std::isfinite(value); });
+      };
+      if (has_finite(translation_per_frame_mm) && has_finite(rotation_per_frame_deg)) {
+        plotErrorsPerFrame(out_dir + "/errors.png", translation_per_frame_mm, rotation_per_frame_deg,
+                           evaluation.reset_frames,
+                           "pcl_cad_track " + (method == "model" ? "" : "-method " + method + " ") + "on " +
+                               sequence->name() + ": error vs ground truth (translation ||tg - tc||)");
+        written.push_back("errors.png");
+      } else {
+        pcl::console::print_warn("errors.png not written: no error value is a finite number\n");
+      }
       plotHistogram(out_dir + "/metric_a.png", all_a, "Metric A: depth at ground truth - depth at estimate",
                     histogram_binning);
       written.push_back("metric_a.png");

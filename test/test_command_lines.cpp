@@ -230,10 +230,63 @@ TEST_F(CommandLines, TrackRefusesNumbersThatDoNotReadCompletely)
   expectUsageError("pcl_cad_track", {"-max_distance", "-inf"}, {"-max_distance: '-inf' is not a finite number"});
 }
 
+TEST_F(CommandLines, EveryKindOfNumberOptionRefusesNonFiniteValues)
+{
+  // One check in the parser (command_line.h) for every option of every program: values, list items, integers, and
+  // the spellings that look like options ("-inf", "-NaN").
+  for (const char* bad : {"nan", "NaN", "inf", "-inf", "Infinity", "-NaN"}) {
+    const std::string quoted = "'" + std::string(bad) + "'";
+    expectUsageError("pcl_cad_track", {"-max_distance", bad}, {"-max_distance: " + quoted + " is not a finite number"});
+    expectUsageError("pcl_cad_track", {"-threads", bad}, {"-threads: " + quoted + " is not a finite number"});
+    expectUsageError("pcl_cad_track", {"-fx", bad}, {"-fx: " + quoted + " is not a finite number"});
+    expectUsageError("pcl_cad_render", {"-units_per_metre", bad},
+                     {"-units_per_metre: " + quoted + " is not a finite number"});
+    expectUsageError("pcl_cad_simulate", {"-frame_scale", bad},
+                     {"-frame_scale: " + quoted + " is not a finite number"});
+    expectUsageError("pcl_cad_benchmark_basin", {"-trials", bad}, {"-trials: " + quoted + " is not a finite number"});
+    expectUsageError("pcl_cad_benchmark_simulated", {"-threads", bad},
+                     {"-threads: " + quoted + " is not a finite number"});
+  }
+  expectUsageError("pcl_cad_track", {"-windows", "1,nan,2"}, {"-windows: 'nan' (item 2 of 1,nan,2) is not a finite"});
+  expectUsageError("pcl_cad_simulate", {"-distortion", "0,0,inf,0,0"},
+                   {"-distortion: 'inf' (item 3 of 0,0,inf,0,0) is not a finite"});
+}
+
+TEST_F(CommandLines, TrackRefusesAbsurdInitialPoses)
+{
+  // A 1e300 m translation used to track and then end the run in the summary ("summarize: value 0 is not finite",
+  // exit 2 after half the summary): the error's norm() squared 1e300. Refused now before any work, naming the option.
+  expectUsageError("pcl_cad_track", {"-initial_pose", "1,0,0,1e300,0,1,0,0,0,0,1,0,0,0,0,1", "-no_auto_init"},
+                   {"-initial_pose: the translation (1e+300, 0, 0)", "more than 1e+06 m"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "0,0,1e300,0,0,0"},
+                   {"-initial_pose: the translation (0, 0, 1e+300)", "more than 1e+06 m"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "0,0,2e6,0,0,0"}, {"-initial_pose: the translation", "2e+06 m"});
+  // A 1e300 rad rotation vector made an all-NaN rotation, which the renderer refused mid-run.
+  expectUsageError("pcl_cad_track", {"-initial_pose", "0,0,0.5,1e300,0,0"},
+                   {"-initial_pose: the rotation vector (1e+300, 0, 0)", "more than 1000 rad"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "0,0,0.5,nan,0,0"}, {"-initial_pose: 'nan' is not a finite"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "1,0,0,0,0,1,0,0,0,0,1,inf,0,0,0,1"},
+                   {"-initial_pose: 'inf' is not a finite"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "1e300,0,0,0,0,1,0,0,0,0,1,0.5,0,0,0,1"},
+                   {"-initial_pose: the rotation part is not a rotation"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "2,0,0,0,0,2,0,0,0,0,2,0.5,0,0,0,1"},
+                   {"-initial_pose: the rotation part is not a rotation"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "-1,0,0,0,0,1,0,0,0,0,1,0.5,0,0,0,1"},
+                   {"-initial_pose: the rotation part is not a rotation", "det = -1"});
+  expectUsageError("pcl_cad_track", {"-initial_pose", "1,0,0,0,0,1,0,0,0,0,1,0.5,0,0,1,1"},
+                   {"-initial_pose: the last row must be 0 0 0 1"});
+  expectUsageError("pcl_cad_render",
+                    {"-model", "m.ply", "-fx", "500", "-fy", "500", "-cx", "320", "-cy", "240", "-width", "640",
+                     "-height", "480", "-pose", "0,0,1e300,0,0,0"},
+                    {"-pose: the translation (0, 0, 1e+300)"});
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "out")) << "a program did work before refusing its command line";
+}
+
 TEST_F(CommandLines, TrackRefusesValuesOutOfRange)
 {
   expectUsageError("pcl_cad_track", {"-threads", "-3"}, {"-threads must be at least 1", "got -3"});
   expectUsageError("pcl_cad_track", {"-threads", "0"}, {"-threads must be at least 1"});
+  expectUsageError("pcl_cad_track", {"-threads", "-2147483649"}, {"-threads: '-2147483649'", "too large"});
   expectUsageError("pcl_cad_track", {"-max_distance", "0"}, {"-max_distance must be more than 0"});
   expectUsageError("pcl_cad_track", {"-free_space", "1.5"}, {"-free_space must be between 0 and 1"});
   expectUsageError("pcl_cad_track", {"-frames", "0"}, {"-frames must be at least 1"});

@@ -240,6 +240,35 @@ TEST(PoseErrors, SummarizeKnownVectors)
   EXPECT_THROW(summarize({std::numeric_limits<double>::infinity()}), std::invalid_argument);
 }
 
+TEST(PoseErrors, HugeFinitePosesAndValuesGiveFiniteErrorsAndStatistics)
+{
+  // pcl_cad_track -initial_pose with a 1e300 m translation: norm() squared it to infinity, and summarize() refused
+  // the series, which ended the run in its summary.
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(1e300, 0.0, 0.0);
+  const PoseError error = computePoseError(Eigen::Isometry3d::Identity(), far);
+  EXPECT_DOUBLE_EQ(error.translation_m, 1e300);
+  EXPECT_DOUBLE_EQ(error.camera_position_m, 1e300);
+  EXPECT_EQ(error.rotation_deg, 0.0);
+
+  const ErrorStatistics huge = summarize({1e303, -3e303, 1e303, 1e303});
+  EXPECT_DOUBLE_EQ(huge.mean_abs, 1.5e303);
+  EXPECT_DOUBLE_EQ(huge.std_dev_abs, std::sqrt(0.75) * 1e303); // deviations 0.5, 1.5, 0.5, 0.5 (x 1e303)
+  EXPECT_DOUBLE_EQ(huge.median_abs, 1e303);
+  EXPECT_DOUBLE_EQ(huge.max_abs, 3e303);
+  const double largest = std::numeric_limits<double>::max();
+  const ErrorStatistics extreme = summarize({largest, largest, largest});
+  EXPECT_EQ(extreme.mean_abs, largest);
+  EXPECT_EQ(extreme.std_dev_abs, 0.0);
+  // Mixed magnitudes: the small values do not vanish from the mean more than rounding requires.
+  const ErrorStatistics mixed = summarize({1e300, 1.0});
+  EXPECT_DOUBLE_EQ(mixed.mean_abs, 0.5e300);
+  EXPECT_DOUBLE_EQ(mixed.std_dev_abs, 0.5e300);
+  const ErrorStatistics zeros = summarize({0.0, -0.0, 0.0});
+  EXPECT_EQ(zeros.mean_abs, 0.0);
+  EXPECT_EQ(zeros.std_dev_abs, 0.0);
+}
+
 TEST(PoseErrors, AlignTrajectoriesRecoversAKnownIsometry)
 {
   const std::vector<Eigen::Isometry3d> ground_truth = syntheticTrajectory();

@@ -90,3 +90,34 @@ TEST(PoseIo, BadPosesAreRejectedWithFileLineAndReason)
   EXPECT_NE(errorOf([] { parsePoseText("1,2,3", "--pose"); }).find("--pose: expected 16 numbers"), std::string::npos);
   EXPECT_NE(errorOf([] { parsePoseText("1,2,3,nan,0,0", "--pose"); }).find("--pose"), std::string::npos);
 }
+
+TEST(PoseIo, RefusesAbsurdPosesWithTheReason)
+{
+  const auto message = [](const std::string& text) { return errorOf([&] { parsePoseText(text, "--pose"); }); };
+  const auto mentions = [](const std::string& text, const std::string& part) {
+    return text.find(part) != std::string::npos;
+  };
+  // Translations: the bound is max_pose_translation_m, 1e6 m, measured without overflow (norm() of 1e300 is inf).
+  EXPECT_TRUE(mentions(message("1,0,0,1e300, 0,1,0,0, 0,0,1,0, 0,0,0,1"), "--pose: the translation (1e+300, 0, 0)"));
+  EXPECT_TRUE(mentions(message("1,0,0,1e300, 0,1,0,0, 0,0,1,0, 0,0,0,1"), "more than 1e+06 m"));
+  EXPECT_TRUE(mentions(message("0,0,-1e300,0,0,0"), "--pose: the translation (0, 0, -1e+300)"));
+  EXPECT_TRUE(mentions(message("8e5,8e5,0,0,0,0"), "1.13137e+06 m long"));
+  EXPECT_EQ(parsePoseText("0,0,1e6,0,0,0", "--pose").translation().z(), 1e6);
+  EXPECT_EQ(parsePoseText("1,0,0,-1e6, 0,1,0,0, 0,0,1,0, 0,0,0,1", "--pose").translation().x(), -1e6);
+  // Rotation vectors: finite but so long that the angle has no correct digit left.
+  EXPECT_TRUE(mentions(message("0,0,0.5,1e300,0,0"), "--pose: the rotation vector (1e+300, 0, 0)"));
+  EXPECT_TRUE(mentions(message("0,0,0.5,0,0,1001"), "more than 1000 rad"));
+  const Eigen::Isometry3d turned = parsePoseText("0,0,0.5,0,0,1000", "--pose");
+  EXPECT_TRUE(turned.matrix().allFinite());
+  EXPECT_NEAR((turned.linear() * turned.linear().transpose() - Eigen::Matrix3d::Identity()).norm(), 0.0, 1e-12);
+  // Non-finite values and matrices that are no rotation.
+  EXPECT_TRUE(mentions(message("nan,0,0,0,0,0"), "--pose: 'nan' is not a finite number"));
+  EXPECT_TRUE(mentions(message("1,0,0,0, 0,1,0,0, 0,0,1,inf, 0,0,0,1"), "--pose: 'inf' is not a finite number"));
+  EXPECT_TRUE(
+      mentions(message("1e300,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1"), "--pose: the rotation part is not a rotation"));
+  EXPECT_TRUE(mentions(message("1,0.01,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1"), "the rotation part is not a rotation"));
+  // A file gets the same translation bound.
+  const std::string far = writeFile("pose_far.txt", "1 0 0 0\n0 1 0 0\n0 0 1 2e6\n0 0 0 1\n");
+  EXPECT_TRUE(mentions(errorOf([&] { loadPoseMatrixText(far); }), "pose_far.txt"));
+  EXPECT_TRUE(mentions(errorOf([&] { loadPoseMatrixText(far); }), "more than 1e+06 m (max_pose_translation_m)"));
+}

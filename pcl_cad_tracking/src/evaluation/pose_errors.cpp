@@ -30,10 +30,13 @@ computePoseError(const Eigen::Isometry3d& ground_truth_camera_from_model,
                  const Eigen::Isometry3d& estimated_camera_from_model)
 {
   PoseError error;
+  // stableNorm(), not norm(): norm() squares the components first, so a difference of 1e155 m or more (a pose
+  // given with a 1e300 m translation) came out infinite, and summarize() then refused the whole series.
   error.translation_m =
-      (ground_truth_camera_from_model.translation() - estimated_camera_from_model.translation()).norm();
+      (ground_truth_camera_from_model.translation() - estimated_camera_from_model.translation()).stableNorm();
   error.camera_position_m =
-      (cameraCentreInModel(ground_truth_camera_from_model) - cameraCentreInModel(estimated_camera_from_model)).norm();
+      (cameraCentreInModel(ground_truth_camera_from_model) - cameraCentreInModel(estimated_camera_from_model))
+          .stableNorm();
 
   // R_d = R_g R_c^T rotates by the error angle theta: tr(R_d) = 1 + 2 cos(theta) and its skew part is
   // sin(theta) [axis]_x. atan2 of the two is acos((tr - 1) / 2) without acos's loss of precision near 0 and pi.
@@ -93,16 +96,24 @@ summarize(const std::vector<double>& values)
     magnitudes[i] = std::abs(values[i]);
   }
   const double count = static_cast<double>(magnitudes.size());
+  // The sums run on magnitudes scaled by a power of two that brings the largest below 1, so that neither the sum nor
+  // the squares overflow for huge finite values (1e300 mm squared is infinite, and so was the deviation); scaling by
+  // a power of two is exact, so ordinary values give the same bits as unscaled sums.
+  const double largest = *std::max_element(magnitudes.begin(), magnitudes.end());
+  const int exponent = largest > 0.0 ? std::ilogb(largest) + 1 : 0;
   double sum = 0.0;
   for (const double magnitude : magnitudes)
-    sum += magnitude;
-  statistics.mean_abs = sum / count;
+    sum += std::scalbn(magnitude, -exponent);
+  const double scaled_mean = sum / count;
+  statistics.mean_abs = std::scalbn(scaled_mean, exponent);
   // Two passes (mean first, then squared deviations) rather than E[x^2] - E[x]^2, which cancels badly when the jitter
   // is small compared with the mean.
   double sum_squared_deviations = 0.0;
-  for (const double magnitude : magnitudes)
-    sum_squared_deviations += (magnitude - statistics.mean_abs) * (magnitude - statistics.mean_abs);
-  statistics.std_dev_abs = std::sqrt(sum_squared_deviations / count);
+  for (const double magnitude : magnitudes) {
+    const double deviation = std::scalbn(magnitude, -exponent) - scaled_mean;
+    sum_squared_deviations += deviation * deviation;
+  }
+  statistics.std_dev_abs = std::scalbn(std::sqrt(sum_squared_deviations / count), exponent);
 
   const std::size_t middle = magnitudes.size() / 2;
   std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<std::ptrdiff_t>(middle), magnitudes.end());

@@ -52,6 +52,8 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
   const int num_frames = options.num_frames < 0 ? sequence.size() : std::min(options.num_frames, sequence.size());
   if (options.initialize_by_relocalization && !options.relocalize)
     throw std::invalid_argument("evaluateTracking: initialize_by_relocalization needs a relocalize function");
+  if (!initial_camera_from_model.matrix().allFinite())
+    throw std::invalid_argument("evaluateTracking: initial_camera_from_model is not finite");
 
   TrackingEvaluation evaluation;
   evaluation.metric_a = DifferenceHistogram(kPooledBinWidth_m, kPooledRange_m);
@@ -132,8 +134,11 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
     record.estimated_camera_from_model = tracker.pose();
     record.has_estimate = initialized;
 
-    // Before the automatic initialization has found a pose there is no estimate to measure (nor to reset).
-    const bool has_depth = !frame.depth.depth_m.empty() && record.has_estimate;
+    // Before the automatic initialization has found a pose there is no estimate to measure (nor to reset). A
+    // non-finite estimate (which the tracker should never hand out) is not measured either: the renderer refuses it,
+    // and its errors would poison the series.
+    const bool measurable = record.has_estimate && record.estimated_camera_from_model.matrix().allFinite();
+    const bool has_depth = !frame.depth.depth_m.empty() && measurable;
     if (has_depth) {
       model_renderer.render(record.estimated_camera_from_model, rendered_at_estimate);
       // Against the frame in the renderer's pinhole geometry, which is the tracker's undistorted copy when it
@@ -147,7 +152,7 @@ evaluateTracking(const DepthSequence& sequence, DepthTracker& tracker, DepthRend
       record.metric_b_coarse_outlier_ratio = b.coarse_outlier_ratio;
       evaluation.metric_b_median_abs_mm.push_back(b.median_abs_m * 1e3);
     }
-    if (frame.ground_truth_camera_from_model && record.has_estimate) {
+    if (frame.ground_truth_camera_from_model && measurable) {
       const Eigen::Isometry3d& truth = *frame.ground_truth_camera_from_model;
       record.ground_truth_camera_from_model = truth;
       const PoseError error = computePoseError(truth, record.estimated_camera_from_model);

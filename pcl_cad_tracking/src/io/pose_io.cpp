@@ -15,6 +15,26 @@ namespace cad_tracking {
 
 namespace {
 
+std::string
+numberText(double value)
+{
+  std::ostringstream text;
+  text << std::setprecision(6) << value;
+  return text.str();
+}
+
+/** Why `translation_m` is beyond max_pose_translation_m, or an empty string when it is within. */
+std::string
+translationProblem(const Eigen::Vector3d& translation_m)
+{
+  const double length_m = translation_m.stableNorm(); // norm() would overflow to infinity from 1e155 m on
+  if (length_m <= max_pose_translation_m)
+    return {};
+  return "the translation (" + numberText(translation_m.x()) + ", " + numberText(translation_m.y()) + ", " +
+         numberText(translation_m.z()) + ") is " + numberText(length_m) + " m long, more than " +
+         numberText(max_pose_translation_m) + " m (max_pose_translation_m)";
+}
+
 /** Why `matrix` is not a rigid transform, or an empty string when it is one. */
 std::string
 rigidTransformProblem(const Eigen::Matrix4d& matrix)
@@ -32,7 +52,7 @@ rigidTransformProblem(const Eigen::Matrix4d& matrix)
          << ", det = " << rotation.determinant() << ")";
     return text.str();
   }
-  return {};
+  return translationProblem(matrix.topRightCorner<3, 1>());
 }
 
 /** Re-orthonormalizes a rotation read with limited decimals, so that composing many poses stays rigid. */
@@ -120,12 +140,22 @@ parsePoseText(const std::string& text, const std::string& what)
     values.push_back(value);
   }
   if (values.size() == 6) {
+    const Eigen::Vector3d translation(values[0], values[1], values[2]);
+    const std::string translation_problem = translationProblem(translation);
+    if (!translation_problem.empty())
+      throw std::invalid_argument(what + ": " + translation_problem);
     const Eigen::Vector3d rotation_vector(values[3], values[4], values[5]);
+    // stableNorm(): norm() of (1e300, 0, 0) is infinite, and the rotation built from it all NaN.
+    const double angle = rotation_vector.stableNorm();
+    if (angle > max_rotation_vector_rad)
+      throw std::invalid_argument(what + ": the rotation vector (" + numberText(values[3]) + ", " +
+                                  numberText(values[4]) + ", " + numberText(values[5]) + ") is " +
+                                  numberText(angle) + " rad long, more than " + numberText(max_rotation_vector_rad) +
+                                  " rad (max_rotation_vector_rad); give the angle modulo 2 pi");
     Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
-    const double angle = rotation_vector.norm();
     if (angle > 0.0)
       transform.linear() = Eigen::AngleAxisd(angle, rotation_vector / angle).toRotationMatrix();
-    transform.translation() = Eigen::Vector3d(values[0], values[1], values[2]);
+    transform.translation() = translation;
     return transform;
   }
   if (values.size() != 16)

@@ -68,7 +68,8 @@ struct ErrorStatistics
 };
 
 /** \brief Statistics of `values`. An empty vector gives count 0 and NaN statistics (a sequence where nothing was
- * tracked has no mean error, and 0 would read as perfect).
+ * tracked has no mean error, and 0 would read as perfect). Huge finite values (up to the largest double) give
+ * finite statistics: the sums are taken on values scaled below 1, so neither the sum nor the squares overflow.
  * \throws std::invalid_argument naming the index if a value is NaN or infinite: an error that could not be computed
  * must be dealt with (e.g. counted as a reset) by the caller, not silently dropped or allowed to poison the mean. */
 ErrorStatistics summarize(const std::vector<double>& values);
