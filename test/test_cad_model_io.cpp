@@ -654,6 +654,7 @@ TEST(CadModelPartSpec, MalformedSpecsAreInputErrors)
       {"a.stl@scale=mm", "not a positive number"},
       {"a.stl@scale=1@scale=2", "given twice"},
       {"a.stl@" + identity + "@" + identity, "given twice"},
+      {"a.stl@1,0,0,1e300,0,1,0,0,0,0,1,0,0,0,0,1", "more than 1e6 m (max_pose_translation_m)"},
   };
   for (const auto& [spec, problem] : cases) {
     SCOPED_TRACE(spec);

@@ -5,6 +5,7 @@
 #include "../common/text_parsing.h"
 
 #include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 
 #include <Eigen/Core>
@@ -1453,6 +1454,12 @@ parseCadModelPart(const std::string& spec)
       const Eigen::JacobiSVD<Eigen::Matrix3d> svd(rotation, Eigen::ComputeFullU | Eigen::ComputeFullV);
       part.model_from_part.linear() = svd.matrixU() * svd.matrixV().transpose();
       part.model_from_part.translation() = matrix.topRightCorner<3, 1>();
+      // The bound of every other pose the programs read (pose_io.h): a placement beyond it is a typo, and its
+      // vertices would overflow the float the mesh stores them in.
+      const double translation_m = part.model_from_part.translation().stableNorm();
+      if (!(translation_m <= max_pose_translation_m))
+        failPart(spec, "the placement's translation is " + std::to_string(translation_m) + " m long, more than 1e6 m "
+                       "(max_pose_translation_m)");
     }
     if (end == std::string::npos)
       break;
