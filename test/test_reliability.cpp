@@ -207,6 +207,77 @@ TEST_P(ReliabilityTest, CaoIncludeDiamondStopsAtTheFileLoadCap)
   EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
 }
 
+// Reproducers of the first fuzzing run (fuzz/findings): refused by our checks before VTK or PCL sees them. They
+// live in the repository's folder only; the shared one may predate them.
+
+TEST_P(ReliabilityTest, PlyWithoutVertexElementIsRefused)
+{
+  if (!fs::is_regular_file(file("ply_no_vertex_element_segv.ply")))
+    GTEST_SKIP() << "this folder predates the reproducer ply_no_vertex_element_segv.ply";
+  const std::string path = file("ply_no_vertex_element_segv.ply");
+  expectRefused([&] { loadCadModel(path); }, path, {"no 'vertex' element"});
+}
+
+TEST_P(ReliabilityTest, ObjFaceVertexWithTrailingSlashIsRefusedWithItsLine)
+{
+  if (!fs::is_regular_file(file("obj_face_trailing_slash_segv.obj")))
+    GTEST_SKIP() << "this folder predates the reproducer obj_face_trailing_slash_segv.obj";
+  const std::string path = file("obj_face_trailing_slash_segv.obj");
+  expectRefused([&] { loadCadModel(path); }, path, {":4:", "'2/'", "empty index after its last '/'"});
+}
+
+TEST_P(ReliabilityTest, StlStartingWithSolidThatVtkReadsAsBinaryIsRefusedBeforeAllocating)
+{
+  if (!fs::is_regular_file(file("stl_solid_with_binary_bytes_oom.stl")))
+    GTEST_SKIP() << "this folder predates the reproducer stl_solid_with_binary_bytes_oom.stl";
+  const std::string path = file("stl_solid_with_binary_bytes_oom.stl");
+  expectRefused([&] { loadCadModel(path); }, path,
+                {"starts with 'solid'", "VTK would read it as a binary STL", "2019914866 triangles"});
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_P(ReliabilityTest, LegacyVtkMalformedPointValueIsRefusedWithItsLine)
+{
+  if (!fs::is_regular_file(file("vtk_points_swallow_polygons_oom.vtk")))
+    GTEST_SKIP() << "this folder predates the reproducer vtk_points_swallow_polygons_oom.vtk";
+  const std::string path = file("vtk_points_swallow_polygons_oom.vtk");
+  expectRefused([&] { loadCadModel(path); }, path, {":6:", "'0-0'", "POINTS) is not a number"});
+  EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_P(ReliabilityTest, LegacyVtkOffsetsLayoutBeforeVersion5IsRefused)
+{
+  if (!fs::is_regular_file(file("vtk_offsets_layout_in_version_2_segv.vtk")))
+    GTEST_SKIP() << "this folder predates the reproducer vtk_offsets_layout_in_version_2_segv.vtk";
+  const std::string path = file("vtk_offsets_layout_in_version_2_segv.vtk");
+  expectRefused([&] { loadCadModel(path); }, path,
+                {":7:", "TRIANGLE_STRIPS in the OFFSETS / CONNECTIVITY layout", "2.1", "from version 5.0"});
+}
+
+TEST_P(ReliabilityTest, LegacyVtkBinaryWithMalformedDatasetLineIsRefused)
+{
+  if (!fs::is_regular_file(file("vtk_binary_dataset_token_segv.vtk")))
+    GTEST_SKIP() << "this folder predates the reproducer vtk_binary_dataset_token_segv.vtk";
+  const std::string path = file("vtk_binary_dataset_token_segv.vtk");
+  expectRefused([&] { loadCadModel(path); }, path, {":4:", "malformed DATASET line"});
+}
+
+TEST_P(ReliabilityTest, VrmlMalformedNumberInPointListIsRefusedWithItsLine)
+{
+  if (!fs::is_regular_file(file("wrl_malformed_point_list_strtod_segv.wrl")))
+    GTEST_SKIP() << "this folder predates the reproducer wrl_malformed_point_list_strtod_segv.wrl";
+  const std::string path = file("wrl_malformed_point_list_strtod_segv.wrl");
+  expectRefused([&] { loadCadModel(path); }, path, {":13:", "'0.0000.0'", "list of 'point' is not a number"});
+}
+
+TEST_P(ReliabilityTest, PcdWithBlankHeaderLineIsRefusedWithItsLine)
+{
+  if (!fs::is_regular_file(file("pcd_blank_first_line_segv.pcd")))
+    GTEST_SKIP() << "this folder predates the reproducer pcd_blank_first_line_segv.pcd";
+  const std::string path = file("pcd_blank_first_line_segv.pcd");
+  expectRefused([&] { loadOrganizedPcd(path); }, path, {":1:", "blank or whitespace-only line"});
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Depth frames: PCL reading out of bounds or allocating from the header, PNG allocating from IHDR, directories.
 
@@ -391,6 +462,60 @@ TEST_F(ReliabilityScratchTest, NegativeAndTextureIndicesOfObjAreChecked)
   expectRefused([&] { loadCadModel(before_first); }, before_first, {":4:", "vertex index -4 is out of range"});
   const std::string texture = write("texture.obj", vertices + "vt 0 0\nf 1/1 2/2 3/1\n");
   expectRefused([&] { loadCadModel(texture); }, texture, {":5:", "texture coordinate index 2 is out of range"});
+}
+
+TEST_F(ReliabilityScratchTest, ObjFaceVerticesWithEmptyOrMissingIndicesAreRefused)
+{
+  const std::string vertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  for (const char* face : {"f 1 2// 3\n", "f 1 2/1/1/ 3\n", "f 1/1/1/1 2 3\n"}) {
+    const std::string path = write("slash.obj", vertices + "vt 0 0\nvn 0 0 1\n" + face);
+    expectRefused([&] { loadCadModel(path); }, path, {":6:", "empty index after its last '/' or too many slashes"});
+  }
+  const std::string no_vt = write("no_vt.obj", vertices + "f 1/1 2/1 3/1\n");
+  expectRefused([&] { loadCadModel(no_vt); }, no_vt, {":4:", "texture coordinate index 1 is out of range"});
+  const std::string no_vn = write("no_vn.obj", vertices + "f 1//1 2//1 3//1\n");
+  expectRefused([&] { loadCadModel(no_vn); }, no_vn, {":4:", "normal index 1 is out of range"});
+  const TriangleMesh with_normals = loadCadModel(write("normals.obj", vertices + "vn 0 0 1\nf 1//1 2//1 3//1\n"));
+  EXPECT_EQ(with_normals.triangles.size(), 1u);
+}
+
+TEST_F(ReliabilityScratchTest, LegacyVtkOffsetsLayoutLoadsFromVersion5)
+{
+  const std::string body = "ASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 2 3\n"
+                           "OFFSETS vtktypeint64\n0 3\nCONNECTIVITY vtktypeint64\n0 1 2\n";
+  const TriangleMesh mesh = loadCadModel(write("v51.vtk", "# vtk DataFile Version 5.1\nt\n" + body));
+  EXPECT_EQ(mesh.triangles.size(), 1u);
+  const std::string old = write("v42.vtk", "# vtk DataFile Version 4.2\nt\n" + body);
+  expectRefused([&] { loadCadModel(old); }, old, {":7:", "POLYGONS in the OFFSETS / CONNECTIVITY layout", "4.2"});
+  const std::string glued = write("glued.vtk", "# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA x\n");
+  expectRefused([&] { loadCadModel(glued); }, glued, {":4:", "malformed DATASET line"});
+}
+
+TEST_F(ReliabilityScratchTest, VrmlListsHoldOnlyNumbers)
+{
+  const std::string head = "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n";
+  const std::string good = write("good.wrl", head + "coord Coordinate { point [ 0 0 0, 1.0 0 0, 0 1 -0.0 ] }\n"
+                                                    "coordIndex [ 0, 1, 2, -1 ] } }\n");
+  EXPECT_EQ(loadCadModel(good).triangles.size(), 1u);
+  const std::string bad_index = write("bad_index.wrl", head + "coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+                                                              "coordIndex [ 0, 1.5, 2, -1 ] } }\n");
+  expectRefused([&] { loadCadModel(bad_index); }, bad_index, {":4:", "'1.5'", "is not an integer"});
+  const std::string high = write("high.wrl", head + "coord Coordinate { \xafpoint [ 0 0 0 ] } } }\n");
+  expectRefused([&] { loadCadModel(high); }, high, {":3:", "non-ASCII byte"});
+}
+
+TEST_F(ReliabilityScratchTest, PcdHeaderWithWhitespaceLineIsRefused)
+{
+  const std::string path = write("blank.pcd", "VERSION .7\nFIELDS x y z\n\t\r\nSIZE 4 4 4\nTYPE F F F\n");
+  expectRefused([&] { loadOrganizedPcd(path); }, path, {":3:", "blank or whitespace-only line"});
+}
+
+TEST_F(ReliabilityScratchTest, PlyWithFacesButNoVerticesIsRefused)
+{
+  const std::string path = write("no_vertices.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\n"
+                                                    "property float y\nproperty float z\nelement face 1\n"
+                                                    "property list uchar int vertex_indices\nend_header\n3 0 1 2\n");
+  expectRefused([&] { loadCadModel(path); }, path, {"announces 1 faces but no vertices"});
 }
 
 TEST_F(ReliabilityScratchTest, BinaryPlyFaceIndexIsRefusedWithItsOffset)

@@ -539,7 +539,13 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
       throw InputError(path, line_number, "malformed PCD header: the file ends before the DATA line");
     ++line_number;
     const std::vector<std::string> tokens = words(line);
-    if (tokens.empty() || tokens[0].front() == '#')
+    // PCL's header parser is not this one: with a blank or whitespace-only header line it reads the rest of the
+    // file differently from what is checked here (and crashed on it), so such a header is refused.
+    if (tokens.empty())
+      throw InputError(path, line_number,
+                       "malformed PCD header: a blank or whitespace-only line before the DATA line, which PCL's "
+                       "reader does not parse like a well-formed header");
+    if (tokens[0].front() == '#')
       continue;
     const std::string& key = tokens[0];
     const std::vector<std::string> values(tokens.begin() + 1, tokens.end());

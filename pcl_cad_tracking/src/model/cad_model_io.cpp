@@ -363,6 +363,17 @@ validatePly(const std::string& path)
   }
   if (format == Format::unknown)
     throw InputError(path, 0, "the PLY header has no 'format' line");
+  // VTK's PLY reader looks the 'vertex' element up without checking that it exists.
+  const auto vertex_element = std::find_if(elements.begin(), elements.end(),
+                                           [](const PlyElement& element) { return element.name == "vertex"; });
+  if (vertex_element == elements.end())
+    throw InputError(path, 0, "the PLY header has no 'vertex' element, which VTK's PLY reader needs");
+  const auto face_element = std::find_if(elements.begin(), elements.end(),
+                                         [](const PlyElement& element) { return element.name == "face"; });
+  if (vertex_element->count == 0 && face_element != elements.end() && face_element->count > 0)
+    throw InputError(path, 0,
+                     "the PLY header announces " + std::to_string(face_element->count) +
+                         " faces but no vertices (element vertex 0)");
   std::uintmax_t num_points = 0;
   for (const PlyElement& element : elements) {
     const auto has = [&element](const std::string& name) {
@@ -499,6 +510,37 @@ validatePly(const std::string& path)
   return {};
 }
 
+/** Whether `text` is a decimal number as C++ streams and VTK's lexers read one whole: [+-] digits, an optional
+ * fraction, an optional exponent (".5" and "5." included); no hex, inf or nan. */
+bool
+isDecimalNumber(const std::string& text)
+{
+  std::size_t i = 0;
+  const auto digits = [&] {
+    const std::size_t begin = i;
+    while (i < text.size() && std::isdigit(static_cast<unsigned char>(text[i])))
+      ++i;
+    return i - begin;
+  };
+  if (i < text.size() && (text[i] == '+' || text[i] == '-'))
+    ++i;
+  std::size_t mantissa = digits();
+  if (i < text.size() && text[i] == '.') {
+    ++i;
+    mantissa += digits();
+  }
+  if (mantissa == 0)
+    return false;
+  if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+    ++i;
+    if (i < text.size() && (text[i] == '+' || text[i] == '-'))
+      ++i;
+    if (digits() == 0)
+      return false;
+  }
+  return i == text.size();
+}
+
 /** A binary STL is exactly an 80-byte header, a 4-byte triangle count and 50 bytes per triangle; an ASCII one
  * starts with "solid" and holds text. VTK reads a binary file up to its end whatever the count says. */
 void
@@ -522,8 +564,31 @@ validateStl(const std::string& path)
   const bool starts_with_solid = head_bytes >= first + 5 && std::memcmp(head.data() + first, "solid", 5) == 0;
   const bool looks_like_text = std::none_of(head.begin(), head.begin() + head_bytes,
                                             [](unsigned char c) { return c == 0 || (c < 0x20 && !std::isspace(c)); });
-  if (starts_with_solid && looks_like_text)
+  // VTK's reader decides the format from the first 256 bytes: a file starting with "solid" is still read as binary
+  // (the count at bytes 80..83 trusted) when more than 5% of those bytes are not ASCII. Counted here with a margin.
+  const std::size_t sniff_bytes = std::min<std::size_t>(head_bytes, 256);
+  const std::size_t non_ascii = static_cast<std::size_t>(
+      std::count_if(head.begin(), head.begin() + sniff_bytes, [](unsigned char c) { return c > 127; }));
+  const bool vtk_may_read_as_binary = non_ascii * 20 >= sniff_bytes && non_ascii > 0;
+  if (starts_with_solid && looks_like_text && !vtk_may_read_as_binary)
     return;
+  if (starts_with_solid && looks_like_text && size_bytes < 84)
+    throw InputError(path, 0,
+                     "starts with 'solid' but " + std::to_string(non_ascii) + " of its first " +
+                         std::to_string(sniff_bytes) +
+                         " bytes are not ASCII, so VTK would read it as a binary STL, and it is shorter than the "
+                         "84-byte binary header");
+  if (starts_with_solid && looks_like_text) {
+    std::uint32_t triangles = 0;
+    std::memcpy(&triangles, head.data() + 80, 4);
+    throw InputError(path, 0,
+                     "starts with 'solid' but " + std::to_string(non_ascii) + " of its first " +
+                         std::to_string(sniff_bytes) +
+                         " bytes are not ASCII, so VTK would read it as a binary STL, whose header announces " +
+                         std::to_string(triangles) + " triangles: 84 + 50 * " + std::to_string(triangles) + " = " +
+                         std::to_string(84 + 50 * static_cast<std::uintmax_t>(triangles)) +
+                         " bytes, but the file has " + std::to_string(size_bytes));
+  }
   if (size_bytes < 84)
     throw InputError(path, 0,
                      "neither an ASCII STL (starting with 'solid') nor a binary STL (" + std::to_string(size_bytes) +
@@ -555,6 +620,8 @@ validateVrml(const std::string& path)
     int line;
     bool scaled;   // a non-unit scale field seen in this node
     bool centered; // a non-zero center field seen in this node
+    int numbers;   // for the list of a point or index field: 1 floats, 2 integers; else 0
+    std::string field;
   };
   std::vector<OpenBracket> open_brackets;
   // The last five words with their lines: a field name and up to four numbers, across line breaks.
@@ -573,6 +640,18 @@ validateVrml(const std::string& path)
   const auto end_word = [&] {
     if (word.empty())
       return;
+    // VTK's VRML lexer crashes (in strtod) on malformed numbers in these lists, such as "0.0000.0".
+    if (!open_brackets.empty() && open_brackets.back().numbers != 0) {
+      const bool integers = open_brackets.back().numbers == 2;
+      const bool hex = integers && word.size() > 2 && word[0] == '0' && (word[1] == 'x' || word[1] == 'X') &&
+                       std::all_of(word.begin() + 2, word.end(), [](char c) { return std::isxdigit(
+                                                                                  static_cast<unsigned char>(c)); });
+      const bool integer = hex || (isDecimalNumber(word) && word.find_first_of(".eE") == std::string::npos);
+      if (integers ? !integer : !isDecimalNumber(word))
+        throw InputError(path, line_number,
+                         detail::quoteForMessage(word) + " in the list of '" + open_brackets.back().field +
+                             "' is not " + (integers ? "an integer" : "a number"));
+    }
     window.emplace_back(word, line_number);
     word.clear();
     if (window.size() > 5)
@@ -614,6 +693,9 @@ validateVrml(const std::string& path)
       const char c = line[i];
       if (c == '\0' || (static_cast<unsigned char>(c) < 0x20 && !std::isspace(static_cast<unsigned char>(c))))
         throw InputError(path, line_number, "holds binary data; VRML is a text format");
+      if (!in_string && c != '#' && static_cast<unsigned char>(c) >= 0x80)
+        throw InputError(path, line_number,
+                         "holds a non-ASCII byte outside a string or comment, which VTK's VRML parser cannot read");
       if (in_string) {
         if (c == '\\' && i + 1 < line.size())
           ++i;
@@ -628,7 +710,12 @@ validateVrml(const std::string& path)
         in_string = true;
       } else if (c == '{' || c == '[') {
         end_word();
-        open_brackets.push_back({c, line_number, false, false});
+        std::string field = c == '[' && !window.empty() ? window.back().first : std::string();
+        const int numbers = field == "point" || field == "vector"                                       ? 1
+                            : field == "coordIndex" || field == "normalIndex" || field == "colorIndex" ||
+                                    field == "texCoordIndex"                                           ? 2
+                                                                                                      : 0;
+        open_brackets.push_back({c, line_number, false, false, numbers, field});
       } else if (c == '}' || c == ']') {
         end_word();
         const char expected = c == '}' ? '{' : '[';
@@ -696,6 +783,13 @@ validateObj(const std::string& path)
                            " faces, lines and points (max_cad_model_cells)");
     for (std::size_t w = 1; w < words.size(); ++w) {
       // "v", "v/vt", "v//vn" or "v/vt/vn"
+      // vtkOBJReader dereferences a null pointer on a slash with no index after it ("2/", "2//", "2/3/"), and
+      // reads a fourth index after a third slash.
+      if (words[w].back() == '/' || std::count(words[w].begin(), words[w].end(), '/') > 2)
+        throw InputError(path, line_number,
+                         detail::quoteForMessage(words[w]) + " in this '" + words[0] +
+                             "' statement has an empty index after its last '/' or too many slashes (expected v, "
+                             "v/vt, v//vn or v/vt/vn)");
       std::size_t begin = 0;
       for (std::size_t kind = 0; kind < 3 && begin <= words[w].size(); ++kind) {
         const std::size_t slash = words[w].find('/', begin);
@@ -743,8 +837,17 @@ public:
   {
     std::ifstream stream(path_, std::ios::binary);
     content_.assign(std::istreambuf_iterator<char>(stream), std::istreambuf_iterator<char>());
-    if (nextLine().compare(0, 22, "# vtk DataFile Version") != 0)
+    const std::string first_line = nextLine();
+    if (first_line.compare(0, 22, "# vtk DataFile Version") != 0)
       throw InputError(path_, 1, "not a legacy VTK file: the first line must start with '# vtk DataFile Version'");
+    // VTK reads the cell sections in VTK 5's OFFSETS / CONNECTIVITY layout from version 5 on, else in the legacy one.
+    const std::string version = detail::trimmed(first_line.substr(22));
+    major_version_ = 0;
+    for (std::size_t i = 0; i < version.size() && std::isdigit(static_cast<unsigned char>(version[i])) &&
+                            major_version_ < 1000;
+         ++i)
+      major_version_ = major_version_ * 10 + (version[i] - '0');
+    version_text_ = version.substr(0, 20);
     nextLine(); // the title
     const std::string encoding = detail::lowerCase(detail::trimmed(nextLine()));
     if (encoding != "ascii" && encoding != "binary")
@@ -752,7 +855,17 @@ public:
     binary_ = encoding == "binary";
     if (detail::lowerCase(token()) != "dataset")
       fail("expected 'DATASET POLYDATA' after the header");
-    if (detail::lowerCase(token()) != "polydata")
+    // The type is the rest of the DATASET line, one word: VTK compares only its first characters, so "POLYDATA"
+    // glued to binary bytes would pass as polydata and its reader would then run off the data.
+    const int dataset_line = line_;
+    const std::vector<std::string> type_words = splitWords(nextLine());
+    const std::string type = type_words.size() == 1 ? detail::lowerCase(type_words[0]) : std::string();
+    if (type != "polydata" && type != "structured_points" && type != "structured_grid" &&
+        type != "rectilinear_grid" && type != "unstructured_grid")
+      throw InputError(path_, dataset_line,
+                       "malformed DATASET line: expected 'DATASET POLYDATA' (or another dataset type: "
+                       "STRUCTURED_POINTS, STRUCTURED_GRID, RECTILINEAR_GRID, UNSTRUCTURED_GRID) alone on its line");
+    if (type != "polydata")
       return; // another dataset type: loadCadModel() names it through VTK's generic reader
     std::string keyword;
     while (!(keyword = detail::lowerCase(token())).empty()) {
@@ -886,10 +999,17 @@ private:
       fail(what + " announces " + std::to_string(values) + " values, more than the " +
            std::to_string(content_.size() - std::min(at_, content_.size())) +
            " bytes after this line can hold (truncated?)");
-    for (std::uint64_t i = 0; i < values; ++i)
-      if (token().empty())
+    for (std::uint64_t i = 0; i < values; ++i) {
+      const std::string text = token();
+      if (text.empty())
         fail(what + " announces " + std::to_string(values) + " values but the file ends after " +
              std::to_string(i) + " (truncated?)");
+      // VTK reads each value as a number and splits a malformed token ("0-0") into several, which shifts
+      // everything after it: the next section's keyword would be read as data.
+      if (!isDecimalNumber(text))
+        fail(detail::quoteForMessage(text) + " (value " + std::to_string(i + 1) + " of " + what +
+             ") is not a number");
+    }
   }
 
   /** One value of a cell section: ASCII token or BINARY big-endian integer of `bytes` bytes. */
@@ -950,7 +1070,15 @@ private:
     // VTK 5's layout: "POLYGONS offsets connectivity" then OFFSETS and CONNECTIVITY arrays.
     const std::size_t saved_at = at_;
     const int saved_line = line_;
-    if (detail::lowerCase(token()) == "offsets") {
+    const bool offsets_layout = detail::lowerCase(token()) == "offsets";
+    if (offsets_layout && major_version_ < 5) {
+      at_ = saved_at;
+      line_ = saved_line;
+      fail(section + " in the OFFSETS / CONNECTIVITY layout in a file of version " +
+           detail::quoteForMessage(version_text_) +
+           ": VTK reads that layout only from version 5.0 on, and this one in the legacy layout");
+    }
+    if (offsets_layout) {
       if (first == 0)
         fail(section + " with OFFSETS needs at least one offset");
       require_cells_within_cap(first - 1);
@@ -1045,6 +1173,8 @@ private:
 
   std::string path_;
   std::string content_;
+  int major_version_ = 0;
+  std::string version_text_;
   std::size_t at_ = 0;
   int line_ = 1; // the line at_ is on
   bool binary_ = false;
