@@ -46,6 +46,24 @@ lowerCase(std::string text)
   return text;
 }
 
+std::vector<std::string>
+splitWords(std::string_view text)
+{
+  std::vector<std::string> words;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    while (begin < text.size() && std::isspace(static_cast<unsigned char>(text[begin])))
+      ++begin;
+    std::size_t end = begin;
+    while (end < text.size() && !std::isspace(static_cast<unsigned char>(text[end])))
+      ++end;
+    if (end > begin)
+      words.emplace_back(text.substr(begin, end - begin));
+    begin = end;
+  }
+  return words;
+}
+
 std::string
 lowerCaseExtension(const std::string& path)
 {

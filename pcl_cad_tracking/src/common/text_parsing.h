@@ -5,6 +5,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace pcl {
 namespace cad_tracking {
@@ -15,6 +16,9 @@ std::string trimmed(std::string_view text);
 
 /** `text` in ASCII lower case. */
 std::string lowerCase(std::string text);
+
+/** The whitespace-separated words of `text`, in order. */
+std::vector<std::string> splitWords(std::string_view text);
 
 /** The extension of the file name in `path` including the dot, lower case ("" when there is none). */
 std::string lowerCaseExtension(const std::string& path);

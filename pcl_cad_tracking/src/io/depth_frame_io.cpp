@@ -507,21 +507,6 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
     const std::from_chars_result result = std::from_chars(token.data(), end, value);
     return result.ec == std::errc() && result.ptr == end;
   };
-  const auto words = [](const std::string& text) {
-    std::vector<std::string> result;
-    std::size_t begin = 0;
-    while (begin < text.size()) {
-      while (begin < text.size() && std::isspace(static_cast<unsigned char>(text[begin])))
-        ++begin;
-      std::size_t end = begin;
-      while (end < text.size() && !std::isspace(static_cast<unsigned char>(text[end])))
-        ++end;
-      if (end > begin)
-        result.push_back(text.substr(begin, end - begin));
-      begin = end;
-    }
-    return result;
-  };
   while (data.empty()) {
     line.clear();
     char c = 0;
@@ -538,7 +523,7 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
     if (!got_line_end && line.empty())
       throw InputError(path, line_number, "malformed PCD header: the file ends before the DATA line");
     ++line_number;
-    const std::vector<std::string> tokens = words(line);
+    const std::vector<std::string> tokens = detail::splitWords(line);
     // PCL's header parser is not this one: with a blank or whitespace-only header line it reads the rest of the
     // file differently from what is checked here (and crashed on it), so such a header is refused.
     if (tokens.empty())

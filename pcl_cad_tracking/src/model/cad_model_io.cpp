@@ -237,23 +237,6 @@ plyTypeBytes(const std::string& type, bool& is_integer, bool& is_signed)
   return 0;
 }
 
-std::vector<std::string>
-splitWords(const std::string& line)
-{
-  std::vector<std::string> words;
-  std::size_t begin = 0;
-  while (begin < line.size()) {
-    while (begin < line.size() && std::isspace(static_cast<unsigned char>(line[begin])))
-      ++begin;
-    std::size_t end = begin;
-    while (end < line.size() && !std::isspace(static_cast<unsigned char>(line[end])))
-      ++end;
-    if (end > begin)
-      words.push_back(line.substr(begin, end - begin));
-    begin = end;
-  }
-  return words;
-}
 
 /** Decodes an integer of `bytes` bytes (1, 2 or 4) in file byte order. */
 std::int64_t
@@ -305,7 +288,7 @@ validatePly(const std::string& path)
   const auto next_line = [&] {
     if (!read_line())
       throw InputError(path, line_number, "the PLY header has no 'end_header' line (truncated?)");
-    return splitWords(line);
+    return detail::splitWords(line);
   };
   if (next_line() != std::vector<std::string>{"ply"})
     throw InputError(path, 1, "not a PLY file: the first line must be 'ply'");
@@ -411,7 +394,7 @@ validatePly(const std::string& path)
       for (std::uintmax_t entry = 0; entry < element.count; ++entry) {
         if (!read_line())
           throw truncated(element, entry);
-        const std::vector<std::string> words = splitWords(line);
+        const std::vector<std::string> words = detail::splitWords(line);
         std::size_t next = 0;
         const auto missing = [&] {
           return InputError(path, line_number,
@@ -754,7 +737,7 @@ validateObj(const std::string& path)
     return keyword == "v" ? 0 : keyword == "vt" ? 1 : keyword == "vn" ? 2 : -1;
   };
   while (std::getline(stream, line)) {
-    const std::vector<std::string> words = splitWords(line);
+    const std::vector<std::string> words = detail::splitWords(line);
     if (!words.empty() && kind_of(words[0]) >= 0)
       ++defined_total[static_cast<std::size_t>(kind_of(words[0]))];
   }
@@ -768,7 +751,7 @@ validateObj(const std::string& path)
   std::uint64_t cells = 0;
   while (std::getline(stream, line)) {
     ++line_number;
-    const std::vector<std::string> words = splitWords(line);
+    const std::vector<std::string> words = detail::splitWords(line);
     if (words.empty())
       continue;
     if (kind_of(words[0]) >= 0) {
@@ -858,7 +841,7 @@ public:
     // The type is the rest of the DATASET line, one word: VTK compares only its first characters, so "POLYDATA"
     // glued to binary bytes would pass as polydata and its reader would then run off the data.
     const int dataset_line = line_;
-    const std::vector<std::string> type_words = splitWords(nextLine());
+    const std::vector<std::string> type_words = detail::splitWords(nextLine());
     const std::string type = type_words.size() == 1 ? detail::lowerCase(type_words[0]) : std::string();
     if (type != "polydata" && type != "structured_points" && type != "structured_grid" &&
         type != "rectilinear_grid" && type != "unstructured_grid")
