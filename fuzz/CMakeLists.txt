@@ -32,6 +32,8 @@ endforeach()
 foreach(format pcd png bin)
   pcl_cad_tracking_fuzz_target(fuzz_depth_${format} fuzz_depth_frame.cpp FUZZ_EXTENSION=".${format}")
 endforeach()
+# ONI recordings: openOniSequence() (our structural check, then OpenNI2's OniFile driver plays the file back).
+pcl_cad_tracking_fuzz_target(fuzz_depth_oni fuzz_depth_oni.cpp)
 # Intrinsics: loadCameraIntrinsics() dispatches by extension and content to the ROS / OpenCV / ViSP / Open3D /
 # RealSense readers.
 foreach(format yaml xml json txt)

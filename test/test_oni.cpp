@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -468,6 +469,152 @@ TEST_F(OniRoundTrip, BadFilesAreInputErrorsNamingThem)
             sequence->frame(i);
         },
         truncated);
+  }
+}
+
+namespace {
+
+/** A record of an ONI file (format 1.0.1.0: 28-byte record headers): where it starts, its type, node, sizes. */
+struct OniRecordAt
+{
+  std::size_t offset;
+  std::uint32_t type;
+  std::uint32_t fields_bytes;
+  std::uint32_t payload_bytes;
+};
+
+std::uint32_t
+readU32(const std::string& bytes, std::size_t at)
+{
+  std::uint32_t value = 0;
+  for (int i = 3; i >= 0; --i)
+    value = value << 8 | static_cast<unsigned char>(bytes[at + static_cast<std::size_t>(i)]);
+  return value;
+}
+
+void
+writeU32(std::string& bytes, std::size_t at, std::uint32_t value)
+{
+  for (int i = 0; i < 4; ++i)
+    bytes[at + static_cast<std::size_t>(i)] = static_cast<char>((value >> (8 * i)) & 0xFF);
+}
+
+std::vector<OniRecordAt>
+oniRecords(const std::string& bytes)
+{
+  std::vector<OniRecordAt> records;
+  for (std::size_t at = 24; at + 28 <= bytes.size();) {
+    const OniRecordAt record{at, readU32(bytes, at + 4), readU32(bytes, at + 12), readU32(bytes, at + 16)};
+    records.push_back(record);
+    if (record.type == 0x0B)
+      break;
+    at += record.fields_bytes + record.payload_bytes;
+  }
+  return records;
+}
+
+/** The first record of `type` (and, for properties, named `property`). */
+OniRecordAt
+oniRecord(const std::string& bytes, std::uint32_t type, const std::string& property = std::string())
+{
+  for (const OniRecordAt& record : oniRecords(bytes))
+    if (record.type == type &&
+        (property.empty() || bytes.compare(record.offset + 32, property.size() + 1, property + '\0') == 0))
+      return record;
+  ADD_FAILURE() << "no record of type " << type << " " << property;
+  return OniRecordAt{0, 0, 0, 0};
+}
+
+} // namespace
+
+TEST_F(OniRoundTrip, DamagedRecordingsAreRefusedBeforeOniFileReadsThem)
+{
+  // A small recording (8 x 6 pixels, 3 frames, 16zT as OpenNI's Recorder writes depth) made through OpenNI2 itself.
+  std::filesystem::create_directories(dir_ / "tum" / "depth");
+  std::ofstream list(path("tum/depth.txt"));
+  for (int i = 0; i < 3; ++i) {
+    DepthFrame frame(8, 6);
+    for (int v = 0; v < 6; ++v)
+      for (int u = 0; u < 8; ++u)
+        frame.at(u, v) = (u + v + i) % 7 == 0 ? std::nanf("") : 0.8f + 0.01f * static_cast<float>(u * v + i);
+    saveDepthPng(path("tum/depth/" + std::to_string(i) + ".png"), frame, 5000.0);
+    list << (1.0 + i / 30.0) << " depth/" << i << ".png\n";
+  }
+  list.close();
+  CameraIntrinsics intrinsics;
+  intrinsics.width = 8;
+  intrinsics.height = 6;
+  intrinsics.fx = intrinsics.fy = 10.0;
+  intrinsics.cx = 3.5;
+  intrinsics.cy = 2.5;
+  intrinsics.depth_scale_m_per_unit = 0.0002;
+  IntrinsicsSource given;
+  given.intrinsics = intrinsics;
+  const std::string oni = path("small.oni");
+  ASSERT_EQ(recordOni(std::filesystem::absolute(path("tum")).string(), oni, 0, given).frames, 3);
+  std::ifstream in(oni, std::ios::binary);
+  const std::string intact((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(intact.compare(0, 4, "NI10"), 0);
+  {
+    const std::unique_ptr<DepthSequence> played = openOniSequence(oni);
+    ASSERT_EQ(played->size(), 3);
+    EXPECT_EQ(played->frame(2).depth.width, 8);
+  }
+
+  const OniRecordAt node_added = oniRecord(intact, 0x0D);
+  const OniRecordAt first_frame = oniRecord(intact, 0x0A);
+  const OniRecordAt mode = oniRecord(intact, 0x06, "xnMapOutputMode");
+  const OniRecordAt required = oniRecord(intact, 0x03, "oniRequiredFrameSize");
+  const std::size_t first_payload = first_frame.offset + first_frame.fields_bytes;
+  const std::size_t mode_value = mode.offset + 32 + std::string("xnMapOutputMode").size() + 1 + 4;
+  const std::size_t required_value = required.offset + 32 + std::string("oniRequiredFrameSize").size() + 1 + 4;
+  // The node name "Depth" (u32 length 6, 6 bytes), its type, then its codec.
+  const std::size_t codec = node_added.offset + 28 + 4 + 6 + 4;
+  ASSERT_EQ(intact.compare(codec, 4, "16zT"), 0);
+
+  struct Damage
+  {
+    std::string name;
+    std::function<void(std::string&)> apply;
+    std::string expected; // part of the message
+  };
+  const std::vector<Damage> damages = {
+      {"node_count", [](std::string& b) { writeU32(b, 20, 0xFFFFFFFFu); }, "node ids up to 4294967295"},
+      {"fields_below_header", [&](std::string& b) { writeU32(b, node_added.offset + 12, 3); }, "bytes of fields"},
+      {"payload_beyond_buffer", [&](std::string& b) { writeU32(b, first_frame.offset + 16, 0x7FFFFFFFu); },
+       "OpenNI2 reads"},
+      {"payload_beyond_file", [&](std::string& b) { writeU32(b, first_frame.offset + 16, 4000000u); },
+       "runs past the end of the file"},
+      {"no_end_record", [&](std::string& b) { b.resize(first_payload + first_frame.payload_bytes); },
+       "without its END record"},
+      {"frame_number_gap", [&](std::string& b) { writeU32(b, first_frame.offset + 28 + 8, 2); }, "frame number 2"},
+      {"null_codec", [&](std::string& b) { writeU32(b, codec, 0); }, "codec"},
+      {"huge_value_table", [&](std::string& b) { b[first_payload] = '\xFF'; b[first_payload + 1] = '\x7F'; },
+       "value table of 32767 entries"},
+      {"index_beyond_table",
+       [&](std::string& b) {
+         const std::size_t table = static_cast<unsigned char>(b[first_payload]) |
+                                   static_cast<std::size_t>(static_cast<unsigned char>(b[first_payload + 1])) << 8;
+         b[first_payload + 2 + 2 * table] = '\xFF';
+         b[first_payload + 3 + 2 * table] = '\xFF';
+       },
+       "indexes entry 65535"},
+      {"code_cut_by_the_end", [&](std::string& b) { b[first_payload + first_frame.payload_bytes - 1] = '\xFF'; },
+       "ends inside a code"},
+      {"resolution_mismatch", [&](std::string& b) { writeU32(b, mode_value, 9); }, "not the 108 of a 9 x 6"},
+      {"huge_required_frame_size", [&](std::string& b) { writeU32(b, required_value + 4, 1); },
+       "oniRequiredFrameSize states frames of 4294967392 bytes"},
+      {"unknown_record_type", [&](std::string& b) { writeU32(b, first_frame.offset + 4, 0x33); }, "unknown type 51"},
+      {"bad_magic", [&](std::string& b) { b[first_frame.offset] = 'X'; }, "no NIR magic"},
+  };
+  for (const Damage& damage : damages) {
+    std::string bytes = intact;
+    damage.apply(bytes);
+    const std::string damaged = write(damage.name + ".oni", bytes);
+    const InputError error = expectInputError([&] { openOniSequence(damaged); }, damaged);
+    EXPECT_NE(std::string(error.what()).find(damage.expected), std::string::npos)
+        << damage.name << ": " << error.what();
+    EXPECT_NE(std::string(error.what()).find("at byte "), std::string::npos) << damage.name << ": " << error.what();
   }
 }
 

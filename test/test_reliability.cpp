@@ -20,6 +20,8 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -414,6 +416,54 @@ TEST_P(ReliabilityTest, PcdWhoseAsciiBodyPclReadsShortIsRefusedBeforeConversion)
   const std::string path = file("pcd_ascii_count_01_short_body_heap_overflow.pcd");
   expectRefused([&] { loadOrganizedPcd(path); }, path,
                 {"malformed PCD body: PCL read 144 bytes for 4 x 3 points of 28 bytes (336)"});
+}
+
+TEST_P(ReliabilityTest, ParsersOfOtherProjectsThatCrashOnAFileEndAsAnInputErrorNotAProcessCrash)
+{
+  // Found by rerunning the 10-minute fuzzing after the fixes above: files our checks pass on which VTK's PLY reader,
+  // VTK's VRML importer and PCL's PCD reader crash in their own code. They read in a child process; its death by a
+  // signal (Release) or its sanitizer report and exit (ASan builds) is this process's InputError.
+  // The PLY file frees a bad pointer: ASan reports it, a Release build's allocator may not notice, and VTK then
+  // returns no triangles; either way an InputError. The other two crash in both builds.
+  struct Crasher
+  {
+    std::string name;
+    std::function<void(const std::string&)> load;
+    std::vector<std::string> phrases;
+  };
+  const std::vector<Crasher> crashers = {
+      {"ply_vtk_ply_close_frees_bad_pointer.ply", [](const std::string& p) { loadCadModel(p); }, {}},
+      {"wrl_number_before_index_list_vtk_null_segv.wrl", [](const std::string& p) { loadCadModel(p); },
+       {"VTK's VRML importer", "the file is malformed"}},
+      {"pcd_binary_body_pcl_overwrites_heap.pcd", [](const std::string& p) { loadOrganizedPcd(p); },
+       {"PCL's PCD reader", "the file is malformed"}},
+  };
+  for (const Crasher& crasher : crashers) {
+    if (!fs::is_regular_file(file(crasher.name)))
+      continue; // ../shared/reliability predates these reproducers
+    const std::string path = file(crasher.name);
+    expectRefused([&] { crasher.load(path); }, path, crasher.phrases);
+  }
+  // The same readers still read good files through the child: a mesh and a frame come back whole.
+  const TriangleMesh cube = loadCadModel(PCL_CAD_TRACKING_TEST_DATA_DIR "/models/unit_cube.ply");
+  EXPECT_EQ(cube.numTriangles(), 12u);
+  DepthFrame frame(5, 4);
+  for (std::size_t i = 0; i < frame.depth_m.size(); ++i)
+    frame.depth_m[i] = i % 3 == 0 ? std::nanf("") : 0.5f + 0.125f * static_cast<float>(i);
+  CameraIntrinsics intrinsics;
+  intrinsics.width = 5;
+  intrinsics.height = 4;
+  intrinsics.fx = intrinsics.fy = 4.0;
+  intrinsics.cx = 2.0;
+  intrinsics.cy = 1.5;
+  const std::string pcd = scratch("frame.pcd");
+  saveOrganizedPcd(pcd, frame, intrinsics);
+  const DepthFrame loaded = loadOrganizedPcd(pcd);
+  ASSERT_EQ(loaded.depth_m.size(), frame.depth_m.size());
+  for (std::size_t i = 0; i < frame.depth_m.size(); ++i)
+    EXPECT_TRUE(std::isnan(frame.depth_m[i]) ? std::isnan(loaded.depth_m[i])
+                                             : std::abs(loaded.depth_m[i] - frame.depth_m[i]) < 1e-6f)
+        << i;
 }
 
 TEST_P(ReliabilityTest, MalformedFlowMappingThatLoopsYamlCppIsRefusedAtItsLine)

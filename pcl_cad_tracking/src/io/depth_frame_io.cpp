@@ -2,6 +2,7 @@
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/input_error.h>
 
+#include "../common/isolated_reader.h"
 #include "../common/text_parsing.h"
 #include "../model/cao_reader.h"
 
@@ -704,13 +705,39 @@ loadOrganizedPcd(const std::string& path)
     const std::uint64_t file_bytes = openForReading(path, file);
     header = checkPcdHeader(path, file, file_bytes);
   }
-  pcl::PCDReader reader;
   const auto hasField = [&header](const std::string& name) {
     return std::find(header.field_names.begin(), header.field_names.end(), name) != header.field_names.end();
   };
-  if (hasField("rgba") || hasField("rgb"))
-    return readOrganizedCloud<pcl::PointXYZRGBA>(path, reader);
-  return readOrganizedCloud<pcl::PointXYZ>(path, reader);
+  const bool coloured = hasField("rgba") || hasField("rgb");
+  // PCL's reader runs in a child process (common/isolated_reader.h): fuzzing found bodies that our header check
+  // passes and on which PCL 1.13's PCDReader overwrites its own heap; there, that ends as an InputError.
+  const std::string reader_name = "PCL's PCD reader";
+  detail::IsolatedReadLimits limits;
+  std::error_code size_error;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
+  limits.timeout_s = 30.0 + (size_error ? 0.0 : 2.0 * static_cast<double>(file_bytes) / 1e6);
+  const std::vector<unsigned char> bytes = detail::readIsolated(
+      path, reader_name,
+      [&] {
+        pcl::PCDReader reader;
+        const DepthFrame frame = coloured ? readOrganizedCloud<pcl::PointXYZRGBA>(path, reader)
+                                          : readOrganizedCloud<pcl::PointXYZ>(path, reader);
+        std::vector<unsigned char> result;
+        const std::int32_t size[2] = {frame.width, frame.height};
+        detail::appendBytes(result, size, 2);
+        detail::appendBytes(result, frame.depth_m.data(), frame.depth_m.size());
+        return result;
+      },
+      limits);
+  std::size_t offset = 0;
+  std::int32_t size[2] = {0, 0};
+  if (!detail::takeBytes(bytes, offset, size, 2) || size[0] != static_cast<std::int32_t>(header.width) ||
+      size[1] != static_cast<std::int32_t>(header.height) ||
+      bytes.size() - offset != static_cast<std::size_t>(header.width) * header.height * sizeof(float))
+    throw InputError(path, 0, reader_name + " gave back a frame of another size than the header's (internal error)");
+  DepthFrame frame(size[0], size[1]);
+  detail::takeBytes(bytes, offset, frame.depth_m.data(), frame.depth_m.size());
+  return frame;
 }
 
 namespace {

@@ -3,6 +3,8 @@
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 
+#include "oni_file_check.h"
+
 #include <pcl/console/print.h>
 
 #include <OpenNI.h>
@@ -93,9 +95,10 @@ focalFromFieldOfView(double size_px, double fov_rad)
   return size_px / (2.0 * std::tan(fov_rad / 2.0));
 }
 
-/** Checks what OpenNI2 would otherwise report as a crash or a hang: the file is there, regular, and starts with
- * the ONI signature "NI10". Everything past the signature is OniFile's to read. */
-void
+/** Checks what OpenNI2 would otherwise report as a crash or a hang: the file is there, regular, and holds a
+ * well-formed ONI recording (detail::checkOniRecording(): every record, size and compressed frame, since OniFile
+ * trusts them all, in a thread of its own). Returns the depth node's frame count. */
+std::uint32_t
 checkOniFile(const std::string& path)
 {
   std::error_code error;
@@ -103,11 +106,11 @@ checkOniFile(const std::string& path)
     throw InputError(path, 0, "missing: no such ONI file");
   if (!fs::is_regular_file(path, error))
     throw InputError(path, 0, "not a regular file");
-  std::ifstream file(path, std::ios::binary);
-  std::array<char, 4> signature{};
-  file.read(signature.data(), signature.size());
-  if (file.gcount() != 4 || signature != std::array<char, 4>{'N', 'I', '1', '0'})
-    throw InputError(path, 0, "not an ONI recording (no NI10 signature)");
+  const detail::OniRecordingSummary recording = detail::checkOniRecording(path);
+  for (const detail::OniNodeSummary& node : recording.nodes)
+    if (node.node_type == 2 && node.frames > 0) // the first depth node with frames: the one OpenNI2 opens
+      return node.frames;
+  throw InputError(path, 0, "the depth stream holds no frames (an unfinished or truncated recording)");
 }
 
 std::string
@@ -156,8 +159,18 @@ intrinsicsOfStream(const std::string& what, openni::VideoStream& stream, int wid
 
 /** An OpenNI2 depth frame in metres (`unit_m` per count: 0.001 for DEPTH_1_MM), NaN where OpenNI says 0 (no depth). */
 DepthFrame
-depthOfFrame(const openni::VideoFrameRef& frame, double unit_m)
+depthOfFrame(const std::string& path, const openni::VideoFrameRef& frame, double unit_m)
 {
+  // OpenNI2 sizes the frame from the stream's video mode and copies at most its required frame size of data: check
+  // that the rows the mode promises are all there before reading them.
+  const std::int64_t width = frame.getWidth(), height = frame.getHeight(), stride = frame.getStrideInBytes();
+  const std::int64_t pixel_bytes = static_cast<std::int64_t>(sizeof(openni::DepthPixel));
+  if (width <= 0 || height <= 0 || stride < width * pixel_bytes || stride % pixel_bytes != 0 ||
+      frame.getData() == nullptr || frame.getDataSize() < (height - 1) * stride + width * pixel_bytes)
+    throw InputError(path, 0,
+                     "frame " + std::to_string(frame.getFrameIndex() - 1) + " of " + std::to_string(width) + " x " +
+                         std::to_string(height) + " pixels (stride " + std::to_string(stride) + " bytes) holds only " +
+                         std::to_string(frame.getDataSize()) + " bytes");
   DepthFrame depth(frame.getWidth(), frame.getHeight());
   const auto* data = static_cast<const openni::DepthPixel*>(frame.getData());
   const int stride_px = frame.getStrideInBytes() / static_cast<int>(sizeof(openni::DepthPixel));
@@ -198,7 +211,7 @@ public:
   OniSequence(const std::string& path, const IntrinsicsSource& source)
       : path_(path)
   {
-    checkOniFile(path_);
+    const std::uint32_t checked_frames = checkOniFile(path_);
     open();
     const openni::VideoMode mode = stream_.getVideoMode();
     const int width = mode.getResolutionX();
@@ -212,6 +225,10 @@ public:
     frames_ = device_.getPlaybackControl()->getNumberOfFrames(stream_);
     if (frames_ <= 0)
       throw InputError(path_, 0, "the depth stream holds no frames (an unfinished or truncated recording)");
+    if (static_cast<std::uint32_t>(frames_) != checked_frames)
+      throw InputError(path_, 0,
+                       "OniFile counts " + std::to_string(frames_) + " depth frames where the recording holds " +
+                           std::to_string(checked_frames));
     registration_ = registrationModeName(device_.getImageRegistrationMode());
 
     const std::string sidecar = path_ + ".yaml";
@@ -303,7 +320,7 @@ protected:
     loaded.index = index;
     loaded.timestamp_s = static_cast<double>(frame.getTimestamp()) * 1e-6;
     loaded.path = path_;
-    loaded.depth = depthOfFrame(frame, intrinsics_.depth_scale_m_per_unit);
+    loaded.depth = depthOfFrame(path_, frame, intrinsics_.depth_scale_m_per_unit);
     return loaded;
   }
 
@@ -520,7 +537,7 @@ private:
                        "frame " + std::to_string(device_index) + " is " + std::to_string(frame.getWidth()) + " x " +
                            std::to_string(frame.getHeight()) + " pixels, the stream's mode " +
                            std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height));
-    taken.depth = depthOfFrame(frame, intrinsics_.depth_scale_m_per_unit);
+    taken.depth = depthOfFrame(uri_, frame, intrinsics_.depth_scale_m_per_unit);
     // The last few stay readable: pcl_cad_track's overlay and viewer read a frame again after tracking it.
     held_.push_back(taken);
     if (held_.size() > kHeldFrames)

@@ -3,6 +3,7 @@
 #include "cao_reader.h"
 #include "stl_reader.h"
 
+#include "../common/isolated_reader.h"
 #include "../common/text_parsing.h"
 
 #include <pcl/cad_tracking/io/input_error.h>
@@ -1375,33 +1376,17 @@ failPart(const std::string& spec, const std::string& problem)
   throw InputError(spec, 0, problem);
 }
 
-} // namespace
-
+/** The VTK half of loadCadModel() for `extension` (.wrl/.vrml, .ply, .obj, .vtk, .vtp), after its checks. */
 TriangleMesh
-loadCadModel(const std::string& path, double unit_scale_m_per_unit)
+readWithVtk(const std::string& path, const std::string& extension, double unit_scale_m_per_unit,
+            const PlyCheck& ply_check)
 {
-  detail::requireValidUnitScale(path, unit_scale_m_per_unit);
-  const std::string extension = detail::lowerCase(std::filesystem::path(path).extension().string());
-  if (extension == ".cao")
-    return loadCaoModel(path, unit_scale_m_per_unit);
-  const bool known = extension == ".ply" || extension == ".stl" || extension == ".obj" || extension == ".vtk" ||
-                     extension == ".vtp" || extension == ".wrl" || extension == ".vrml";
-  if (!known)
-    throw InputError(path, 0,
-                     (extension.empty() ? std::string("has no file extension to tell its format")
-                                        : "unsupported model file extension '" + extension + "'") +
-                         " (supported: .cao, .obj, .ply, .stl, .vtk, .vtp, .wrl)");
-  detail::requireReadableFile(path);
-
-  if (extension == ".wrl" || extension == ".vrml") {
-    validateVrml(path);
+  if (extension == ".wrl" || extension == ".vrml")
     return loadVrml(path, unit_scale_m_per_unit);
-  }
   if (extension == ".ply") {
-    const PlyCheck check = validatePly(path);
     vtkNew<vtkPLYReader> reader;
     reader->SetFileName(path.c_str());
-    if (check.ascii_without_final_line_end) {
+    if (ply_check.ascii_without_final_line_end) {
       std::ifstream stream(path, std::ios::binary);
       std::string text((std::istreambuf_iterator<char>(stream)), std::istreambuf_iterator<char>());
       text.push_back('\n');
@@ -1410,16 +1395,12 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
     }
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
-  if (extension == ".stl")
-    return detail::readStl(path, unit_scale_m_per_unit); // our own reader: see stl_reader.h for why
   if (extension == ".obj") {
-    validateObj(path);
     vtkNew<vtkOBJReader> reader;
     reader->SetFileName(path.c_str());
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
   if (extension == ".vtk") {
-    LegacyVtkValidator(path).validate();
     vtkNew<vtkPolyDataReader> reader;
     vtkNew<VtkMessageCollector> header_messages;
     header_messages->observe(reader);
@@ -1438,7 +1419,6 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
     }
     return loadWithReader(reader, path, unit_scale_m_per_unit);
   }
-  validateVtp(path);
   vtkNew<vtkXMLPolyDataReader> reader;
   vtkNew<VtkMessageCollector> xml_messages;
   // The XML reader parses through helper objects of its own; these hooks route their complaints to us too.
@@ -1453,6 +1433,97 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
       throw;
     throwReadError(path, *xml_messages, "");
   }
+}
+
+/** A mesh as bytes for readIsolated(): vertex count (u64), xyz floats, triangle count (u64), index triples (i32). */
+std::vector<unsigned char>
+meshBytes(const TriangleMesh& mesh)
+{
+  std::vector<unsigned char> bytes;
+  const std::uint64_t vertices = mesh.vertices_model_m.size(), triangles = mesh.triangles.size();
+  bytes.reserve(16 + vertices * 12 + triangles * 12);
+  detail::appendBytes(bytes, &vertices, 1);
+  for (const Eigen::Vector3f& vertex : mesh.vertices_model_m)
+    detail::appendBytes(bytes, vertex.data(), 3);
+  detail::appendBytes(bytes, &triangles, 1);
+  for (const Eigen::Vector3i& triangle : mesh.triangles)
+    detail::appendBytes(bytes, triangle.data(), 3);
+  return bytes;
+}
+
+TriangleMesh
+meshFromBytes(const std::string& path, const std::string& reader_name, const std::vector<unsigned char>& bytes)
+{
+  TriangleMesh mesh;
+  std::size_t offset = 0;
+  std::uint64_t vertices = 0, triangles = 0;
+  bool whole = detail::takeBytes(bytes, offset, &vertices, 1) && vertices <= bytes.size() / 12;
+  if (whole) {
+    mesh.vertices_model_m.resize(static_cast<std::size_t>(vertices));
+    for (Eigen::Vector3f& vertex : mesh.vertices_model_m)
+      whole = whole && detail::takeBytes(bytes, offset, vertex.data(), 3);
+  }
+  whole = whole && detail::takeBytes(bytes, offset, &triangles, 1) && triangles <= bytes.size() / 12;
+  if (whole) {
+    mesh.triangles.resize(static_cast<std::size_t>(triangles));
+    for (Eigen::Vector3i& triangle : mesh.triangles)
+      whole = whole && detail::takeBytes(bytes, offset, triangle.data(), 3);
+  }
+  if (!whole || offset != bytes.size())
+    throw InputError(path, 0, reader_name + " gave back a damaged mesh (internal error)");
+  return mesh;
+}
+
+} // namespace
+
+TriangleMesh
+loadCadModel(const std::string& path, double unit_scale_m_per_unit)
+{
+  detail::requireValidUnitScale(path, unit_scale_m_per_unit);
+  const std::string extension = detail::lowerCase(std::filesystem::path(path).extension().string());
+  if (extension == ".cao")
+    return loadCaoModel(path, unit_scale_m_per_unit);
+  const bool known = extension == ".ply" || extension == ".stl" || extension == ".obj" || extension == ".vtk" ||
+                     extension == ".vtp" || extension == ".wrl" || extension == ".vrml";
+  if (!known)
+    throw InputError(path, 0,
+                     (extension.empty() ? std::string("has no file extension to tell its format")
+                                        : "unsupported model file extension '" + extension + "'") +
+                         " (supported: .cao, .obj, .ply, .stl, .vtk, .vtp, .wrl)");
+  detail::requireReadableFile(path);
+
+  if (extension == ".stl")
+    return detail::readStl(path, unit_scale_m_per_unit); // our own reader: see stl_reader.h for why
+
+  // The other formats go to VTK's readers: first through our checks of what those readers trust (here, in this
+  // process), then the reader itself in a child process (common/isolated_reader.h), where a crash of VTK's on a file
+  // our checks did not foresee ends as an InputError.
+  const bool vrml = extension == ".wrl" || extension == ".vrml";
+  PlyCheck ply_check;
+  if (vrml)
+    validateVrml(path);
+  else if (extension == ".ply")
+    ply_check = validatePly(path);
+  else if (extension == ".obj")
+    validateObj(path);
+  else if (extension == ".vtk")
+    LegacyVtkValidator(path).validate();
+  else
+    validateVtp(path);
+  const std::string reader_name = vrml                  ? "VTK's VRML importer"
+                                  : extension == ".ply" ? "VTK's PLY reader"
+                                  : extension == ".obj" ? "VTK's OBJ reader"
+                                  : extension == ".vtk" ? "VTK's legacy VTK reader"
+                                                        : "VTK's VTP (XML) reader";
+  detail::IsolatedReadLimits limits;
+  // Generous for real models (VTK reads a 100 MB PLY in a few seconds here), short of what a hang would take.
+  std::error_code size_error;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
+  limits.timeout_s = 60.0 + (size_error ? 0.0 : 2.0 * static_cast<double>(file_bytes) / 1e6);
+  const std::vector<unsigned char> bytes = detail::readIsolated(
+      path, reader_name,
+      [&] { return meshBytes(readWithVtk(path, extension, unit_scale_m_per_unit, ply_check)); }, limits);
+  return meshFromBytes(path, reader_name, bytes);
 }
 
 TriangleMesh
