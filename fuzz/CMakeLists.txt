@@ -43,5 +43,7 @@ endforeach()
 pcl_cad_tracking_fuzz_target(fuzz_pose_text fuzz_pose_text.cpp)
 # A TUM RGB-D folder: depth.txt and groundtruth.txt through openDepthSequence().
 pcl_cad_tracking_fuzz_target(fuzz_tum_sequence fuzz_tum_sequence.cpp)
+# A ViSP dataset folder (Castle-simu or castel layout) built from the input's file list, through openDepthSequence().
+pcl_cad_tracking_fuzz_target(fuzz_visp_sequence fuzz_visp_sequence.cpp)
 
 add_custom_target(fuzz_all DEPENDS ${PCL_CAD_TRACKING_FUZZ_TARGETS})

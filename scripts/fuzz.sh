@@ -43,9 +43,9 @@ visp="/usr/share/visp-images-data/ViSP-images"
 all_targets=(
   fuzz_cad_ply:16384 fuzz_cad_obj:8192 fuzz_cad_stl:8192 fuzz_cad_vtk:8192 fuzz_cad_vtp:16384 fuzz_cad_wrl:16384
   fuzz_cad_cao:8192
-  fuzz_depth_pcd:8192 fuzz_depth_png:8192 fuzz_depth_bin:4096
+  fuzz_depth_pcd:8192 fuzz_depth_png:8192 fuzz_depth_bin:4096 fuzz_depth_oni:8192
   fuzz_intrinsics_yaml:8192 fuzz_intrinsics_xml:8192 fuzz_intrinsics_json:8192 fuzz_intrinsics_txt:16384
-  fuzz_pose_text:1024 fuzz_tum_sequence:4096
+  fuzz_pose_text:1024 fuzz_tum_sequence:4096 fuzz_visp_sequence:4096
 )
 
 die() {

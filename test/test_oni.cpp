@@ -606,6 +606,8 @@ TEST_F(OniRoundTrip, DamagedRecordingsAreRefusedBeforeOniFileReadsThem)
        "oniRequiredFrameSize states frames of 4294967392 bytes"},
       {"unknown_record_type", [&](std::string& b) { writeU32(b, first_frame.offset + 4, 0x33); }, "unknown type 51"},
       {"bad_magic", [&](std::string& b) { b[first_frame.offset] = 'X'; }, "no NIR magic"},
+      // OniFile's string hash indexes its bins with a signed sum of the name's chars: a byte above 0x7F crashed it.
+      {"non_ascii_property_name", [&](std::string& b) { b[required.offset + 33] = '\xC7'; }, "not printable ASCII"},
   };
   for (const Damage& damage : damages) {
     std::string bytes = intact;

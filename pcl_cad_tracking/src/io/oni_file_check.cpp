@@ -115,6 +115,11 @@ public:
             bytes_.begin() + static_cast<std::ptrdiff_t>(position_ + size - 1))
       throw Problem{record_offset_, std::string(what) + " is not a NUL-terminated string of its stated length"};
     std::string text(reinterpret_cast<const char*>(bytes_.data() + position_), size - 1);
+    // Names only (nodes, properties): OniFile files property names in its string hash, which sums the name's chars
+    // as signed values and indexes its bins with the sum, so a byte above 0x7F reads outside them (a crash found by
+    // fuzz_depth_oni). Recorders write ASCII identifiers.
+    if (!std::all_of(text.begin(), text.end(), [](char c) { return c > 0x20 && c < 0x7F; }))
+      throw Problem{record_offset_, std::string(what) + " holds a byte that is not printable ASCII"};
     position_ += size;
     return text;
   }
