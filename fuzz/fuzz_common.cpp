@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace pcl_cad_tracking_fuzz {
@@ -66,14 +67,49 @@ copyFolderIntoScratch(const std::string& from, const std::string& name)
   std::filesystem::copy(from, scratchDir() + "/" + name, std::filesystem::copy_options::recursive, error);
 }
 
+namespace {
+
+/** Inputs on which another project's parser, run in a child process (src/common/isolated_reader.h), crashed, hung
+ * or ended without a result: no finding for libFuzzer (the library turned them into InputErrors), but counted, and
+ * written at exit to the file $FUZZ_CONTAINED_FILE names (scripts/fuzz.sh reports the count). */
+unsigned long contained_failures = 0;
+
+void
+writeContainedCount()
+{
+  const char* file_name = std::getenv("FUZZ_CONTAINED_FILE");
+  if (file_name == nullptr || *file_name == '\0')
+    return;
+  if (std::FILE* file = std::fopen(file_name, "a")) {
+    std::fprintf(file, "%lu\n", contained_failures);
+    std::fclose(file);
+  }
+}
+
+void
+countIfContained(const char* message)
+{
+  static const bool registered = (std::atexit(writeContainedCount) == 0);
+  (void)registered;
+  const std::string text = message;
+  if (text.find("the file is malformed") != std::string::npos &&
+      (text.find(" crashed on it ") != std::string::npos || text.find(" ended without a result") != std::string::npos))
+    ++contained_failures;
+  else if (text.find(" did not finish reading it within ") != std::string::npos)
+    ++contained_failures;
+}
+
+} // namespace
+
 void
 expectInputErrors(const std::function<void()>& call)
 {
   try {
     call();
   }
-  catch (const std::exception&) {
+  catch (const std::exception& error) {
     // The reader rejected the input, which is what it must do with bad input.
+    countIfContained(error.what());
   }
 }
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of fuzz/ (clang, ASan + UBSan, library instrumented) and runs each for a fixed
-# budget, one after the other, one job each; then prints a table of executions, speed, findings and peak RSS.
+# budget, one after the other, one job each; then prints a table of executions, speed, findings, peak RSS and the
+# inputs whose VTK or PCL parser crashed or hung in its child process (contained: InputErrors, not findings).
 #
 #   scripts/fuzz.sh [BUILD_DIR] [TARGET...]
 #
@@ -137,6 +138,10 @@ for entry in "${selected[@]}"; do
   : > "$log"
   echo "== $name: ${seconds}s, -max_len=$max_len, log $log"
 
+  # Inputs another project's parser crashed or hung on in its child process (src/common/isolated_reader.h): the
+  # library turned them into InputErrors, so they are no finding; fuzz_common.cpp appends each run's count here.
+  contained_file="$results/.$name.contained"
+  rm -f "$contained_file"
   start=$(date +%s)
   restarts=0
   execs=0
@@ -149,7 +154,7 @@ for entry in "${selected[@]}"; do
     one_log="$results/.$name.run.log"
     # -close_fd_mask=3: VTK, PCL and yaml-cpp chatter on stdout / stderr for every bad input; libFuzzer and the
     # sanitizers keep their own copy of stderr, so reports still reach the log.
-    TMPDIR="$scratch" timeout --kill-after=30 $((left + 60)) "$build_dir/bin/$name" \
+    FUZZ_CONTAINED_FILE="$contained_file" TMPDIR="$scratch" timeout --kill-after=30 $((left + 60)) "$build_dir/bin/$name" \
       -max_total_time="$left" -timeout=5 -rss_limit_mb=1024 -max_len="$max_len" \
       -print_final_stats=1 -close_fd_mask=3 -artifact_prefix="$target_artifacts/" \
       "$work_corpus" $( [ -d "$seeds" ] && printf "%s" "$seeds") "$extra" > "$one_log" 2>&1
@@ -184,14 +189,15 @@ for entry in "${selected[@]}"; do
   [ $((crashes + timeouts + ooms + leaks)) -gt 0 ] && status="findings" && any_findings=1
   [ "$status" != ok ] && [ "$status" != findings ] && any_findings=1
   rate=$((elapsed > 0 ? execs / elapsed : 0))
-  rows+=("$(printf '%-22s %7s %11s %8s %7s %8s %5s %5s %8s  %s' "$name" "$elapsed" "$execs" "$rate" "$crashes" \
-    "$timeouts" "$ooms" "$leaks" "$peak_rss" "$status")")
-  rm -rf "$scratch" "$marker"
+  contained=$(awk '{ n += $1 } END { print n + 0 }' "$contained_file" 2> /dev/null || echo 0)
+  rows+=("$(printf '%-22s %7s %11s %8s %7s %8s %5s %5s %8s %9s  %s' "$name" "$elapsed" "$execs" "$rate" "$crashes" \
+    "$timeouts" "$ooms" "$leaks" "$peak_rss" "$contained" "$status")")
+  rm -rf "$scratch" "$marker" "$contained_file"
 done
 
 echo
-printf '%-22s %7s %11s %8s %7s %8s %5s %5s %8s  %s\n' target seconds executions exec/s crashes timeouts ooms \
-  leaks rss_MB status
+printf '%-22s %7s %11s %8s %7s %8s %5s %5s %8s %9s  %s\n' target seconds executions exec/s crashes timeouts ooms \
+  leaks rss_MB contained status
 printf '%s\n' "${rows[@]}"
 echo
 echo "logs: $results/<target>.log; reproducers: $artifacts/<target>/ (run: $build_dir/bin/<target> FILE)"

@@ -148,6 +148,7 @@ const std::vector<std::string> all_programs = {"pcl_cad_track",
                                                "pcl_cad_benchmark_loss",
                                                "pcl_cad_benchmark_normals",
                                                "pcl_cad_benchmark_raw_normals",
+                                               "pcl_cad_benchmark_readers",
                                                "pcl_cad_benchmark_renderer",
                                                "pcl_cad_benchmark_simulated",
                                                "pcl_cad_benchmark_tracking"};

@@ -6,6 +6,8 @@
 #include "test_support.h"
 
 #include <gtest/gtest.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
 
 #include <algorithm>
 #include <cmath>
@@ -13,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <string>
 #include <unistd.h>
@@ -381,6 +384,63 @@ TEST_F(DepthFrameIoTest, PcdRoundTripXyzAndXyzrgba)
         EXPECT_EQ(loaded.depth_m[i], frame.depth_m[i]) << i; // binary PCD keeps the float bits
       }
   }
+}
+
+TEST_F(DepthFrameIoTest, PcdOfEveryDataKindPclWritesReadsTheSameZAsPclsReader)
+{
+  // The library reads PCD bodies itself (depth_frame_io.cpp); PCL's writer and reader are the reference. A 7 x 5
+  // PointXYZRGBA cloud (z first among no field: x, y, z, rgba) with NaN and non-positive points, in all three kinds.
+  pcl::PointCloud<pcl::PointXYZRGBA> cloud(7, 5);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    pcl::PointXYZRGBA& point = cloud[i];
+    point.x = 0.01f * static_cast<float>(i);
+    point.y = -0.02f * static_cast<float>(i);
+    point.z = i % 6 == 0 ? std::numeric_limits<float>::quiet_NaN() : i % 11 == 0 ? -0.5f : 0.4f + 0.0137f * i;
+    point.rgba = 0xFF102030u + static_cast<std::uint32_t>(i);
+  }
+  cloud.is_dense = false;
+  const std::string ascii = path("ascii.pcd"), binary = path("binary.pcd"), compressed = path("compressed.pcd");
+  ASSERT_EQ(pcl::io::savePCDFileASCII(ascii, cloud), 0);
+  ASSERT_EQ(pcl::io::savePCDFileBinary(binary, cloud), 0);
+  ASSERT_EQ(pcl::io::savePCDFileBinaryCompressed(compressed, cloud), 0);
+  for (const std::string& file : {ascii, binary, compressed}) {
+    pcl::PointCloud<pcl::PointXYZRGBA> reference;
+    ASSERT_EQ(pcl::io::loadPCDFile(file, reference), 0) << file;
+    const DepthFrame frame = pcl::cad_tracking::loadOrganizedPcd(file);
+    ASSERT_EQ(frame.width, 7);
+    ASSERT_EQ(frame.height, 5);
+    for (std::size_t i = 0; i < reference.size(); ++i) {
+      const float z = reference[i].z;
+      if (std::isfinite(z) && z > 0.0f)
+        EXPECT_EQ(frame.depth_m[i], z) << file << " point " << i;
+      else
+        EXPECT_TRUE(std::isnan(frame.depth_m[i])) << file << " point " << i;
+    }
+  }
+
+  // Damaged LZF data is refused with what is wrong, never read past.
+  std::ifstream in(compressed, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t data = bytes.find("DATA binary_compressed\n") + std::string("DATA binary_compressed\n").size();
+  std::string cut = bytes;
+  cut[data + 8] = static_cast<char>(0xFF); // the first control byte: a back reference before the start
+  const std::string damaged = write("damaged.pcd", cut);
+  const InputError error = expectInputError([&] { pcl::cad_tracking::loadOrganizedPcd(damaged); }, damaged);
+  EXPECT_TRUE(contains(error, "corrupt PCD: the binary_compressed data holds a back reference")) << error.what();
+  // A claim LZF cannot expand to: 1 byte of data announcing the whole cloud (560 bytes).
+  std::string tiny = bytes.substr(0, data);
+  const std::uint32_t sizes[2] = {1, static_cast<std::uint32_t>(cloud.size() * 16)};
+  tiny.append(reinterpret_cast<const char*>(sizes), sizeof(sizes));
+  tiny.append(1, '\0');
+  const std::string implausible = write("implausible.pcd", tiny);
+  const InputError claim = expectInputError([&] { pcl::cad_tracking::loadOrganizedPcd(implausible); }, implausible);
+  EXPECT_TRUE(contains(claim, "bytes of LZF data cannot hold")) << claim.what();
+  // A z that is not a 32-bit float is named.
+  const std::string doubles = write("double_z.pcd", std::string("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 8\nTYPE F F F\n"
+                                                               "COUNT 1 1 1\nWIDTH 2\nHEIGHT 2\nPOINTS 4\n"
+                                                               "DATA ascii\n0 0 1\n0 0 1\n0 0 1\n0 0 1\n"));
+  const InputError z = expectInputError([&] { pcl::cad_tracking::loadOrganizedPcd(doubles); }, doubles);
+  EXPECT_TRUE(contains(z, "a depth frame needs a 32-bit float z")) << z.what();
 }
 
 TEST_F(DepthFrameIoTest, PcdReadsHandWrittenOrganizedCloud)

@@ -565,6 +565,7 @@ TEST_F(OniRoundTrip, DamagedRecordingsAreRefusedBeforeOniFileReadsThem)
   const OniRecordAt first_frame = oniRecord(intact, 0x0A);
   const OniRecordAt mode = oniRecord(intact, 0x06, "xnMapOutputMode");
   const OniRecordAt required = oniRecord(intact, 0x03, "oniRequiredFrameSize");
+  const OniRecordAt cropping = oniRecord(intact, 0x06, "xnCropping");
   const std::size_t first_payload = first_frame.offset + first_frame.fields_bytes;
   const std::size_t mode_value = mode.offset + 32 + std::string("xnMapOutputMode").size() + 1 + 4;
   const std::size_t required_value = required.offset + 32 + std::string("oniRequiredFrameSize").size() + 1 + 4;
@@ -607,6 +608,8 @@ TEST_F(OniRoundTrip, DamagedRecordingsAreRefusedBeforeOniFileReadsThem)
       {"unknown_record_type", [&](std::string& b) { writeU32(b, first_frame.offset + 4, 0x33); }, "unknown type 51"},
       {"bad_magic", [&](std::string& b) { b[first_frame.offset] = 'X'; }, "no NIR magic"},
       // OniFile's string hash indexes its bins with a signed sum of the name's chars: a byte above 0x7F crashed it.
+      // Without a cropping state OniFile drops every frame (found by fuzz_depth_oni: a 5 s wait per frame).
+      {"no_cropping_state", [&](std::string& b) { b[cropping.offset + 34] = 'i'; }, "cropping state (xnCropping)"},
       {"non_ascii_property_name", [&](std::string& b) { b[required.offset + 33] = '\xC7'; }, "not printable ASCII"},
   };
   for (const Damage& damage : damages) {

@@ -414,15 +414,17 @@ TEST_P(ReliabilityTest, PcdWhoseAsciiBodyPclReadsShortIsRefusedBeforeConversion)
   if (!fs::is_regular_file(file("pcd_ascii_count_01_short_body_heap_overflow.pcd")))
     GTEST_SKIP() << "this folder predates the reproducer pcd_ascii_count_01_short_body_heap_overflow.pcd";
   const std::string path = file("pcd_ascii_count_01_short_body_heap_overflow.pcd");
+  // Read by the library's own PCD reader now (PCL's corrupted its heap on another body, below): the short line is
+  // refused where it is.
   expectRefused([&] { loadOrganizedPcd(path); }, path,
-                {"malformed PCD body: PCL read 144 bytes for 4 x 3 points of 28 bytes (336)"});
+                {":12:", "malformed PCD data: a point of 2 values, not the 3 the FIELDS and COUNT lines announce"});
 }
 
 TEST_P(ReliabilityTest, ParsersOfOtherProjectsThatCrashOnAFileEndAsAnInputErrorNotAProcessCrash)
 {
-  // Found by rerunning the 10-minute fuzzing after the fixes above: files our checks pass on which VTK's PLY reader,
-  // VTK's VRML importer and PCL's PCD reader crash in their own code. They read in a child process; its death by a
-  // signal (Release) or its sanitizer report and exit (ASan builds) is this process's InputError.
+  // Found by rerunning the 10-minute fuzzing after the fixes above: files our checks pass on which VTK's PLY reader
+  // and VTK's VRML importer crash in their own code. They read in a child process; its death by a signal (Release) or
+  // its sanitizer report and exit (ASan builds) is this process's InputError.
   // The PLY file frees a bad pointer: ASan reports it, a Release build's allocator may not notice, and VTK then
   // returns no triangles; either way an InputError. The other two crash in both builds.
   struct Crasher
@@ -435,8 +437,6 @@ TEST_P(ReliabilityTest, ParsersOfOtherProjectsThatCrashOnAFileEndAsAnInputErrorN
       {"ply_vtk_ply_close_frees_bad_pointer.ply", [](const std::string& p) { loadCadModel(p); }, {}},
       {"wrl_number_before_index_list_vtk_null_segv.wrl", [](const std::string& p) { loadCadModel(p); },
        {"VTK's VRML importer", "the file is malformed"}},
-      {"pcd_binary_body_pcl_overwrites_heap.pcd", [](const std::string& p) { loadOrganizedPcd(p); },
-       {"PCL's PCD reader", "the file is malformed"}},
   };
   for (const Crasher& crasher : crashers) {
     if (!fs::is_regular_file(file(crasher.name)))
@@ -444,9 +444,23 @@ TEST_P(ReliabilityTest, ParsersOfOtherProjectsThatCrashOnAFileEndAsAnInputErrorN
     const std::string path = file(crasher.name);
     expectRefused([&] { crasher.load(path); }, path, crasher.phrases);
   }
-  // The same readers still read good files through the child: a mesh and a frame come back whole.
+  // The same readers still read good files through the child: the mesh comes back whole.
   const TriangleMesh cube = loadCadModel(PCL_CAD_TRACKING_TEST_DATA_DIR "/models/unit_cube.ply");
   EXPECT_EQ(cube.numTriangles(), 12u);
+}
+
+TEST_P(ReliabilityTest, PcdBodyOnWhichPclCorruptedItsHeapIsReadByTheLibrarysOwnReader)
+{
+  // Found by the same rerun: a binary body after a header with COUNT 2 for x, which PCL 1.13's PCDReader::read
+  // answered by corrupting its own heap (a 100 TB std::string length when it listed the fields). The header is
+  // consistent and the body long enough, so the library's own reader (depth_frame_io.cpp) reads its z values.
+  if (!fs::is_regular_file(file("pcd_binary_body_pcl_overwrites_heap.pcd")))
+    GTEST_SKIP() << "this folder predates the reproducer pcd_binary_body_pcl_overwrites_heap.pcd";
+  const DepthFrame odd = loadOrganizedPcd(file("pcd_binary_body_pcl_overwrites_heap.pcd"));
+  EXPECT_EQ(odd.width, 4);
+  EXPECT_EQ(odd.height, 3);
+
+  // A frame written by PCL's writer comes back exactly, NaN where there was no depth.
   DepthFrame frame(5, 4);
   for (std::size_t i = 0; i < frame.depth_m.size(); ++i)
     frame.depth_m[i] = i % 3 == 0 ? std::nanf("") : 0.5f + 0.125f * static_cast<float>(i);

@@ -2,7 +2,6 @@
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/input_error.h>
 
-#include "../common/isolated_reader.h"
 #include "../common/text_parsing.h"
 #include "../model/cao_reader.h"
 
@@ -447,69 +446,26 @@ saveDepthPng(const std::string& path, const DepthFrame& frame, double units_per_
 
 namespace {
 
-template <typename PointT>
-DepthFrame
-readOrganizedCloud(const std::string& path, pcl::PCDReader& reader)
-{
-  // Read as PCL's untyped cloud first and checked before converting: PCL's ASCII reader can return fewer bytes than
-  // width x height x point_step when lines are malformed (fuzzing: "COUNT 1 01 1" over garbled lines), and
-  // fromPCLPointCloud2() copies the announced size regardless (heap overflow).
-  pcl::PCLPointCloud2 untyped;
-  int result = -1;
-  try {
-    result = reader.read(path, untyped);
-  } catch (const std::exception& error) {
-    throw InputError(path, 0, std::string("cannot read the PCD: ") + error.what());
-  }
-  if (result < 0)
-    throw InputError(path, 0, "cannot read the PCD (malformed or truncated; PCL error " + std::to_string(result) + ")");
-  const std::uint64_t announced_bytes =
-      static_cast<std::uint64_t>(untyped.width) * untyped.height * static_cast<std::uint64_t>(untyped.point_step);
-  if (untyped.data.size() < announced_bytes || untyped.row_step < static_cast<std::uint64_t>(untyped.width) *
-                                                                      untyped.point_step)
-    throw InputError(path, 0,
-                     "malformed PCD body: PCL read " + std::to_string(untyped.data.size()) + " bytes for " +
-                         std::to_string(untyped.width) + " x " + std::to_string(untyped.height) + " points of " +
-                         std::to_string(untyped.point_step) + " bytes (" + std::to_string(announced_bytes) + ")");
-  for (const pcl::PCLPointField& field : untyped.fields) {
-    const std::uint64_t end = static_cast<std::uint64_t>(field.offset) +
-                              static_cast<std::uint64_t>(pcl::getFieldSize(field.datatype)) * field.count;
-    if (end > untyped.point_step)
-      throw InputError(path, 0,
-                       "malformed PCD: field '" + detail::quoteForMessage(field.name) + "' ends at byte " +
-                           std::to_string(end) + " of a " + std::to_string(untyped.point_step) + "-byte point");
-  }
-  pcl::PointCloud<PointT> cloud;
-  pcl::fromPCLPointCloud2(untyped, cloud);
-  if (cloud.height <= 1 || cloud.size() != static_cast<std::size_t>(cloud.width) * cloud.height)
-    throw InputError(path, 0,
-                     "the point cloud is unorganized (" + std::to_string(cloud.width) + " x " +
-                         std::to_string(cloud.height) + "); a depth frame needs an organized cloud, height > 1");
-  DepthFrame frame(static_cast<int>(cloud.width), static_cast<int>(cloud.height));
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const float z = cloud[i].z;
-    if (std::isfinite(z) && z > 0.0f)
-      frame.depth_m[i] = z;
-  }
-  return frame;
-}
-
-} // namespace
-
-namespace {
-
 /** What loadOrganizedPcd() needs of a PCD header. */
 struct PcdHeader
 {
   std::vector<std::string> field_names;
   std::uint64_t width = 0;
   std::uint64_t height = 0;
+  std::string data;                  ///< ascii, binary or binary_compressed
+  std::uint64_t data_begin = 0;      ///< byte offset of the data (the binary_compressed preamble included)
+  int header_lines = 0;              ///< lines up to and including DATA (for ASCII line numbers)
+  std::uint64_t point_bytes = 0;     ///< bytes per point (binary)
+  std::uint64_t values_per_point = 0;///< values per point (ASCII)
+  std::uint64_t z_offset_bytes = 0;  ///< z within a binary point
+  std::uint64_t z_value_index = 0;   ///< z among an ASCII line's values
+  std::uint64_t z_block_bytes = 0;   ///< start of the z values in decompressed binary_compressed data (field-major)
+  std::uint64_t compressed_bytes = 0;
 };
 
-/** Parses and checks a PCD header and the size of the data it announces against the file, before PCL sees the file:
- * PCL sizes its buffers from WIDTH, HEIGHT and the fields alone, so a 200-byte file claiming 10000 x 10000 points
- * costs gigabytes, and a body shorter than its header (or a COUNT that overflows PCL's point size) is read out of
- * bounds. See loadOrganizedPcd() for the rules. */
+/** Parses and checks a PCD header and the size of the data it announces against the file, before the body is read
+ * (readPcdBody()): a 200-byte file claiming 10000 x 10000 points would otherwise cost gigabytes, and a body shorter
+ * than its header be read past its end. See loadOrganizedPcd() for the rules. */
 PcdHeader
 checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_bytes)
 {
@@ -644,13 +600,28 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
 
   std::uint64_t point_bytes = 0, values_per_point = 0;
   for (std::size_t i = 0; i < fields; ++i) {
+    if (header.field_names[i] == "z") {
+      // The depth is z: a 32-bit float, as PCL's point types hold it (other layouts PCL would not map onto z).
+      if (types[i] != "F" || sizes[i] != 4 || counts[i] != 1)
+        throw InputError(path, size_line > 0 ? size_line : line_number,
+                         "the PCD's z field is TYPE " + types[i] + " SIZE " + std::to_string(sizes[i]) + " COUNT " +
+                             std::to_string(counts[i]) + "; a depth frame needs a 32-bit float z (F 4 1)");
+      header.z_offset_bytes = point_bytes;
+      header.z_value_index = values_per_point;
+      header.z_block_bytes = header.width * header.height * point_bytes;
+    }
     point_bytes += sizes[i] * counts[i];
     values_per_point += counts[i];
   }
+  header.point_bytes = point_bytes;
+  header.values_per_point = values_per_point;
+  header.data = data;
+  header.header_lines = line_number;
   const std::streamoff data_begin = file.tellg();
   if (data_begin < 0)
     throw InputError(path, 0, "the PCD data cannot be located");
   const std::uint64_t data_bytes = file_bytes - static_cast<std::uint64_t>(data_begin);
+  header.data_begin = static_cast<std::uint64_t>(data_begin);
   const std::string claim = std::to_string(header.width) + " x " + std::to_string(header.height) + " points of " +
                             std::to_string(point_bytes) + " bytes";
   if (data == "binary") {
@@ -675,6 +646,7 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
                            std::to_string(cloud_points * point_bytes) +
                            " bytes uncompressed, but the compressed data says it holds " +
                            std::to_string(uncompressed_bytes));
+    header.compressed_bytes = compressed_bytes;
     if (data_bytes - preamble.size() < compressed_bytes)
       throw InputError(path, 0,
                        "truncated PCD: the compressed data announces " + std::to_string(compressed_bytes) +
@@ -696,6 +668,165 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
 
 } // namespace
 
+namespace {
+
+/** Decompresses LZF (liblzf's format, which PCL writes binary_compressed data in) into exactly `out_size` bytes,
+ * checking every literal run and back reference against both buffers. */
+bool
+lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* out, std::size_t out_size,
+              std::string& problem)
+{
+  std::size_t ip = 0, op = 0;
+  while (ip < in_size) {
+    const unsigned control = in[ip++];
+    if (control < 32) { // a literal run of control + 1 bytes
+      const std::size_t run = control + 1;
+      if (run > in_size - ip || run > out_size - op) {
+        problem = "holds a literal run past the end of the " + std::string(run > in_size - ip ? "compressed" : "announced") +
+                  " data";
+        return false;
+      }
+      std::memcpy(out + op, in + ip, run);
+      ip += run;
+      op += run;
+      continue;
+    }
+    std::size_t length = control >> 5; // a back reference: length - 2, distance - 1 in 13 bits
+    if (length == 7) {
+      if (ip >= in_size) {
+        problem = "holds a back reference cut off by the end of the data";
+        return false;
+      }
+      length += in[ip++];
+    }
+    if (ip >= in_size) {
+      problem = "holds a back reference cut off by the end of the data";
+      return false;
+    }
+    const std::size_t distance = ((control & 0x1F) << 8) + in[ip++] + 1;
+    length += 2;
+    if (distance > op || length > out_size - op) {
+      problem = distance > op ? "holds a back reference to before the start of the data"
+                              : "holds a back reference past the end of the announced data";
+      return false;
+    }
+    for (std::size_t k = 0; k < length; ++k, ++op)
+      out[op] = out[op - distance];
+  }
+  if (op != out_size) {
+    problem = "decompresses to " + std::to_string(op) + " bytes, not the " + std::to_string(out_size) + " announced";
+    return false;
+  }
+  return true;
+}
+
+/** Reads the z values of a PCD body whose header checkPcdHeader() has checked. Our own reader rather than PCL's:
+ * PCL 1.13's PCDReader corrupted its own heap on bodies that pass every header check (fuzzing, docs/RELIABILITY.md),
+ * and a depth frame needs one field of it. */
+DepthFrame
+readPcdBody(const std::string& path, const PcdHeader& header)
+{
+  std::ifstream file(path, std::ios::binary);
+  if (!file)
+    throw InputError(path, 0, "cannot open the PCD");
+  const std::uint64_t points = header.width * header.height;
+  DepthFrame frame(static_cast<int>(header.width), static_cast<int>(header.height));
+  const auto store = [&frame](std::uint64_t i, float z) {
+    if (std::isfinite(z) && z > 0.0f)
+      frame.depth_m[static_cast<std::size_t>(i)] = z;
+  };
+  file.seekg(static_cast<std::streamoff>(header.data_begin));
+  if (header.data == "binary") {
+    // Row by row: point (u, v) at (v * width + u) * point_bytes, z at z_offset_bytes in it.
+    std::vector<unsigned char> row(static_cast<std::size_t>(header.width * header.point_bytes));
+    for (std::uint64_t v = 0; v < header.height; ++v) {
+      if (!file.read(reinterpret_cast<char*>(row.data()), static_cast<std::streamsize>(row.size())))
+        throw InputError(path, 0, "truncated PCD: the binary data ends in row " + std::to_string(v));
+      for (std::uint64_t u = 0; u < header.width; ++u) {
+        float z = 0.0f;
+        std::memcpy(&z, row.data() + u * header.point_bytes + header.z_offset_bytes, sizeof(z));
+        store(v * header.width + u, z);
+      }
+    }
+    return frame;
+  }
+  if (header.data == "binary_compressed") {
+    // LZF of the field-major layout: all x, then all y, then all z, ... (PCL's writer).
+    const std::uint64_t uncompressed_bytes = points * header.point_bytes;
+    // LZF expands at most about 88 times (a 3-byte back reference yields 264 bytes): a larger claim is corrupt, and
+    // refusing it keeps a small file from allocating gigabytes.
+    if (uncompressed_bytes > 100 * header.compressed_bytes + 64)
+      throw InputError(path, 0,
+                       "corrupt PCD: " + std::to_string(header.compressed_bytes) + " bytes of LZF data cannot hold " +
+                           std::to_string(uncompressed_bytes) + " bytes");
+    std::vector<unsigned char> compressed(static_cast<std::size_t>(header.compressed_bytes));
+    file.seekg(static_cast<std::streamoff>(header.data_begin + 8));
+    if (!file.read(reinterpret_cast<char*>(compressed.data()), static_cast<std::streamsize>(compressed.size())))
+      throw InputError(path, 0, "truncated PCD: the compressed data ends early");
+    const std::unique_ptr<unsigned char[]> decompressed(new unsigned char[uncompressed_bytes]);
+    std::string problem;
+    if (!lzfDecompress(compressed.data(), compressed.size(), decompressed.get(),
+                       static_cast<std::size_t>(uncompressed_bytes), problem))
+      throw InputError(path, 0, "corrupt PCD: the binary_compressed data " + problem);
+    for (std::uint64_t i = 0; i < points; ++i) {
+      float z = 0.0f;
+      std::memcpy(&z, decompressed.get() + header.z_block_bytes + i * sizeof(float), sizeof(z));
+      store(i, z);
+    }
+    return frame;
+  }
+  // ASCII: one point per line, FIELDS x COUNT numbers each ("nan" allowed); blank lines skipped.
+  const std::size_t max_line_bytes = static_cast<std::size_t>(header.values_per_point) * 64 + 1024;
+  int line_number = header.header_lines;
+  std::uint64_t point = 0;
+  std::string line;
+  for (;;) {
+    line.clear();
+    char c = 0;
+    bool got_any = false;
+    while (file.get(c)) {
+      got_any = true;
+      if (c == '\n')
+        break;
+      if (line.size() >= max_line_bytes)
+        throw InputError(path, line_number + 1,
+                         "malformed PCD data: a line longer than " + std::to_string(max_line_bytes) +
+                             " bytes for a point of " + std::to_string(header.values_per_point) + " values");
+      line.push_back(c);
+    }
+    if (!got_any)
+      break;
+    ++line_number;
+    const std::vector<std::string> values = detail::splitWords(line);
+    if (values.empty())
+      continue;
+    if (point == points)
+      throw InputError(path, line_number,
+                       "malformed PCD data: more points than WIDTH x HEIGHT = " + std::to_string(points));
+    if (values.size() != header.values_per_point)
+      throw InputError(path, line_number,
+                       "malformed PCD data: a point of " + std::to_string(values.size()) + " values, not the " +
+                           std::to_string(header.values_per_point) + " the FIELDS and COUNT lines announce");
+    for (std::size_t k = 0; k < values.size(); ++k) {
+      double value = 0.0;
+      const bool nan = values[k] == "nan" || values[k] == "NaN" || values[k] == "NAN";
+      if (!nan && !detail::parseFiniteDouble(values[k], value))
+        throw InputError(path, line_number,
+                         "malformed PCD data: " + detail::quoteForMessage(values[k]) + " is not a number");
+      if (k == header.z_value_index)
+        store(point, nan ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(value));
+    }
+    ++point;
+  }
+  if (point != points)
+    throw InputError(path, line_number,
+                     "truncated PCD: the ASCII data holds " + std::to_string(point) + " of the " +
+                         std::to_string(points) + " points WIDTH x HEIGHT announce");
+  return frame;
+}
+
+} // namespace
+
 DepthFrame
 loadOrganizedPcd(const std::string& path)
 {
@@ -705,39 +836,7 @@ loadOrganizedPcd(const std::string& path)
     const std::uint64_t file_bytes = openForReading(path, file);
     header = checkPcdHeader(path, file, file_bytes);
   }
-  const auto hasField = [&header](const std::string& name) {
-    return std::find(header.field_names.begin(), header.field_names.end(), name) != header.field_names.end();
-  };
-  const bool coloured = hasField("rgba") || hasField("rgb");
-  // PCL's reader runs in a child process (common/isolated_reader.h): fuzzing found bodies that our header check
-  // passes and on which PCL 1.13's PCDReader overwrites its own heap; there, that ends as an InputError.
-  const std::string reader_name = "PCL's PCD reader";
-  detail::IsolatedReadLimits limits;
-  std::error_code size_error;
-  const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
-  limits.timeout_s = 30.0 + (size_error ? 0.0 : 2.0 * static_cast<double>(file_bytes) / 1e6);
-  const std::vector<unsigned char> bytes = detail::readIsolated(
-      path, reader_name,
-      [&] {
-        pcl::PCDReader reader;
-        const DepthFrame frame = coloured ? readOrganizedCloud<pcl::PointXYZRGBA>(path, reader)
-                                          : readOrganizedCloud<pcl::PointXYZ>(path, reader);
-        std::vector<unsigned char> result;
-        const std::int32_t size[2] = {frame.width, frame.height};
-        detail::appendBytes(result, size, 2);
-        detail::appendBytes(result, frame.depth_m.data(), frame.depth_m.size());
-        return result;
-      },
-      limits);
-  std::size_t offset = 0;
-  std::int32_t size[2] = {0, 0};
-  if (!detail::takeBytes(bytes, offset, size, 2) || size[0] != static_cast<std::int32_t>(header.width) ||
-      size[1] != static_cast<std::int32_t>(header.height) ||
-      bytes.size() - offset != static_cast<std::size_t>(header.width) * header.height * sizeof(float))
-    throw InputError(path, 0, reader_name + " gave back a frame of another size than the header's (internal error)");
-  DepthFrame frame(size[0], size[1]);
-  detail::takeBytes(bytes, offset, frame.depth_m.data(), frame.depth_m.size());
-  return frame;
+  return readPcdBody(path, header);
 }
 
 namespace {

@@ -320,6 +320,7 @@ struct NodeState
   std::uint64_t seek_table_position = 0;
   std::uint64_t seek_table_found = 0; // position of this node's SEEK_TABLE record, 0 if none
   std::uint32_t mode_width = 0, mode_height = 0;
+  bool cropping_stated = false;
   bool cropping = false;
   std::uint32_t crop_x = 0, crop_y = 0, crop_width = 0, crop_height = 0;
   std::uint64_t required_frame_bytes = 0; // oniRequiredFrameSize, 0 if not stated
@@ -461,21 +462,31 @@ checkOniRecording(const std::string& path)
         if ((type == int_property || type == real_property) && value.size() != 8)
           throw Problem{position, "property " + name + " holds " + std::to_string(value.size()) +
                                       " bytes, not the 8 of a number"};
-        if (name == "xnMapOutputMode") {
-          if (value.size() < 12)
+        // OniFile's handlers of a frame-producing node's properties fail on a resolution or cropping window of
+        // another size and on an image pixel format it does not know; a failing record stops its player thread
+        // from reading on (the frames then never arrive), so those are errors here.
+        const bool generator = isGenerator(node.summary.node_type);
+        if (generator && name == "xnMapOutputMode") {
+          if (value.size() != 12)
             throw Problem{position, "property xnMapOutputMode holds " + std::to_string(value.size()) +
                                         " bytes, not the 12 of a resolution and frame rate"};
           node.mode_width = static_cast<std::uint32_t>(littleEndian(value.data(), 4));
           node.mode_height = static_cast<std::uint32_t>(littleEndian(value.data() + 4, 4));
-        } else if (name == "xnCropping") {
-          if (value.size() < 12)
+        } else if (generator && name == "xnCropping") {
+          if (value.size() != 12)
             throw Problem{position, "property xnCropping holds " + std::to_string(value.size()) +
                                         " bytes, not the 12 of a cropping window"};
+          node.cropping_stated = true;
           node.cropping = littleEndian(value.data(), 4) != 0;
           node.crop_x = static_cast<std::uint32_t>(littleEndian(value.data() + 4, 2));
           node.crop_y = static_cast<std::uint32_t>(littleEndian(value.data() + 6, 2));
           node.crop_width = static_cast<std::uint32_t>(littleEndian(value.data() + 8, 2));
           node.crop_height = static_cast<std::uint32_t>(littleEndian(value.data() + 10, 2));
+        } else if (generator && node.summary.node_type != node_type_depth && name == "xnPixelFormat" &&
+                   (littleEndian(value.data(), 8) < 1 || littleEndian(value.data(), 8) > 5)) {
+          throw Problem{position, "property xnPixelFormat states pixel format " +
+                                      std::to_string(littleEndian(value.data(), 8)) +
+                                      ", which OpenNI2 does not know (1 to 5: RGB24, YUV422, GRAY8, GRAY16, MJPEG)"};
         } else if (name == "oniRequiredFrameSize") {
           // OpenNI2 allocates every frame buffer of the stream with this size.
           node.required_frame_bytes = littleEndian(value.data(), 8);
@@ -543,8 +554,12 @@ checkOniRecording(const std::string& path)
           throw Problem{position, frame + " holds " + std::to_string(decoded_bytes) + " bytes, more than OpenNI2's " +
                                       std::to_string(oni_max_frame_bytes)};
         if (node.summary.node_type == node_type_depth) {
+          // OniFile hands a frame on only when its stream has a video mode and a cropping state.
           if (node.mode_width == 0 || node.mode_height == 0)
             throw Problem{position, frame + " comes before the node's resolution (xnMapOutputMode)"};
+          if (!node.cropping_stated)
+            throw Problem{position, frame + " comes before the node's cropping state (xnCropping), without which "
+                                            "OpenNI2 drops its frames"};
           std::uint64_t width = node.mode_width, height = node.mode_height;
           if (node.cropping) {
             if (node.crop_width == 0 || node.crop_height == 0 || node.crop_x + node.crop_width > node.mode_width ||

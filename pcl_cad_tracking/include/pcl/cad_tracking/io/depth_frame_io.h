@@ -80,14 +80,15 @@ void saveDepthPng(const std::string& path, const DepthFrame& frame, double units
  *
  * The cloud must be in the camera frame (z forward), one point per pixel, row-major: point (u, v) of the cloud is
  * pixel (u, v). Its z in metres becomes the depth; non-finite and non-positive z become NaN (organized clouds from
- * drivers mark missing points either way). Clouds with an rgb / rgba field are loaded as PointXYZRGBA, others as
- * PointXYZ; the colour is not used.
- * The header is parsed and checked here before PCL reads the file, because PCL allocates from the header and
- * crashes or hangs on some corrupt files: WIDTH x HEIGHT must equal POINTS and stay within max_depth_image_side_px
- * and max_depth_image_pixels; SIZE, TYPE and COUNT must describe every field (COUNT at most max_pcd_field_count); the
- * data must fit the file: binary data needs POINTS x (bytes per point) bytes, ASCII data at least one byte per value,
- * and binary_compressed data the compressed size its 8-byte preamble names, which must also announce exactly
- * POINTS x (bytes per point) bytes uncompressed.
+ * drivers mark missing points either way). Any other fields (rgb, rgba, normals, ...) are skipped.
+ * The file is read by the library itself, not by pcl::PCDReader, which crashes, hangs or corrupts its heap on some
+ * corrupt files (docs/RELIABILITY.md); the format is PCL's (ascii, binary and LZF binary_compressed data, as PCL
+ * writes them), and the header is checked before the body is read: WIDTH x HEIGHT must equal POINTS and stay within
+ * max_depth_image_side_px and max_depth_image_pixels; SIZE, TYPE and COUNT must describe every field (COUNT at most
+ * max_pcd_field_count); z must be a 32-bit float (TYPE F, SIZE 4, COUNT 1); the data must fit the file: binary data
+ * needs POINTS x (bytes per point) bytes, ASCII data one line of FIELDS x COUNT numbers ("nan" allowed) per point,
+ * and binary_compressed data the compressed size its 8-byte preamble names, which must announce exactly
+ * POINTS x (bytes per point) bytes uncompressed, no more than LZF can expand it to, and decompress to exactly that.
  * \throws InputError naming the file (and the header line where one applies): missing, empty, a directory or not a
  *         regular file, larger than max_depth_file_bytes, malformed or truncated PCD, no x / y / z fields, sizes
  *         beyond the caps above, or an unorganized cloud (height 1) */
