@@ -5,8 +5,9 @@
 // - a PLY model read by loadCadModel() (our check, then vtkPLYReader in a child process: common/isolated_reader.h,
 //   so that a file VTK crashes on is an InputError) and by pcl::io::loadPolygonFilePLY() (vtkPLYReader in this
 //   process).
-// The frame is Castle-simu's first (a synthetic tilted plane when visp-images-data is missing), the model ViSP's
-// castle (chateau.cao with its parts, written as PLY; a box when missing). Prints medians in milliseconds.
+// The frame is Castle-simu's first (a synthetic tilted plane when visp-images-data is missing), the models ViSP's
+// Castle-simu model (written as PLY; a box when missing) and the Stanford bunny (written as PLY, when
+// scripts/setup.sh has fetched it). Prints medians in milliseconds.
 #include "benchmark_support.h"
 #include "command_line.h"
 
@@ -15,6 +16,7 @@
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/simulation/benchmark_sequences.h>
 
 #include <pcl/PolygonMesh.h>
 #include <pcl/console/print.h>
@@ -100,9 +102,25 @@ main(int argc, char** argv)
     const std::string ply = (scratch / "model.ply").string();
     saveOrganizedPcd(pcd, frame, intrinsics);
     saveMeshPly(ply, model);
+    const bool have_bunny = std::filesystem::exists(defaultBunnyModelPath());
+    const std::string bunny_ply = (scratch / "bunny.ply").string();
+    std::size_t bunny_triangles = 0;
+    if (have_bunny) {
+      const TriangleMesh bunny = loadCadModel(defaultBunnyModelPath());
+      bunny_triangles = bunny.numTriangles();
+      saveMeshPly(bunny_ply, bunny);
+    }
 
-    std::vector<double> pcd_isolated, pcd_in_process, ply_isolated, ply_in_process;
+    std::vector<double> pcd_isolated, pcd_in_process, ply_isolated, ply_in_process, bunny_isolated, bunny_in_process;
     for (int i = 0; i < loads; ++i) {
+      if (have_bunny) {
+        bunny_isolated.push_back(millisecondsOf([&] { (void)loadCadModel(bunny_ply); }));
+        bunny_in_process.push_back(millisecondsOf([&] {
+          pcl::PolygonMesh mesh;
+          if (pcl::io::loadPolygonFilePLY(bunny_ply, mesh) == 0)
+            throw std::runtime_error("PCL cannot read " + bunny_ply);
+        }));
+      }
       pcd_isolated.push_back(millisecondsOf([&] { (void)loadOrganizedPcd(pcd); }));
       pcd_in_process.push_back(millisecondsOf([&] {
         pcl::PointCloud<pcl::PointXYZ> cloud;
@@ -126,6 +144,9 @@ main(int argc, char** argv)
                 std::string(11, '-').append(":").c_str(), std::string(7, '-').append(":").c_str());
     printRow("PCD 640 x 480 binary, " + std::to_string(pcd_bytes / 1024) + " KiB", pcd_isolated, pcd_in_process);
     printRow("PLY (VTK in a child), " + std::to_string(model.numTriangles()) + " tri.", ply_isolated, ply_in_process);
+    if (have_bunny)
+      printRow("PLY (VTK in a child), " + std::to_string(bunny_triangles) + " tri.", bunny_isolated,
+               bunny_in_process);
     return 0;
   } catch (const examples::UsageError& error) {
     return command_line.reportUsageError(error);
