@@ -566,6 +566,8 @@ TEST_F(OniRoundTrip, DamagedRecordingsAreRefusedBeforeOniFileReadsThem)
   const OniRecordAt mode = oniRecord(intact, 0x06, "xnMapOutputMode");
   const OniRecordAt required = oniRecord(intact, 0x03, "oniRequiredFrameSize");
   const OniRecordAt cropping = oniRecord(intact, 0x06, "xnCropping");
+  const OniRecordAt pixel_format = oniRecord(intact, 0x03, "oniPixelFormat");
+  const std::size_t pixel_format_value = pixel_format.offset + 32 + std::string("oniPixelFormat").size() + 1 + 4;
   const std::size_t first_payload = first_frame.offset + first_frame.fields_bytes;
   const std::size_t mode_value = mode.offset + 32 + std::string("xnMapOutputMode").size() + 1 + 4;
   const std::size_t required_value = required.offset + 32 + std::string("oniRequiredFrameSize").size() + 1 + 4;
@@ -610,6 +612,8 @@ TEST_F(OniRoundTrip, DamagedRecordingsAreRefusedBeforeOniFileReadsThem)
       // OniFile's string hash indexes its bins with a signed sum of the name's chars: a byte above 0x7F crashed it.
       // Without a cropping state OniFile drops every frame (found by fuzz_depth_oni: a 5 s wait per frame).
       {"no_cropping_state", [&](std::string& b) { b[cropping.offset + 34] = 'i'; }, "cropping state (xnCropping)"},
+      {"unknown_depth_pixel_format", [&](std::string& b) { writeU32(b, pixel_format_value, 0xF9000001u); },
+       "depth pixel format 4177526785"},
       {"non_ascii_property_name", [&](std::string& b) { b[required.offset + 33] = '\xC7'; }, "not printable ASCII"},
   };
   for (const Damage& damage : damages) {

@@ -487,6 +487,13 @@ checkOniRecording(const std::string& path)
           throw Problem{position, "property xnPixelFormat states pixel format " +
                                       std::to_string(littleEndian(value.data(), 8)) +
                                       ", which OpenNI2 does not know (1 to 5: RGB24, YUV422, GRAY8, GRAY16, MJPEG)"};
+        } else if (node.summary.node_type == node_type_depth && name == "oniPixelFormat" &&
+                   littleEndian(value.data(), 8) != 100 && littleEndian(value.data(), 8) != 101) {
+          // OpenNI2 stores the value in its OniPixelFormat enum unchecked (reading it back is undefined behaviour
+          // for a value outside the enum, UBSan found); the reader takes DEPTH_1_MM (100) or DEPTH_100_UM (101).
+          throw Problem{position, "property oniPixelFormat states depth pixel format " +
+                                      std::to_string(littleEndian(value.data(), 8)) +
+                                      ", neither DEPTH_1_MM (100) nor DEPTH_100_UM (101)"};
         } else if (name == "oniRequiredFrameSize") {
           // OpenNI2 allocates every frame buffer of the stream with this size.
           node.required_frame_bytes = littleEndian(value.data(), 8);
