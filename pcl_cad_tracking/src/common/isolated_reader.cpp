@@ -23,6 +23,9 @@
 #define PCL_CAD_TRACKING_ISOLATED_READER_ASAN 1
 #endif
 #endif
+#ifdef PCL_CAD_TRACKING_ISOLATED_READER_ASAN
+#include <sanitizer/common_interface_defs.h>
+#endif
 
 namespace pcl {
 namespace cad_tracking {
@@ -62,9 +65,29 @@ currentAddressSpaceBytes()
   return pages * static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
 }
 
+#ifdef PCL_CAD_TRACKING_ISOLATED_READER_ASAN
+[[noreturn]] void
+childSanitizerDeath()
+{
+  ::_exit(70);
+}
+#endif
+
 [[noreturn]] void
 runChild(int fd, const std::function<std::vector<unsigned char>()>& read, std::uint64_t address_space_limit)
 {
+  // A crash ends the child at once, as a signal the parent reads: the handlers it inherited are the parent's (a crash
+  // reporter's, a fuzzer's that would record the input as the parent's crash), and they must not run for it.
+  for (const int signal_number : {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL, SIGTRAP}) {
+    struct sigaction action {};
+    action.sa_handler = SIG_DFL;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(signal_number, &action, nullptr);
+  }
+#ifdef PCL_CAD_TRACKING_ISOLATED_READER_ASAN
+  // Likewise a sanitizer's report in the child: it then calls the death callback the parent registered.
+  __sanitizer_set_death_callback(childSanitizerDeath);
+#endif
 #ifndef PCL_CAD_TRACKING_ISOLATED_READER_ASAN
   if (address_space_limit > 0) {
     const rlimit limit{static_cast<rlim_t>(address_space_limit), static_cast<rlim_t>(address_space_limit)};
