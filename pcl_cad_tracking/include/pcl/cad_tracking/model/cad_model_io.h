@@ -73,13 +73,18 @@ struct CadModelPart
  *    OFFSETS / CONNECTIVITY layout) and FIELD data are parsed, counts checked against the caps and the data, ids
  *    against the point count, and POINT_DATA / CELL_DATA counts against the points and cells;
  *  - VTP: the NumberOfPoints / NumberOf{Verts,Lines,Strips,Polys} of each Piece against the caps.
+ * After the checks, VTK's reader (PLY, OBJ, legacy VTK, VTP, VRML) runs in a child process of the caller's (a fork,
+ * about 15 ms here, once per file): fuzzing keeps finding files that pass every check and crash VTK's readers in
+ * their own code, and there such a crash, a hang past 60 s (plus 2 s per MB) or an allocation beyond the caller's
+ * address space plus 4 GiB ends as an InputError naming the file and the reader (docs/RELIABILITY.md). STL and .cao
+ * files are read by the library itself.
  *
  * VRML: each shape is placed by its Transform nodes. VTK 9.1's importer ignores Transform rotations (and center
  * and scaleOrientation) and applies translation and scale in the order they are written, so files where that would
  * misplace geometry (a non-zero rotation, a translation written after a non-unit scale, a non-zero center with a
  * scale) are refused with the line number rather than loaded wrongly. Loading needs no display: the importer fills
- * a render window that is never rendered. VRML import is serialised internally because VTK's VRML parser keeps
- * global state; the other readers may run concurrently. VTK's VRML parser reports syntax errors only on stderr.
+ * a render window that is never rendered. Each import runs in its own child process, so VTK's VRML parser, which
+ * keeps global state, never sees two files at once. It reports syntax errors only on stderr.
  *
  * \param[in] path the CAD file
  * \param[in] unit_scale_m_per_unit metres per file unit (0.001 for millimetres); must be positive and finite
