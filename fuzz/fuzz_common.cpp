@@ -1,5 +1,7 @@
 #include "fuzz_common.h"
 
+#include <pcl/cad_tracking/io/input_error.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -86,16 +88,32 @@ writeContainedCount()
   }
 }
 
+bool
+endsWith(const std::string& text, const std::string& end)
+{
+  return text.size() >= end.size() && text.compare(text.size() - end.size(), end.size(), end) == 0;
+}
+
+/** Counts the InputErrors readIsolated() makes of a child's crash or hang. Judged by the whole problem text, from its
+ * start: messages quote parts of the input, and the fuzzer, which sees these comparisons, soon learns to write
+ * "... crashed on it ..." into its inputs (a first version that searched the message anywhere counted hundreds of
+ * such quotes in ten minutes). No quote can start a problem text with a reader's name. */
 void
-countIfContained(const char* message)
+countIfContained(const std::exception& error)
 {
   static const bool registered = (std::atexit(writeContainedCount) == 0);
   (void)registered;
-  const std::string text = message;
-  if (text.find("the file is malformed") != std::string::npos &&
-      (text.find(" crashed on it ") != std::string::npos || text.find(" ended without a result") != std::string::npos))
-    ++contained_failures;
-  else if (text.find(" did not finish reading it within ") != std::string::npos)
+  const auto* input_error = dynamic_cast<const pcl::cad_tracking::InputError*>(&error);
+  if (input_error == nullptr)
+    return;
+  const std::string& problem = input_error->problem();
+  const bool by_a_reader = problem.rfind("VTK's ", 0) == 0 || problem.rfind("PCL's ", 0) == 0;
+  const bool died = (problem.find(" crashed on it (signal ") != std::string::npos ||
+                     problem.find(" ended without a result (exit status ") != std::string::npos) &&
+                    endsWith(problem, "; the file is malformed");
+  const bool hung = problem.find(" did not finish reading it within ") != std::string::npos &&
+                    endsWith(problem, " s (stopped): a malformed file, or one far too large");
+  if (by_a_reader && (died || hung))
     ++contained_failures;
 }
 
@@ -109,7 +127,7 @@ expectInputErrors(const std::function<void()>& call)
   }
   catch (const std::exception& error) {
     // The reader rejected the input, which is what it must do with bad input.
-    countIfContained(error.what());
+    countIfContained(error);
   }
 }
 
