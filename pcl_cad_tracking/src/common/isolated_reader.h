@@ -34,7 +34,10 @@ struct IsolatedReadLimits
  * whose shadow memory a limit would break) past its address-space limit gives an InputError naming `path` and
  * `reader_name` ("VTK's PLY reader") and what happened.
  * The child runs only `read`, on the calling thread, and ends with _exit(): no destructor, atexit handler or stream
- * flush of the parent's state runs in it. */
+ * flush of the parent's state runs in it. As after any fork() of a threaded process, a lock another thread held at
+ * that moment stays held in the child: a reader needing it would wait there until the timeout (an InputError, not a
+ * hang of the caller); glibc's malloc is safe across fork(), and VTK's readers take no lock the tracker's threads
+ * hold. */
 std::vector<unsigned char> readIsolated(const std::string& path, const std::string& reader_name,
                                         const std::function<std::vector<unsigned char>()>& read,
                                         const IsolatedReadLimits& limits = {});
