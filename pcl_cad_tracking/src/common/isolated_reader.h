@@ -36,8 +36,7 @@ struct IsolatedReadLimits
  * The child runs only `read`, on the calling thread, and ends with _exit(): no destructor, atexit handler or stream
  * flush of the parent's state runs in it. As after any fork() of a threaded process, a lock another thread held at
  * that moment stays held in the child: a reader needing it would wait there until the timeout (an InputError, not a
- * hang of the caller); glibc's malloc is safe across fork(), and VTK's readers take no lock the tracker's threads
- * hold. */
+ * hang of the caller); glibc's malloc is made safe across fork() by glibc itself. */
 std::vector<unsigned char> readIsolated(const std::string& path, const std::string& reader_name,
                                         const std::function<std::vector<unsigned char>()>& read,
                                         const IsolatedReadLimits& limits = {});
