@@ -212,6 +212,31 @@ def main():
         "1.0 depth/00.png\n1.05 depth/00.png\n2.0 depth/00.png\n" + sep +
         "# ground truth trajectory\n# timestamp tx ty tz qx qy qz qw\n0.99 0 0 1 0 0 0 1\n1.04 0.1 0 1 0 0 0.7071068 "
         "0.7071068\n1.5 0 0 0 0.5 0.5 0.5 0.5\n")
+    # --- ONI recordings ----------------------------------------------------------------------------------------------
+    # Binary files only OpenNI2's Recorder writes, kept in fuzz/recorded/: tiny_8x6_3frames.oni is three 8 x 6 frames
+    # of a TUM folder recorded with `pcl_cad_record_oni -sequence FOLDER -out FILE -fx 10 -fy 10 -cx 3.5 -cy 2.5`.
+    recorded = os.path.join(ROOT, "fuzz", "recorded")
+    for name in sorted(os.listdir(recorded)):
+        if name.endswith(".oni"):
+            copy("fuzz_depth_oni", os.path.join(recorded, name))
+
+    # --- ViSP dataset folders (fuzz_visp_sequence: "@@ NAME" starts a file, "#frame W H" makes a valid .bin) ---------
+    poses = os.path.join(VISP, "mbt-depth", "Castle-simu", "CameraPose")
+    pose_text = []
+    for i in (1, 2):
+        path = os.path.join(poses, "Camera_%03d.txt" % i)
+        pose_text.append(open(path).read() if os.path.isfile(path) else "1 0 0 0\n0 1 0 0\n0 0 1 0.5\n0 0 0 1\n")
+    out("fuzz_visp_sequence", "castle_simu_two_frames.txt",
+        "@@ Depth/Depth_0001.bin\n#frame 640 480\n@@ Depth/Depth_0002.bin\n#frame 640 480\n"
+        "@@ CameraPose/Camera_001.txt\n" + pose_text[0].rstrip("\n") + "\n@@ CameraPose/Camera_002.txt\n" +
+        pose_text[1].rstrip("\n") + "\n@@ Models/chateau.cao\nV1\n")
+    out("fuzz_visp_sequence", "castel_gap_and_small_frame.txt",
+        "@@ castel/depth_image_0000.bin\n#frame 640 480\n@@ castel/depth_image_0002.bin\n#frame 4 3\n"
+        "@@ castel/depth_image_1.bin\n#frame 640 480\n@@ castel/image_0000.pgm\nP5\n")
+    out("fuzz_visp_sequence", "castle_simu_truncated_frame_nan_pose.txt",
+        b"@@ Depth/Depth_0001.bin\n\x06\x00\x00\x00\x08\x00\x00\x00\x01\x02\n@@ CameraPose/Camera_001.txt\n"
+        b"1 0 0 0\n0 1 0 0\n0 0 1 nan\n@@ Models/x\n\n")
+
     total = sum(os.path.getsize(os.path.join(d, f)) for d, _, fs in os.walk(CORPUS) for f in fs)
     print("seed corpora: %d files, %d bytes in %s" % (sum(len(fs) for _, _, fs in os.walk(CORPUS)), total, CORPUS))
 
