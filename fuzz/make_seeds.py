@@ -212,6 +212,11 @@ def main():
         "1.0 depth/00.png\n1.05 depth/00.png\n2.0 depth/00.png\n" + sep +
         "# ground truth trajectory\n# timestamp tx ty tz qx qy qz qw\n0.99 0 0 1 0 0 0 1\n1.04 0.1 0 1 0 0 0.7071068 "
         "0.7071068\n1.5 0 0 0 0.5 0.5 0.5 0.5\n")
+    # --- Intrinsics reproducers: the yaml-cpp loop (session 9), as JSON and as YAML ---------------------------------
+    loop = os.path.join(reliability, "json_malformed_flow_yaml_cpp_slow.json")
+    copy("fuzz_intrinsics_json", loop)
+    copy("fuzz_intrinsics_yaml", loop, "malformed_flow_yaml_cpp_loop.yaml")
+
     # --- ONI recordings ----------------------------------------------------------------------------------------------
     # Binary files only OpenNI2's Recorder writes, kept in fuzz/recorded/: tiny_8x6_3frames.oni is three 8 x 6 frames
     # of a TUM folder recorded with `pcl_cad_record_oni -sequence FOLDER -out FILE -fx 10 -fy 10 -cx 3.5 -cy 2.5`.
