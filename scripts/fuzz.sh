@@ -18,6 +18,7 @@
 #
 # Per target, under fuzz/ (ignored by git, see fuzz/.gitignore):
 #   results/<target>.log        libFuzzer's output of this run (overwritten; restarts after a finding appended)
+#   results/child_reports/<target>/  the targets' working folder: sanitizer reports of contained child processes
 #   results/corpus/<target>/    the growing working corpus (kept between runs; the committed seeds in
 #                               corpus/<target>/ are read, never written)
 #   artifacts/<target>/         crash-*, timeout-*, oom-*, leak-* reproducers (kept between runs); a run counts
@@ -89,6 +90,7 @@ if [ "${FUZZ_NO_BUILD:-0}" != 1 ]; then
     die "build failed, see $build_dir/fuzz_build.log"
   fi
 fi
+build_dir=$(cd "$build_dir" && pwd) || die "cannot enter $build_dir" # absolute: targets run from other folders
 for name in "${names[@]}"; do
   [ -x "$build_dir/bin/$name" ] || die "$build_dir/bin/$name is missing (build it, or drop FUZZ_NO_BUILD)"
 done
@@ -142,6 +144,8 @@ for entry in "${selected[@]}"; do
   # library turned them into InputErrors, so they are no finding; fuzz_common.cpp appends each run's count here.
   contained_file="$results/.$name.contained"
   rm -f "$contained_file"
+  child_reports="$results/child_reports/$name"
+  rm -rf "$child_reports" && mkdir -p "$child_reports"
   start=$(date +%s)
   restarts=0
   execs=0
@@ -154,10 +158,13 @@ for entry in "${selected[@]}"; do
     one_log="$results/.$name.run.log"
     # -close_fd_mask=3: VTK, PCL and yaml-cpp chatter on stdout / stderr for every bad input; libFuzzer and the
     # sanitizers keep their own copy of stderr, so reports still reach the log.
-    FUZZ_CONTAINED_FILE="$contained_file" TMPDIR="$scratch" timeout --kill-after=30 $((left + 60)) "$build_dir/bin/$name" \
+    # Run from results/child_reports/<target>/: a sanitizer report a contained child still writes (its stderr is
+    # closed, so it goes to a .<pid> file in the working folder) lands there, not in the repository.
+    ( cd "$child_reports" && FUZZ_CONTAINED_FILE="$contained_file" TMPDIR="$scratch" \
+      timeout --kill-after=30 $((left + 60)) "$build_dir/bin/$name" \
       -max_total_time="$left" -timeout=5 -rss_limit_mb=1024 -max_len="$max_len" \
       -print_final_stats=1 -close_fd_mask=3 -artifact_prefix="$target_artifacts/" \
-      "$work_corpus" $( [ -d "$seeds" ] && printf "%s" "$seeds") "$extra" > "$one_log" 2>&1
+      "$work_corpus" $( [ -d "$seeds" ] && printf "%s" "$seeds") "$extra" > "$one_log" 2>&1 )
     rc=$?
     cat "$one_log" >> "$log"
     n=$(final_stat "$one_log" number_of_executed_units | tail -n 1)
