@@ -720,15 +720,14 @@ lzfDecompress(const unsigned char* in, std::size_t in_size, unsigned char* out, 
   return true;
 }
 
-/** Reads the z values of a PCD body whose header checkPcdHeader() has checked. Our own reader rather than PCL's:
+/** Reads the z values of a PCD body whose header checkPcdHeader() has checked, from the stream it read the header
+ * from. Our own reader rather than PCL's:
  * PCL 1.13's PCDReader corrupted its own heap on bodies that pass every header check (fuzzing, docs/RELIABILITY.md),
  * and a depth frame needs one field of it. */
 DepthFrame
-readPcdBody(const std::string& path, const PcdHeader& header)
+readPcdBody(const std::string& path, std::ifstream& file, const PcdHeader& header)
 {
-  std::ifstream file(path, std::ios::binary);
-  if (!file)
-    throw InputError(path, 0, "cannot open the PCD");
+  file.clear(); // the header check may have read to the end of a short file
   const std::uint64_t points = header.width * header.height;
   DepthFrame frame(static_cast<int>(header.width), static_cast<int>(header.height));
   const auto store = [&frame](std::uint64_t i, float z) {
@@ -830,13 +829,10 @@ readPcdBody(const std::string& path, const PcdHeader& header)
 DepthFrame
 loadOrganizedPcd(const std::string& path)
 {
-  PcdHeader header;
-  {
-    std::ifstream file;
-    const std::uint64_t file_bytes = openForReading(path, file);
-    header = checkPcdHeader(path, file, file_bytes);
-  }
-  return readPcdBody(path, header);
+  std::ifstream file;
+  const std::uint64_t file_bytes = openForReading(path, file);
+  const PcdHeader header = checkPcdHeader(path, file, file_bytes);
+  return readPcdBody(path, file, header);
 }
 
 namespace {

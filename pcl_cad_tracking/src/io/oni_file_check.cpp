@@ -75,6 +75,15 @@ struct Problem
   std::string what;
 };
 
+std::uint64_t
+littleEndian(const unsigned char* bytes, std::size_t size)
+{
+  std::uint64_t value = 0;
+  for (std::size_t i = 0; i < size; ++i)
+    value |= static_cast<std::uint64_t>(bytes[i]) << (8 * i);
+  return value;
+}
+
 /** Reads a record's fields (past its header): little-endian integers and OniFile's strings (u32 size, NUL
  * included, then the bytes). */
 class FieldReader
@@ -88,9 +97,7 @@ public:
   std::uint64_t unsignedInteger(std::size_t size, const char* what)
   {
     need(size, what);
-    std::uint64_t value = 0;
-    for (std::size_t i = 0; i < size; ++i)
-      value |= static_cast<std::uint64_t>(bytes_[position_ + i]) << (8 * i);
+    const std::uint64_t value = littleEndian(bytes_.data() + position_, size);
     position_ += size;
     return value;
   }
@@ -146,15 +153,6 @@ private:
   std::uint64_t record_offset_;
   std::size_t position_ = 0;
 };
-
-std::uint64_t
-littleEndian(const unsigned char* bytes, std::size_t size)
-{
-  std::uint64_t value = 0;
-  for (std::size_t i = 0; i < size; ++i)
-    value |= static_cast<std::uint64_t>(bytes[i]) << (8 * i);
-  return value;
-}
 
 /** Decodes OpenNI's 16z stream (Xn16zCodec; with `embedded_table`, 16zT, whose values index a table stored first)
  * without keeping the values: counts them, at most `max_values`, and fails where OniFile would read past the input
