@@ -18,6 +18,11 @@ option(PCL_CAD_TRACKING_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_CAD_TRACKING_BUILD_EXAMPLES "Build the example programs and benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+# Debian's layout: libraries in the multiarch folder (lib/x86_64-linux-gnu), under any prefix, as Debian policy asks of
+# a .deb and as GNUInstallDirs does only for the prefix /usr.
+if(CMAKE_LIBRARY_ARCHITECTURE AND NOT DEFINED CACHE{CMAKE_INSTALL_LIBDIR})
+  set(CMAKE_INSTALL_LIBDIR lib/${CMAKE_LIBRARY_ARCHITECTURE} CACHE PATH "object code libraries (lib/<multiarch triplet>)")
+endif()
 include(GNUInstallDirs)
 # Headers install beside PCL's own versioned folder (include/pcl-1.13/pcl/...): include/pcl_cad_tracking-0.1/pcl/...
 set(PCL_CAD_TRACKING_INSTALL_INCLUDEDIR
@@ -26,6 +31,12 @@ set(PCL_CAD_TRACKING_INSTALL_INCLUDEDIR
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 include(PclCadTrackingDependencies)
 include(PclCadTrackingWarnings)
+# The library's components and the files of each (pcl_cad_tracking/components.txt), for the library and its package.
+include(PclCadTrackingComponents)
+pcl_cad_tracking_read_components(${PROJECT_SOURCE_DIR}/pcl_cad_tracking/components.txt
+                                 ${PROJECT_SOURCE_DIR}/pcl_cad_tracking)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/pcl_cad_tracking/components.txt)
+set(PCL_CAD_TRACKING_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
 # libFuzzer targets for every reader (fuzz/, scripts/fuzz.sh); instruments the library, so before its subdirectory.
 option(PCL_CAD_TRACKING_FUZZ "build the libFuzzer targets (clang only)" OFF)

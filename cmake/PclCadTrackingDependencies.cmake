@@ -17,15 +17,12 @@ find_package(VTK 9.1 REQUIRED COMPONENTS
 # PCL's config calls find_package(VTK) with its own, shorter module list and overwrites VTK_LIBRARIES: keep ours.
 set(PCL_CAD_TRACKING_VTK_LIBRARIES ${VTK_LIBRARIES})
 
-# The components the library uses, also named by the installed package's config (pcl_cad_trackingConfig.cmake.in).
-set(PCL_CAD_TRACKING_PCL_COMPONENTS common io registration filters features search kdtree)
-# visualization: PCLVisualizer for pcl_cad_track -view (visualization/tracking_viewer.cpp only; no public header names
-# it, so it is linked PRIVATE and is not among the components the installed package's config looks for).
-find_package(PCL 1.13 REQUIRED COMPONENTS ${PCL_CAD_TRACKING_PCL_COMPONENTS} visualization)
-set(PCL_CAD_TRACKING_PCL_TARGETS)
-foreach(component ${PCL_CAD_TRACKING_PCL_COMPONENTS})
-  list(APPEND PCL_CAD_TRACKING_PCL_TARGETS pcl_${component})
-endforeach()
+# The PCL libraries the core component links PUBLIC, also named by the installed package's config
+# (pcl_cad_trackingConfig.cmake.in). None of them links VTK. io (PCD comparisons in the tests) and visualization
+# (PCLVisualizer for pcl_cad_track -view, in visualization/tracking_viewer.cpp only; no public header names it) do,
+# and only the tests and the visualization component use them.
+set(PCL_CAD_TRACKING_CORE_PCL_TARGETS pcl_common pcl_registration pcl_features pcl_search pcl_kdtree pcl_filters)
+find_package(PCL 1.13 REQUIRED COMPONENTS common registration features search kdtree filters io visualization)
 find_package(PNG REQUIRED) # 16-bit depth PNGs, read and written with libpng directly for exact error reporting
 find_package(OpenNI2 REQUIRED) # ONI recording and playback through OpenNI2's own drivers (io/oni_io.h); cmake/FindOpenNI2.cmake
 # renderer/offscreen_display.cpp opens and checks the X connections VTK's windows render through (Xlib and GLX), so

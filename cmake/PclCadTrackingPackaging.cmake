@@ -1,7 +1,11 @@
-# What `cmake --install` and `cpack -G DEB` deliver: the library with an exported CMake target set and its package
-# config, a pkg-config file, the headers (installed by pcl_cad_tracking/CMakeLists.txt), the programs
+# What `cmake --install` and `cpack -G DEB` deliver: the component libraries with an exported CMake target set and
+# their package config, pkg-config files, the headers (installed by pcl_cad_tracking/CMakeLists.txt), the programs
 # (examples/CMakeLists.txt) and the documentation.
 include(CMakePackageConfigHelpers)
+
+# What the package config needs to know of the components (pcl_cad_tracking/components.txt).
+string(REPLACE "pcl_" "" PCL_CAD_TRACKING_CORE_PCL_COMPONENTS "${PCL_CAD_TRACKING_CORE_PCL_TARGETS}")
+string(REPLACE ";" " " PCL_CAD_TRACKING_CORE_PCL_COMPONENTS "${PCL_CAD_TRACKING_CORE_PCL_COMPONENTS}")
 
 set(PCL_CAD_TRACKING_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_cad_tracking)
 install(EXPORT pcl_cad_trackingTargets NAMESPACE pcl_cad_tracking:: DESTINATION ${PCL_CAD_TRACKING_CMAKE_DIR})
@@ -18,16 +22,37 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_cad_trackingConfig.cmake
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
     "Real-time depth camera tracking against CAD models (Korkalo & Kahn 2016) as a PCL module")
 
-# pkg-config: PCL's own .pc files (Debian's libpcl-dev ships pcl_common.pc, ...) bring its flags and Eigen's.
-set(PCL_CAD_TRACKING_PKGCONFIG_REQUIRES "eigen3")
-foreach(component ${PCL_CAD_TRACKING_PCL_COMPONENTS})
-  string(APPEND PCL_CAD_TRACKING_PKGCONFIG_REQUIRES " pcl_${component}")
-endforeach()
-# The prefix is found from the .pc file's own place, so the file stays right under `cmake --install --prefix P`.
+# pkg-config: one file per component (pcl_cad_tracking_core.pc, ...), each requiring the components it may include
+# and, for core, PCL's own .pc files (Debian's libpcl-dev ships pcl_common.pc, ...), which bring PCL's and Eigen's
+# flags; pcl_cad_tracking.pc requires them all. The prefix is found from the .pc file's own place, so the files stay
+# right under `cmake --install --prefix P`.
 file(RELATIVE_PATH PCL_CAD_TRACKING_PKGCONFIG_TO_PREFIX /${CMAKE_INSTALL_LIBDIR}/pkgconfig /)
 string(REGEX REPLACE "/$" "" PCL_CAD_TRACKING_PKGCONFIG_TO_PREFIX "${PCL_CAD_TRACKING_PKGCONFIG_TO_PREFIX}")
-configure_file(${CMAKE_CURRENT_LIST_DIR}/pcl_cad_tracking.pc.in ${CMAKE_CURRENT_BINARY_DIR}/pcl_cad_tracking.pc @ONLY)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_cad_tracking.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+set(PCL_CAD_TRACKING_PKGCONFIG_ALL "")
+foreach(component IN LISTS PCL_CAD_TRACKING_COMPONENTS)
+  set(PCL_CAD_TRACKING_PKGCONFIG_NAME pcl_cad_tracking_${component})
+  set(PCL_CAD_TRACKING_PKGCONFIG_LIBS "-lpcl_cad_tracking_${component}")
+  set(PCL_CAD_TRACKING_PKGCONFIG_REQUIRES "")
+  foreach(dependency IN LISTS PCL_CAD_TRACKING_COMPONENT_${component}_DEPENDS)
+    string(APPEND PCL_CAD_TRACKING_PKGCONFIG_REQUIRES " pcl_cad_tracking_${dependency}")
+  endforeach()
+  if(component STREQUAL "core")
+    set(PCL_CAD_TRACKING_PKGCONFIG_REQUIRES "eigen3")
+    foreach(pcl_target ${PCL_CAD_TRACKING_CORE_PCL_TARGETS})
+      string(APPEND PCL_CAD_TRACKING_PKGCONFIG_REQUIRES " ${pcl_target}")
+    endforeach()
+  endif()
+  string(STRIP "${PCL_CAD_TRACKING_PKGCONFIG_REQUIRES}" PCL_CAD_TRACKING_PKGCONFIG_REQUIRES)
+  string(APPEND PCL_CAD_TRACKING_PKGCONFIG_ALL " pcl_cad_tracking_${component}")
+  configure_file(${CMAKE_CURRENT_LIST_DIR}/pcl_cad_tracking.pc.in
+                 ${CMAKE_CURRENT_BINARY_DIR}/pkgconfig/pcl_cad_tracking_${component}.pc @ONLY)
+endforeach()
+set(PCL_CAD_TRACKING_PKGCONFIG_NAME pcl_cad_tracking)
+set(PCL_CAD_TRACKING_PKGCONFIG_LIBS "")
+string(STRIP "${PCL_CAD_TRACKING_PKGCONFIG_ALL}" PCL_CAD_TRACKING_PKGCONFIG_REQUIRES)
+configure_file(${CMAKE_CURRENT_LIST_DIR}/pcl_cad_tracking.pc.in ${CMAKE_CURRENT_BINARY_DIR}/pkgconfig/pcl_cad_tracking.pc
+               @ONLY)
+install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/pkgconfig/ DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})

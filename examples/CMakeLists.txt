@@ -14,3 +14,6 @@ foreach(source ${PCL_CAD_TRACKING_PROGRAMS})
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endforeach()
+# The readers benchmark compares the library's PCD and PLY readers with PCL's own (pcl_io, which the library does not
+# link).
+target_link_libraries(pcl_cad_benchmark_readers PRIVATE pcl_io)

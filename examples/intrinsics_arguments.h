@@ -9,7 +9,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <memory>
 #include <optional>

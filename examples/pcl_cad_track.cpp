@@ -11,7 +11,7 @@
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>

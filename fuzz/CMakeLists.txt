@@ -3,11 +3,13 @@
 
 # The project builds its own code with -Werror (cmake/PclCadTrackingWarnings.cmake). Clang warns about things GCC
 # does not; in this instrumented build the warnings stay visible but do not stop the build.
-get_target_property(pcl_cad_tracking_fuzz_options pcl_cad_tracking COMPILE_OPTIONS)
-if(pcl_cad_tracking_fuzz_options)
-  list(REMOVE_ITEM pcl_cad_tracking_fuzz_options -Werror)
-  set_target_properties(pcl_cad_tracking PROPERTIES COMPILE_OPTIONS "${pcl_cad_tracking_fuzz_options}")
-endif()
+foreach(component IN LISTS PCL_CAD_TRACKING_COMPONENTS)
+  get_target_property(pcl_cad_tracking_fuzz_options pcl_cad_tracking_${component} COMPILE_OPTIONS)
+  if(pcl_cad_tracking_fuzz_options)
+    list(REMOVE_ITEM pcl_cad_tracking_fuzz_options -Werror)
+    set_target_properties(pcl_cad_tracking_${component} PROPERTIES COMPILE_OPTIONS "${pcl_cad_tracking_fuzz_options}")
+  endif()
+endforeach()
 
 add_library(pcl_cad_tracking_fuzz_common STATIC fuzz_common.cpp)
 target_link_libraries(pcl_cad_tracking_fuzz_common PUBLIC pcl_cad_tracking)

@@ -1,6 +1,6 @@
 #include "fuzz_common.h"
 
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <cstdio>
 #include <cstdlib>

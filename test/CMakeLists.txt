@@ -7,7 +7,8 @@ file(GLOB PCL_CAD_TRACKING_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 foreach(source ${PCL_CAD_TRACKING_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE pcl_cad_tracking GTest::gtest_main PNG::PNG)
+  # pcl_io: tests compare the library's own PCD reader and writer with PCL's.
+  target_link_libraries(${name} PRIVATE pcl_cad_tracking GTest::gtest_main PNG::PNG pcl_io)
   target_compile_definitions(${name} PRIVATE
     PCL_CAD_TRACKING_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     PCL_CAD_TRACKING_DATASETS_DIR="${PROJECT_SOURCE_DIR}/datasets"
@@ -30,3 +31,7 @@ if(PCL_CAD_TRACKING_SANITIZE)
   set_tests_properties(package_consumer PROPERTIES ENVIRONMENT
     "PCL_CAD_TRACKING_CONSUMER_CXX=${CMAKE_CXX_COMPILER};PCL_CAD_TRACKING_CONSUMER_FLAGS=-fsanitize=address,undefined")
 endif()
+
+# The layering check itself (cmake/CheckLayering.cmake, run on every build): it passes on the tree and refuses a
+# deliberately upward include (test/layering/check_layering_test.sh).
+add_test(NAME layering_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering_test.sh ${PROJECT_SOURCE_DIR})

@@ -1,4 +1,4 @@
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include "test_support.h"
 

@@ -1,5 +1,5 @@
 // Pose files and pose strings: the ViSP CameraPose text form, and the command-line forms.
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 
 #include <gtest/gtest.h>

@@ -3,7 +3,7 @@
 // Shared by the test files: a scratch directory per test and the check that bad input raises an InputError naming
 // the file.
 
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 #include "isolated_reader.h"
 
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <poll.h>
 #include <signal.h>

@@ -1,6 +1,6 @@
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/io/end_of_sequence.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 
 #include "../common/text_parsing.h"
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <boost/property_tree/ptree.hpp>
 #include <boost/property_tree/xml_parser.hpp>

@@ -1,13 +1,10 @@
 #include <pcl/cad_tracking/depth/depth_frame_conversions.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include "../common/text_parsing.h"
 #include "../model/cao_reader.h"
 
-#include <pcl/PCLPointCloud2.h>
-#include <pcl/common/io.h>
-#include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -21,6 +18,7 @@
 #include <csetjmp>
 #include <cstdint>
 #include <cstdio>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -837,18 +835,34 @@ loadOrganizedPcd(const std::string& path)
 
 namespace {
 
-template <typename PointT>
+/** Writes `cloud` as a binary PCD (v0.7) with the fields packed point after point, in the layout PCL's
+ * savePCDFileBinary() writes and every PCD reader reads: x y z as 32-bit floats, then, with `rgba`, one unsigned 32-bit
+ * colour. Written by the library itself so that the io component does not need pcl_io (which links VTK). */
 void
-writeCloud(const std::string& path, const pcl::PointCloud<PointT>& cloud)
+writeBinaryPcd(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud, bool rgba)
 {
-  int result = -1;
-  try {
-    result = pcl::io::savePCDFileBinary(path, cloud);
-  } catch (const std::exception& error) {
-    throw std::runtime_error("saveOrganizedPcd: cannot write " + path + ": " + error.what());
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  if (!file)
+    throw std::runtime_error("saveOrganizedPcd: cannot write " + path + ": " + std::strerror(errno));
+  file << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+       << (rgba ? "FIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+                : "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n")
+       << "WIDTH " << cloud.width << "\nHEIGHT " << cloud.height << "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS "
+       << cloud.size() << "\nDATA binary\n";
+  const std::size_t point_bytes = rgba ? 16 : 12;
+  std::vector<char> data(cloud.size() * point_bytes);
+  const std::uint32_t grey = 0xFF808080u; // opaque mid-grey
+  char* out = data.data();
+  for (const pcl::PointXYZ& point : cloud) {
+    std::memcpy(out, point.data, 12);
+    if (rgba)
+      std::memcpy(out + 12, &grey, 4);
+    out += point_bytes;
   }
-  if (result != 0)
-    throw std::runtime_error("saveOrganizedPcd: cannot write " + path);
+  file.write(data.data(), static_cast<std::streamsize>(data.size()));
+  file.close();
+  if (!file)
+    throw std::runtime_error("saveOrganizedPcd: cannot write " + path + " (write failed)");
 }
 
 } // namespace
@@ -860,15 +874,7 @@ saveOrganizedPcd(const std::string& path, const DepthFrame& frame, const CameraI
   requireNonEmpty(frame, "saveOrganizedPcd");
   pcl::PointCloud<pcl::PointXYZ> cloud; // throws std::invalid_argument when the sizes differ
   depthFrameToPointCloud(frame, intrinsics, cloud);
-  if (point_type == PcdPointType::xyzrgba) {
-    pcl::PointCloud<pcl::PointXYZRGBA> coloured;
-    pcl::copyPointCloud(cloud, coloured);
-    for (auto& point : coloured)
-      point.rgba = 0xFF808080u;
-    writeCloud(path, coloured);
-  } else {
-    writeCloud(path, cloud);
-  }
+  writeBinaryPcd(path, cloud, point_type == PcdPointType::xyzrgba);
 }
 
 // -----------------------------------------------------------------------------------------------------------------

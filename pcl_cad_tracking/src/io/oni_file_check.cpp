@@ -1,6 +1,6 @@
 #include "oni_file_check.h"
 
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 
 #include <algorithm>
 #include <array>

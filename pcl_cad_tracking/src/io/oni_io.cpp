@@ -1,6 +1,6 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/end_of_sequence.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 
 #include "oni_file_check.h"

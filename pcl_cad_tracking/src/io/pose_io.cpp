@@ -1,4 +1,4 @@
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 
 #include "../common/text_parsing.h"

@@ -6,7 +6,7 @@
 #include "../common/isolated_reader.h"
 #include "../common/text_parsing.h"
 
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 

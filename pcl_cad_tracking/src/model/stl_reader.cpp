@@ -2,7 +2,7 @@
 
 #include "../common/text_parsing.h"
 #include "cao_reader.h"
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 
 #include <array>

@@ -1,8 +1,8 @@
-#include <pcl/cad_tracking/evaluation/pose_errors.h>
+#include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
-#include <pcl/cad_tracking/io/input_error.h>
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/model/mesh_primitives.h>

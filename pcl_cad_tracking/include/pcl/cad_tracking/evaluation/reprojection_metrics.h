@@ -1,7 +1,7 @@
 #pragma once
 
 #include <pcl/cad_tracking/depth/depth_frame.h>
-#include <pcl/cad_tracking/visualization/image_export.h>
+#include <pcl/cad_tracking/common/rgb_image.h>
 
 #include <cstddef>
 #include <vector>

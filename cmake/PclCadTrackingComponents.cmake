@@ -1,0 +1,77 @@
+# Reads pcl_cad_tracking/components.txt (see there) for the library's CMakeLists.txt and for CheckLayering.cmake.
+#   pcl_cad_tracking_read_components(TABLE_FILE ROOT)
+# sets, in the caller's scope: PCL_CAD_TRACKING_COMPONENTS (the names, bottom layer first), and for each component C:
+# PCL_CAD_TRACKING_COMPONENT_<C>_DEPENDS (the components it may include) and PCL_CAD_TRACKING_COMPONENT_<C>_FILES
+# (absolute paths of its headers and sources under ROOT/include/pcl/cad_tracking and ROOT/src).
+# pcl_cad_tracking_component_of(OUT RELATIVE_PATH) gives the component of a path relative to those folders ("" if none).
+
+function(pcl_cad_tracking_pattern_regex out pattern)
+  string(REGEX REPLACE "([.+?^$()\\[\\]{}|])" "\\\\\\1" regex "${pattern}")
+  string(REPLACE "*" ".*" regex "${regex}")
+  set(${out} "^${regex}$" PARENT_SCOPE)
+endfunction()
+
+macro(pcl_cad_tracking_read_components table_file root)
+  file(STRINGS "${table_file}" _pct_lines REGEX "^[a-z]")
+  set(PCL_CAD_TRACKING_COMPONENTS)
+  set(PCL_CAD_TRACKING_COMPONENT_RULES) # "component|regex" in table order
+  foreach(_pct_line IN LISTS _pct_lines)
+    string(REGEX REPLACE "[ \t]+" ";" _pct_fields "${_pct_line}")
+    list(POP_FRONT _pct_fields _pct_name)
+    list(APPEND PCL_CAD_TRACKING_COMPONENTS ${_pct_name})
+    set(PCL_CAD_TRACKING_COMPONENT_${_pct_name}_DEPENDS)
+    set(PCL_CAD_TRACKING_COMPONENT_${_pct_name}_FILES)
+    # Fields without a '/' before the first pattern are component names ('-' for none).
+    foreach(_pct_field IN LISTS _pct_fields)
+      if(_pct_field MATCHES "/")
+        pcl_cad_tracking_pattern_regex(_pct_regex "${_pct_field}")
+        list(APPEND PCL_CAD_TRACKING_COMPONENT_RULES "${_pct_name}|${_pct_regex}")
+      elseif(NOT _pct_field STREQUAL "-")
+        list(APPEND PCL_CAD_TRACKING_COMPONENT_${_pct_name}_DEPENDS ${_pct_field})
+      endif()
+    endforeach()
+  endforeach()
+  # Sorted, so that the build is the same whatever order the file system lists files in.
+  # CONFIGURE_DEPENDS: a file added later lands in its component at the next build (not in script mode, where
+  # CheckLayering.cmake reads the tree as it is).
+  set(_pct_glob_flags)
+  if(NOT CMAKE_SCRIPT_MODE_FILE)
+    set(_pct_glob_flags CONFIGURE_DEPENDS)
+  endif()
+  file(GLOB_RECURSE _pct_files ${_pct_glob_flags} LIST_DIRECTORIES false RELATIVE "${root}/include/pcl/cad_tracking"
+       "${root}/include/pcl/cad_tracking/*")
+  set(_pct_all)
+  foreach(_pct_file IN LISTS _pct_files)
+    list(APPEND _pct_all "include/pcl/cad_tracking|${_pct_file}")
+  endforeach()
+  file(GLOB_RECURSE _pct_files ${_pct_glob_flags} LIST_DIRECTORIES false RELATIVE "${root}/src" "${root}/src/*")
+  foreach(_pct_file IN LISTS _pct_files)
+    list(APPEND _pct_all "src|${_pct_file}")
+  endforeach()
+  list(SORT _pct_all)
+  foreach(_pct_entry IN LISTS _pct_all)
+    string(REPLACE "|" ";" _pct_parts "${_pct_entry}")
+    list(GET _pct_parts 0 _pct_base)
+    list(GET _pct_parts 1 _pct_relative)
+    pcl_cad_tracking_component_of(_pct_component "${_pct_relative}")
+    if(_pct_component STREQUAL "")
+      message(NOTICE "layering: ${_pct_base}/${_pct_relative} belongs to no component of ${table_file}")
+      message(FATAL_ERROR "every file of the library must belong to a component")
+    endif()
+    list(APPEND PCL_CAD_TRACKING_COMPONENT_${_pct_component}_FILES "${root}/${_pct_base}/${_pct_relative}")
+  endforeach()
+endmacro()
+
+function(pcl_cad_tracking_component_of out relative_path)
+  foreach(rule IN LISTS PCL_CAD_TRACKING_COMPONENT_RULES)
+    string(FIND "${rule}" "|" bar)
+    string(SUBSTRING "${rule}" 0 ${bar} name)
+    math(EXPR start "${bar} + 1")
+    string(SUBSTRING "${rule}" ${start} -1 regex)
+    if(relative_path MATCHES "${regex}")
+      set(${out} ${name} PARENT_SCOPE)
+      return()
+    endif()
+  endforeach()
+  set(${out} "" PARENT_SCOPE)
+endfunction()
