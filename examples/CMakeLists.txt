@@ -14,3 +14,7 @@ foreach(source ${PCL_CAD_TRACKING_PROGRAMS})
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endforeach()
+
+# pcl_cad_track's parts: its command line, its run and its report writers (examples/track/).
+file(GLOB PCL_CAD_TRACK_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/track/*.cpp)
+target_sources(pcl_cad_track PRIVATE ${PCL_CAD_TRACK_PARTS})

@@ -6,7 +6,6 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
-#include <pcl/cad_tracking/io/end_of_sequence.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
@@ -290,27 +289,30 @@ TEST_F(OniRoundTrip, TheLiveCameraRunsOnItsOwnClockAndASlowReaderLosesFramesAndI
   LiveCameraOptions options;
   options.frame_timeout_s = 0.5;
   for (const int reader_ms : {0, 100}) {
-    const std::unique_ptr<DepthSequence> camera =
-        openOpenNi2Camera(oniVirtualCameraUri("castle-simu", 30), {}, options);
-    EXPECT_EQ(camera->size(), std::numeric_limits<int>::max());
+    const std::unique_ptr<FrameSource> camera = openOpenNi2Camera(oniVirtualCameraUri("castle-simu", 30), {}, options);
+    // A stream and nothing more: no length, no frame by index.
+    EXPECT_FALSE(camera->length().has_value());
+    EXPECT_TRUE(camera->isLive());
     EXPECT_FALSE(camera->hasGroundTruth());
+    EXPECT_FALSE(camera->initialCameraFromModel().has_value());
+    EXPECT_TRUE(camera->endReason().empty());
     int taken = 0;
-    std::string end;
-    try {
-      for (int i = 0; i < camera->size(); ++i) {
-        const SequenceFrame frame = camera->frame(i);
-        // The frame is the source's frame the device index names (1-based), exact in millimetres.
-        const long long device_index = liveCameraCounts(*camera)->last_device_index;
-        expectSameMillimetres(source->frame(static_cast<int>(device_index - 1)).depth, frame.depth,
-                              "device frame " + std::to_string(device_index));
-        EXPECT_DOUBLE_EQ(frame.timestamp_s,
-                         std::llround(source->frameHeader(static_cast<int>(device_index - 1)).timestamp_s * 1e6) * 1e-6);
-        ++taken;
-        std::this_thread::sleep_for(std::chrono::milliseconds(reader_ms));
-      }
-    } catch (const EndOfSequence& error) {
-      end = error.what();
+    SequenceFrame frame;
+    while (camera->next(frame)) {
+      ASSERT_TRUE(frame.readable()) << frame.read_error;
+      EXPECT_EQ(frame.index, taken);
+      // The frame is the source's frame the device index names (1-based), exact in millimetres.
+      const long long device_index = liveCameraCounts(*camera)->last_device_index;
+      expectSameMillimetres(source->frame(static_cast<int>(device_index - 1)).depth, frame.depth,
+                            "device frame " + std::to_string(device_index));
+      EXPECT_DOUBLE_EQ(frame.timestamp_s,
+                       std::llround(source->frameHeader(static_cast<int>(device_index - 1)).timestamp_s * 1e6) * 1e-6);
+      ++taken;
+      std::this_thread::sleep_for(std::chrono::milliseconds(reader_ms));
     }
+    // The end of the stream is next() returning false, with the reason, and it stays ended.
+    const std::string end = camera->endReason();
+    EXPECT_FALSE(camera->next(frame));
     const LiveCameraCounts counts = *liveCameraCounts(*camera);
     std::printf("reader %d ms per frame: took %d, dropped %d, device frames %lld-%lld; %s\n", reader_ms,
                 counts.taken_frames, counts.dropped_frames, counts.first_device_index, counts.last_device_index,
@@ -327,10 +329,28 @@ TEST_F(OniRoundTrip, TheLiveCameraRunsOnItsOwnClockAndASlowReaderLosesFramesAndI
       EXPECT_LE(counts.taken_frames, source->size() / 2);
       EXPECT_GE(counts.dropped_frames, source->size() / 2);
     }
-    // The last frames taken stay readable (the overlay reads a frame again); older ones are an InputError.
-    EXPECT_NO_THROW(camera->frame(taken - 1));
-    if (taken > 4)
-      expectInputError([&] { camera->frame(0); }, "pcl_cad_tracking-camera://30/castle-simu");
+  }
+}
+
+TEST_F(OniRoundTrip, ALiveCameraStopsAtMaxFramesAndIsNotADataset)
+{
+  if (!castleSimuInstalled())
+    GTEST_SKIP() << "visp-images-data is not installed";
+  LiveCameraOptions options;
+  options.max_frames = 3;
+  const std::unique_ptr<FrameSource> camera = openOpenNi2Camera(oniVirtualCameraUri("castle-simu", 30), {}, options);
+  SequenceFrame frame;
+  int taken = 0;
+  while (camera->next(frame))
+    ++taken;
+  EXPECT_EQ(taken, 3);
+  EXPECT_NE(camera->endReason().find("took the 3 frames asked for"), std::string::npos) << camera->endReason();
+  // openDepthSequence() opens datasets, with random access; a camera is a stream and is refused there, by name.
+  try {
+    openDepthSequence("openni2");
+    ADD_FAILURE() << "openDepthSequence(openni2) did not throw";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("openFrameSource"), std::string::npos) << error.what();
   }
 }
 

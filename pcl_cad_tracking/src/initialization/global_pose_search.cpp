@@ -900,5 +900,14 @@ GlobalPoseSearch::search(const DepthFrame& raw_depth)
   return finish(reason);
 }
 
+GlobalPoseSearchRelocalization::GlobalPoseSearchRelocalization(GlobalPoseSearch& search,
+                                                               const RelocalizationTriggers& triggers)
+    : search_(search)
+    , triggers_(triggers)
+{
+  if (triggers_.after_uncertain_frames < 0)
+    throw std::invalid_argument("GlobalPoseSearchRelocalization: after_uncertain_frames must be non-negative");
+}
+
 } // namespace cad_tracking
 } // namespace pcl

@@ -292,6 +292,47 @@ DepthSequence::frame(int index) const
   return loaded;
 }
 
+SequenceFrame
+DepthSequence::readFrame(int index) const
+{
+  try {
+    return frame(index);
+  } catch (const InputError& error) {
+    // What is known without the file still comes with it (the timestamp, for a trajectory that keeps the frame).
+    SequenceFrame header = frameHeader(index);
+    header.read_error = error.what();
+    return header;
+  }
+}
+
+bool
+DepthSequence::next(SequenceFrame& frame)
+{
+  if (position_ >= size()) {
+    ended_ = true;
+    return false;
+  }
+  frame = readFrame(position_);
+  ++position_;
+  return true;
+}
+
+std::string
+DepthSequence::endReason() const
+{
+  return ended_ ? "the last of the " + std::to_string(size()) + " frames was read" : std::string();
+}
+
+void
+DepthSequence::seek(int index)
+{
+  if (index < 0 || index > size())
+    throw std::out_of_range(name() + ": stream position " + std::to_string(index) + " is outside [0, " +
+                            std::to_string(size()) + "]");
+  position_ = index;
+  ended_ = false;
+}
+
 ImageSize
 readDepthImageSize(const std::string& path)
 {
@@ -434,11 +475,9 @@ openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
     return withGivenIntrinsics(openVispCastelSequence(), options.intrinsics);
   if (detail::lowerCaseExtension(spec) == ".oni")
     return openOniSequence(spec, options.intrinsics);
-  // A connected camera, live: the first one, or the one a URI names (openni2:URI).
-  if (spec == "openni2")
-    return openOpenNi2Camera("", options.intrinsics, options.live_camera);
-  if (spec.rfind("openni2:", 0) == 0)
-    return openOpenNi2Camera(spec.substr(8), options.intrinsics, options.live_camera);
+  if (isLiveCameraSpec(spec))
+    throw std::invalid_argument(spec + " is a live camera, a stream without random access: open it with "
+                                       "openFrameSource()");
   std::error_code error;
   const fs::path folder(spec);
   if (!fs::is_directory(folder, error))
@@ -464,6 +503,22 @@ openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
   throw InputError(spec, 0,
                    "not a depth sequence folder: expected Depth/ and CameraPose/ (ViSP Castle-simu), castel/ (ViSP "
                    "castel), depth.txt (TUM RGB-D) or *.pcd files");
+}
+
+bool
+isLiveCameraSpec(const std::string& spec)
+{
+  return spec == "openni2" || spec.rfind("openni2:", 0) == 0;
+}
+
+std::unique_ptr<FrameSource>
+openFrameSource(const std::string& spec, const DepthSequenceOptions& options)
+{
+  // A connected camera, live: the first one, or the one a URI names (openni2:URI).
+  if (isLiveCameraSpec(spec))
+    return openOpenNi2Camera(spec == "openni2" ? std::string() : spec.substr(8), options.intrinsics,
+                             options.live_camera);
+  return openDepthSequence(spec, options);
 }
 
 } // namespace cad_tracking

@@ -1,5 +1,4 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
-#include <pcl/cad_tracking/io/end_of_sequence.h>
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 
@@ -371,10 +370,10 @@ private:
 };
 
 /** A connected OpenNI2 device, read live: see openOpenNi2Camera(). */
-class LiveCameraSequence : public DepthSequence
+class LiveCamera : public FrameSource
 {
 public:
-  LiveCameraSequence(const std::string& uri, const IntrinsicsSource& source, const LiveCameraOptions& options)
+  LiveCamera(const std::string& uri, const IntrinsicsSource& source, const LiveCameraOptions& options)
       : options_(options)
   {
     if (options_.max_frames < 0)
@@ -431,7 +430,7 @@ public:
                              registration_.c_str());
   }
 
-  ~LiveCameraSequence() override
+  ~LiveCamera() override
   {
     close();
   }
@@ -440,9 +439,13 @@ public:
   {
     return "openni2";
   }
-  int size() const override
+  std::optional<int> length() const override
   {
-    return options_.max_frames > 0 ? options_.max_frames : std::numeric_limits<int>::max();
+    return std::nullopt; // options_.max_frames is where the reader stops, not what the camera holds
+  }
+  bool isLive() const override
+  {
+    return true;
   }
   CameraIntrinsics intrinsics() const override
   {
@@ -467,42 +470,40 @@ public:
     return uri_ + " (" + name_ + "), " + std::to_string(fps_) + " fps, " + intrinsics_source_ + "; " + registration_;
   }
 
-protected:
-  SequenceFrame loadFrame(int index) const override
+  bool next(SequenceFrame& frame) override
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const SequenceFrame& held : held_)
-      if (held.index == index)
-        return held;
-    if (index < counts_.taken_frames)
-      throw InputError(uri_, 0,
-                       "frame " + std::to_string(index) + " of the live stream is gone (only the last " +
-                           std::to_string(held_.size()) + " are kept)");
-    SequenceFrame taken;
-    while (counts_.taken_frames <= index)
-      taken = takeNewest(counts_.taken_frames);
-    return taken;
+    if (!end_reason_.empty())
+      return false;
+    if (options_.max_frames > 0 && handed_out_ >= options_.max_frames) {
+      end_reason_ = "took the " + std::to_string(options_.max_frames) + " frames asked for";
+      return false;
+    }
+    const int index = handed_out_;
+    try {
+      if (!takeNewest(index, frame))
+        return false;
+    } catch (const InputError& error) {
+      // One frame the device delivered but that cannot be used: a failed frame, and the stream goes on.
+      frame = SequenceFrame();
+      frame.index = index;
+      frame.path = uri_;
+      frame.read_error = error.what();
+    }
+    ++handed_out_;
+    return true;
   }
 
-  SequenceFrame loadFrameHeader(int index) const override
+  std::string endReason() const override
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const SequenceFrame& held : held_)
-      if (held.index == index) {
-        SequenceFrame header = held;
-        header.depth = DepthFrame();
-        return header;
-      }
-    SequenceFrame header;
-    header.index = index;
-    header.path = uri_;
-    return header;
+    return end_reason_;
   }
 
 private:
   /** Waits for a frame the tracker has not seen and takes the newest: OpenNI2 keeps one frame per stream, so the
    * frames the camera delivered meanwhile are gone, and the device's frame indices say how many. */
-  SequenceFrame takeNewest(int index) const
+  bool takeNewest(int index, SequenceFrame& taken)
   {
     // The stream starts when the first frame is asked for, not when the camera opens: what the reader sets up in
     // between (a tracker, its renderer) would otherwise cost the first frames.
@@ -514,9 +515,10 @@ private:
     openni::VideoStream* streams[] = {&stream_};
     int ready = -1;
     const int timeout_ms = static_cast<int>(std::lround(options_.frame_timeout_s * 1000.0));
-    if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK)
-      throw EndOfSequence(uri_ + " delivered no frame for " + fixedText(options_.frame_timeout_s) +
-                          " s: the camera stopped");
+    if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK) {
+      end_reason_ = uri_ + " delivered no frame for " + fixedText(options_.frame_timeout_s) + " s: the camera stopped";
+      return false;
+    }
     openni::VideoFrameRef frame;
     if (stream_.readFrame(&frame) != openni::STATUS_OK || !frame.isValid())
       throw InputError(uri_, 0, openniError("frame " + std::to_string(index) + " cannot be read"));
@@ -528,8 +530,9 @@ private:
     counts_.last_device_index = device_index;
     ++counts_.taken_frames;
 
-    SequenceFrame taken;
     taken.index = index;
+    taken.read_error.clear();
+    taken.ground_truth_camera_from_model.reset();
     taken.timestamp_s = static_cast<double>(frame.getTimestamp()) * 1e-6;
     taken.path = uri_ + " frame " + std::to_string(device_index);
     if (frame.getWidth() != intrinsics_.width || frame.getHeight() != intrinsics_.height)
@@ -538,11 +541,7 @@ private:
                            std::to_string(frame.getHeight()) + " pixels, the stream's mode " +
                            std::to_string(intrinsics_.width) + " x " + std::to_string(intrinsics_.height));
     taken.depth = depthOfFrame(uri_, frame, intrinsics_.depth_scale_m_per_unit);
-    // The last few stay readable: pcl_cad_track's overlay and viewer read a frame again after tracking it.
-    held_.push_back(taken);
-    if (held_.size() > kHeldFrames)
-      held_.erase(held_.begin());
-    return taken;
+    return true;
   }
 
   static std::string fixedText(double value)
@@ -552,7 +551,7 @@ private:
     return text.str();
   }
 
-  void close() const
+  void close()
   {
     // A live device's driver thread is the driver's own (no OniFile player): OpenNI2's usual order.
     stream_.destroy();
@@ -560,18 +559,18 @@ private:
       device_.close();
   }
 
-  static constexpr std::size_t kHeldFrames = 3;
   LiveCameraOptions options_;
   OpenNiSession session_;
   std::string uri_, name_, intrinsics_source_, registration_;
   int fps_ = 0;
   CameraIntrinsics intrinsics_;
-  mutable std::mutex mutex_;
-  mutable openni::Device device_;
-  mutable openni::VideoStream stream_;
-  mutable bool started_ = false;
-  mutable LiveCameraCounts counts_;
-  mutable std::vector<SequenceFrame> held_;
+  mutable std::mutex mutex_; // next() against counts() and endReason() called from another thread
+  openni::Device device_;
+  openni::VideoStream stream_;
+  bool started_ = false;
+  LiveCameraCounts counts_;
+  int handed_out_ = 0;     ///< frames next() returned, unreadable ones included: the next frame's index
+  std::string end_reason_; ///< set when the stream ended; next() then returns false
 };
 
 /** One recording of `frames` frames of the virtual device `uri` to `oni_path`. */
@@ -706,25 +705,25 @@ openOniSequence(const std::string& path, const IntrinsicsSource& intrinsics)
 }
 
 std::string
-describeOniSequence(const DepthSequence& sequence)
+describeOniSequence(const FrameSource& source)
 {
-  if (const auto* oni = dynamic_cast<const OniSequence*>(&sequence))
+  if (const auto* oni = dynamic_cast<const OniSequence*>(&source))
     return oni->description();
-  if (const auto* live = dynamic_cast<const LiveCameraSequence*>(&sequence))
+  if (const auto* live = dynamic_cast<const LiveCamera*>(&source))
     return live->description();
   return std::string();
 }
 
-std::unique_ptr<DepthSequence>
+std::unique_ptr<FrameSource>
 openOpenNi2Camera(const std::string& uri, const IntrinsicsSource& intrinsics, const LiveCameraOptions& options)
 {
-  return std::make_unique<LiveCameraSequence>(uri, intrinsics, options);
+  return std::make_unique<LiveCamera>(uri, intrinsics, options);
 }
 
 std::optional<LiveCameraCounts>
-liveCameraCounts(const DepthSequence& sequence)
+liveCameraCounts(const FrameSource& source)
 {
-  if (const auto* live = dynamic_cast<const LiveCameraSequence*>(&sequence))
+  if (const auto* live = dynamic_cast<const LiveCamera*>(&source))
     return live->counts();
   return std::nullopt;
 }

@@ -74,6 +74,7 @@ struct DepthRenderer::Impl
   std::vector<Eigen::Vector3d> bbox_corners_model_m;
   std::vector<float> zbuffer;
   Timing timing;
+  std::size_t render_count = 0;
 
   /** OpenGL clip matrix for our pinhole model. Eye coordinates are VTK's (x right, y up, looking down -z), i.e. the
    * camera frame with y and z negated. Window x = fx X / Z + cx + 0.5 and window y (upwards) = H - (fy Y / Z + cy +
@@ -281,6 +282,12 @@ DepthRenderer::lastTiming() const
   return impl_->timing;
 }
 
+std::size_t
+DepthRenderer::renderCount() const
+{
+  return impl_->render_count;
+}
+
 DepthFrame
 DepthRenderer::render(const Eigen::Isometry3d& camera_from_model)
 {
@@ -308,6 +315,7 @@ DepthRenderer::render(const Eigen::Isometry3d& camera_from_model, DepthFrame& de
     depth.depth_m.resize(num_pixels);
   }
   impl_->timing = Timing();
+  ++impl_->render_count;
 
   if (impl_->software) {
     // The VTK backend's near plane is max(min_near_m, 0.999 z_min of the model's box): it only ever clips what lies

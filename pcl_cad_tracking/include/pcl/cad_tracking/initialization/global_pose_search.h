@@ -5,6 +5,7 @@
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
 #include <pcl/cad_tracking/tracker/depth_tracker.h>
+#include <pcl/cad_tracking/tracker/relocalization_policy.h>
 
 #include <Eigen/Geometry>
 
@@ -168,7 +169,7 @@ public:
    * content: an empty frame or a model out of view is a result with found == false and the reason. */
   GlobalPoseSearchResult search(const DepthFrame& raw_depth);
 
-  /** \brief search() reduced to its pose, when found: what TrackingEvaluationOptions::relocalize takes. */
+  /** \brief search() reduced to its pose, when found: what a RelocalizationPolicy returns. */
   std::optional<Eigen::Isometry3d> findPose(const DepthFrame& raw_depth);
 
   /** \brief Points of the model's descriptor cloud (the offline views, voxelized). */
@@ -180,6 +181,29 @@ public:
 private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+};
+
+/** \brief GlobalPoseSearch as TrackingLoop's relocalization: findPose() on every frame the tracker is lost on and on
+ * those the triggers name. The search is not owned and must outlive the policy. */
+class GlobalPoseSearchRelocalization : public RelocalizationPolicy
+{
+public:
+  /** \throws std::invalid_argument for a negative triggers.after_uncertain_frames */
+  explicit GlobalPoseSearchRelocalization(GlobalPoseSearch& search, const RelocalizationTriggers& triggers = {});
+
+  RelocalizationTriggers triggers() const override
+  {
+    return triggers_;
+  }
+
+  std::optional<Eigen::Isometry3d> findPose(const DepthFrame& raw_depth) override
+  {
+    return search_.findPose(raw_depth);
+  }
+
+private:
+  GlobalPoseSearch& search_;
+  RelocalizationTriggers triggers_;
 };
 
 } // namespace cad_tracking

@@ -3,6 +3,7 @@
 #include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/depth/frame_source.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 
@@ -15,17 +16,6 @@
 
 namespace pcl {
 namespace cad_tracking {
-
-/** \brief One frame of a depth sequence, loaded on demand by DepthSequence::frame(). */
-struct SequenceFrame
-{
-  int index = 0;            ///< 0-based position in the sequence
-  double timestamp_s = 0.0; ///< capture time in seconds; its origin depends on the sequence (see each reader)
-  DepthFrame depth;         ///< depth in metres, NaN where missing; all NaN is a valid frame, not an error
-  /** \brief The depth camera's pose for this frame, camera_from_model, where the sequence has ground truth. */
-  std::optional<Eigen::Isometry3d> ground_truth_camera_from_model;
-  std::string path; ///< the file the depth came from
-};
 
 /** \brief Which way a set of Brown-Conrady coefficients maps normalized image coordinates.
  *
@@ -97,38 +87,46 @@ ForwardDistortionFit fitForwardBrownConrady(const SensorDistortion& sensor, cons
                                             int step_px = 4);
 
 /** \brief A sequence of depth frames from one depth camera, with what is known about it: intrinsics, an initial
- * pose, per-frame ground truth and the CAD model to track.
+ * pose, per-frame ground truth and the CAD model to track. A FrameSource (next() streams it from frame 0) with random
+ * access added: frame(i), frameHeader(i), size().
  *
  * Frames are loaded on demand and independently of each other: frame(i) reads only frame i's file, so a missing or
  * corrupt file makes that one frame fail (InputError naming the file) while every other frame still loads; a caller
  * that reports the failure and moves on processes the rest of the sequence. frame() keeps no state and may be called
- * from several threads at once. */
-class DepthSequence
+ * from several threads at once; next() and seek() move the one stream position the sequence keeps, so a thread that
+ * streams needs the sequence to itself. */
+class DepthSequence : public FrameSource
 {
 public:
   using Ptr = pcl::shared_ptr<DepthSequence>;
   using ConstPtr = pcl::shared_ptr<const DepthSequence>;
 
-  virtual ~DepthSequence() = default;
+  ~DepthSequence() override = default;
 
   /** \brief A short label for tables and file names, e.g. "castle-simu". */
-  virtual std::string name() const = 0;
+  std::string name() const override = 0;
 
   /** \brief Number of frames, including any whose file turns out missing or corrupt when loaded. */
   virtual int size() const = 0;
 
+  /** \brief size(): a sequence's length is always known. */
+  std::optional<int> length() const final
+  {
+    return size();
+  }
+
   /** \brief Intrinsics of the depth images, pixel centres at integers, with depth_scale_m_per_unit the metres per
    * raw unit of the sensor's files. Their distortion is in OpenCV's direction; see sensorDistortion(). */
-  virtual CameraIntrinsics intrinsics() const = 0;
+  CameraIntrinsics intrinsics() const override = 0;
 
   /** \brief The sensor's distortion as the sensor states it. Default: intrinsics().distortion, forward direction. */
   virtual SensorDistortion sensorDistortion() const;
 
   /** \brief A known pose of the depth camera at frame 0, camera_from_model, to start tracking from. */
-  virtual std::optional<Eigen::Isometry3d> initialCameraFromModel() const = 0;
+  std::optional<Eigen::Isometry3d> initialCameraFromModel() const override = 0;
 
   /** \brief True when at least one frame carries a ground-truth pose. */
-  virtual bool hasGroundTruth() const = 0;
+  bool hasGroundTruth() const override = 0;
 
   /** \brief The CAD model parts to track, placed in the model frame; empty when the sequence does not say. */
   virtual std::vector<CadModelPart> modelParts() const
@@ -147,6 +145,28 @@ public:
    * \throws std::out_of_range for an index outside [0, size()) */
   SequenceFrame frameHeader(int index) const;
 
+  /** \brief frame(index) as a stream hands it out: a file that cannot be read (InputError) gives frameHeader(index)
+   * with SequenceFrame::read_error set instead of an exception. next() reads through it.
+   * \throws std::out_of_range for an index outside [0, size()) */
+  SequenceFrame readFrame(int index) const;
+
+  /** \brief The frame at the stream position (readFrame()), which then moves on by one; false after the last frame.
+   * The position starts at 0; seek() moves it. */
+  bool next(SequenceFrame& frame) override;
+
+  /** \brief "the last of the N frames was read" once next() has returned false; empty before. */
+  std::string endReason() const override;
+
+  /** \brief Sets the index next() reads next, in [0, size()] (size(): the stream is at its end).
+   * \throws std::out_of_range outside that range */
+  void seek(int index);
+
+  /** \brief The index next() reads next. */
+  int position() const
+  {
+    return position_;
+  }
+
 protected:
   /** \brief Reads frame `index` (already range-checked); frame() then checks its size against intrinsics(). */
   virtual SequenceFrame loadFrame(int index) const = 0;
@@ -154,6 +174,10 @@ protected:
   /** \brief frameHeader()'s part, `index` already range-checked. Readers that know timestamps and ground truth
    * without the depth file override it; this default knows only the index (timestamp 0). */
   virtual SequenceFrame loadFrameHeader(int index) const;
+
+private:
+  int position_ = 0; ///< next()'s stream position
+  bool ended_ = false;
 };
 
 /** \brief Size of an image, in pixels. */
@@ -288,14 +312,14 @@ struct PcdFolderOptions
  * \throws std::invalid_argument for missing intrinsics or a non-positive frame rate */
 std::unique_ptr<DepthSequence> openPcdFolderSequence(const std::string& folder, const PcdFolderOptions& options);
 
-/** \brief Options of openDepthSequence(); each applies only to the kinds of sequence named. */
 /** \brief Options of a live camera (openOpenNi2Camera() in io/oni_io.h). */
 struct LiveCameraOptions
 {
-  int max_frames = 0;           ///< frames to take before the sequence ends; 0: until the camera stops
-  double frame_timeout_s = 3.0; ///< no new frame for this long: the camera has stopped (EndOfSequence)
+  int max_frames = 0;           ///< frames to take before the stream ends; 0: until the camera stops
+  double frame_timeout_s = 3.0; ///< no new frame for this long: the camera has stopped (the stream's end)
 };
 
+/** \brief Options of openDepthSequence() and openFrameSource(); each applies only to the kinds of sequence named. */
 struct DepthSequenceOptions
 {
   /** TUM and PCD folders (required there); for the ViSP datasets, when set, replaces the dataset's own intrinsics
@@ -308,20 +332,30 @@ struct DepthSequenceOptions
   LiveCameraOptions live_camera;                        ///< `openni2`, `openni2:URI`
 };
 
-/** \brief Opens the sequence a command line names. `spec` is one of
+/** \brief Opens the dataset a command line names, with random access. `spec` is one of
  * - `castle-simu` or `castel`: ViSP's sequence at its Debian location (visp-images-data); a folder of one of these
  *   names in the working directory is reached as `./castel`;
  * - a file ending in `.oni` (any case): an OpenNI2 recording, played back by openOniSequence() (io/oni_io.h) with
  *   `options.intrinsics` used when the recording has no sidecar `FILE.oni.yaml`;
- * - `openni2` or `openni2:URI`: a connected OpenNI2 camera, live (openOpenNi2Camera() in io/oni_io.h: real time, frames
- *   dropped when the reader is slower than the camera, the end when it stops delivering), the first one or the one
- *   URI names;
  * - a folder, recognised by its content, checked in this order: a Castle-simu root (`Depth/` and `CameraPose/`), a
  *   castel root (a `castel/` frame folder), a TUM RGB-D folder (`depth.txt`), a folder of `*.pcd` files.
+ * A live camera (`openni2`, `openni2:URI`) is a stream without random access: openFrameSource() opens it.
  * \throws InputError naming `spec` when it is neither a dataset name nor a folder, or a folder of none of these
- *         kinds, and whatever the chosen reader throws */
+ *         kinds, and whatever the chosen reader throws
+ * \throws std::invalid_argument for a live camera's spec (naming openFrameSource()) */
 std::unique_ptr<DepthSequence> openDepthSequence(const std::string& spec,
                                                  const DepthSequenceOptions& options = DepthSequenceOptions());
+
+/** \brief True for the specs openFrameSource() opens as a live camera: `openni2` and `openni2:URI`. */
+bool isLiveCameraSpec(const std::string& spec);
+
+/** \brief Opens any source a command line names as a stream: what openDepthSequence() opens, and
+ * `openni2` or `openni2:URI`: a connected OpenNI2 camera, live (openOpenNi2Camera() in io/oni_io.h: real time, frames
+ * dropped when the reader is slower than the camera, the end when it stops delivering, options.live_camera), the first
+ * one or the one URI names.
+ * \throws what openDepthSequence() and openOpenNi2Camera() throw */
+std::unique_ptr<FrameSource> openFrameSource(const std::string& spec,
+                                             const DepthSequenceOptions& options = DepthSequenceOptions());
 
 } // namespace cad_tracking
 } // namespace pcl

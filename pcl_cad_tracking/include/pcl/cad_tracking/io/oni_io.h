@@ -151,33 +151,34 @@ std::unique_ptr<DepthSequence> openOniSequence(const std::string& path, const In
 /** \brief What a live camera delivered and what was taken of it (liveCameraCounts()). */
 struct LiveCameraCounts
 {
-  int taken_frames = 0;   ///< frames handed out by frame(), one per index
+  int taken_frames = 0;   ///< frames read from the device and handed out by next()
   int dropped_frames = 0; ///< frames the device delivered between two taken ones: the reader was too slow for them
   long long first_device_index = 0, last_device_index = 0; ///< the device's frame indices of the first and last taken
 };
 
 /** \brief Opens a connected OpenNI2 device (any driver in oniDriverFolder(): Debian's PS1080 and PSLink for PrimeSense
- * and Asus cameras, the virtual camera oniVirtualCameraUri()) as a live DepthSequence: `uri` names it, empty opens
+ * and Asus cameras, the virtual camera oniVirtualCameraUri()) as a live FrameSource: `uri` names it, empty opens
  * openni::ANY_DEVICE, the first connected one. Depth mirroring is switched off (refused where it cannot be).
  *
- * Live means real time: the depth stream starts at the first frame() call (not at opening, so that setting up a
- * tracker costs no frames), and frame(i) for the next index waits for a frame the tracker has not seen and takes the newest
- * one (OpenNI2 keeps one frame per stream), so whatever the camera delivered while the tracker was busy is dropped,
- * counted from the device's frame indices (liveCameraCounts()). The last 3 frames taken stay readable; an earlier one
- * is an InputError. size() is options.max_frames, or INT_MAX; the sequence ends with EndOfSequence when no frame comes
- * for options.frame_timeout_s. Intrinsics: `intrinsics` when given, else the stream's fields of view with the
- * principal point at the centre (as openOniSequence()). No ground truth, no initial pose.
+ * Live means real time, and a stream only: no length, no frame by index, no way back. The depth stream starts at the
+ * first next() (not at opening, so that setting up a tracker costs no frames); each next() waits for a frame the
+ * reader has not seen and takes the newest one (OpenNI2 keeps one frame per stream), so whatever the camera delivered
+ * while the reader was busy is dropped, counted from the device's frame indices (liveCameraCounts()). A delivered frame
+ * that cannot be used (unreadable, another size) is handed out with SequenceFrame::read_error and the stream goes on.
+ * next() returns false once options.max_frames frames were handed out (when positive) or when no frame comes for
+ * options.frame_timeout_s; endReason() says which. Intrinsics: `intrinsics` when given, else the stream's fields of
+ * view with the principal point at the centre (as openOniSequence()). No ground truth, no initial pose.
  * \throws std::runtime_error when no device opens or it has no usable depth stream; std::invalid_argument for a
  *         recording (play it with openOniSequence()) or bad options */
-std::unique_ptr<DepthSequence> openOpenNi2Camera(const std::string& uri, const IntrinsicsSource& intrinsics = {},
-                                                 const LiveCameraOptions& options = {});
+std::unique_ptr<FrameSource> openOpenNi2Camera(const std::string& uri, const IntrinsicsSource& intrinsics = {},
+                                               const LiveCameraOptions& options = {});
 
-/** \brief For a sequence from openOpenNi2Camera(): what it took and dropped so far; nullopt for any other sequence. */
-std::optional<LiveCameraCounts> liveCameraCounts(const DepthSequence& sequence);
+/** \brief For a source from openOpenNi2Camera(): what it took and dropped so far; nullopt for any other source. */
+std::optional<LiveCameraCounts> liveCameraCounts(const FrameSource& source);
 
-/** \brief For a sequence from openOniSequence() or openOpenNi2Camera(): where its intrinsics came from and its
- * registration mode (for a camera also its URI and rate), one line; empty for any other sequence. */
-std::string describeOniSequence(const DepthSequence& sequence);
+/** \brief For a source from openOniSequence() or openOpenNi2Camera(): where its intrinsics came from and its
+ * registration mode (for a camera also its URI and rate), one line; empty for any other source. */
+std::string describeOniSequence(const FrameSource& source);
 
 } // namespace cad_tracking
 } // namespace pcl

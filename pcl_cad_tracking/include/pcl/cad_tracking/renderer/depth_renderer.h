@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -105,6 +106,11 @@ public:
 
   /** \brief Timing of the last render() call. */
   const Timing& lastTiming() const;
+
+  /** \brief How many renders this renderer has started since it was made (those that got past the argument
+   * checks): lets a caller see what rendering costs it per frame, e.g. that the tracking loop renders once per frame
+   * for all its observers. */
+  std::size_t renderCount() const;
 
 private:
   struct Impl;

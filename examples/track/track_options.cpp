@@ -1,0 +1,207 @@
+#include "track_options.h"
+
+#include <pcl/cad_tracking/io/pose_io.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+
+#include <pcl/console/print.h>
+
+namespace pcl {
+namespace cad_tracking {
+namespace examples {
+
+using pcl::console::print_info;
+
+void
+printTrackHelp(const char* program)
+{
+  print_info(
+      "Tracks a depth sequence against a CAD model and evaluates the result.\n"
+      "Usage: %s [options]\n"
+      "  -method NAME         model (default: the model-based tracker, Korkalo & Kahn) or frame_to_frame (the\n"
+      "                       baseline: each frame aligned to the previous one; the model is used only for the\n"
+      "                       initial pose and for the metrics)\n"
+      "  -sequence SPEC       castle-simu (default), castel, a TUM RGB-D folder, a folder of organized PCD files,\n"
+      "                       an OpenNI2 recording FILE.oni (pcl_cad_record_oni; intrinsics from FILE.oni.yaml),\n"
+      "                       or openni2: the first connected OpenNI2 camera, live (real time: frames the tracker\n"
+      "                       cannot keep up with are dropped and counted; ends with -frames or when the camera\n"
+      "                       stops delivering for 3 s; intrinsics from -intrinsics or the camera's field of view)\n"
+      "  -device URI          the OpenNI2 camera with this URI, live (as openni2; see OpenNI2's device list)\n"
+      "  -model PART          CAD model part (PATH[@16 numbers][@scale=S]); repeat to combine; default: the\n"
+      "                       sequence's own model (ViSP datasets)\n"
+      "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
+      "                       folders and TUM folders without a depth_camera.yaml, which pcl_cad_simulate writes);\n"
+      "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
+      "  -fx F -fy F -cx C -cy C  the same as values in pixels (no distortion) instead of a file; the image size is\n"
+      "                       the frames'. A calibration file that states another size is refused\n"
+      "  -initial_pose NUMS   camera_from_model, 16 numbers (4x4 row-major, a rotation within 1e-4) or 6 (tx,ty,tz\n"
+      "                       in m, rx,ry,rz axis-angle in rad), all finite, the translation at most 1e6 m;\n"
+      "                       default: found in the first frames without a prior (GlobalPoseSearch: views of the\n"
+      "                       model placed on the frame, refined and verified by the tracker), ignoring any\n"
+      "                       initial pose the sequence knows\n"
+      "  -no_auto_init        no search at all: the first pose from -initial_pose or the sequence's known initial\n"
+      "                       pose, and no relocalization\n"
+      "  -no_relocalize       do not run the search on the frames the tracker is lost on (by default it does:\n"
+      "                       automatic recovery, counted apart from the ground-truth resets)\n"
+      "  -relocalize          relocalize even with -no_auto_init (-method model only)\n"
+      "  -relocalize_uncertain N  also search after N consecutive uncertain frames, and take a pose found 20 mm\n"
+      "                       or 5 deg away if the frame then tracks confidently (default 2; 0 = off); needs\n"
+      "                       relocalization (-method model, not -no_relocalize, -relocalize with -no_auto_init)\n"
+      "  -iterations L2,L1,L0 ICP iterations per level, coarsest first, 3 counts for the 3 pyramid levels (default\n"
+      "                       10,5,4)\n"
+      "  -max_distance M      pair rejection distance in metres, more than 0 (default 0.05)\n"
+      "  -max_angle DEG       pair rejection angle between normals in degrees, in (0, 180] (default 20)\n"
+      "  -median_factor F     also reject pairs farther apart than F times the median pair distance (0 = off)\n"
+      "  -min_model_inliers R flag a frame whose inliers cover less than R of the model's visible surface, in [0, 1]\n"
+      "                       (default 0.3)\n"
+      "  -least_squares       the paper's plain least squares instead of Tukey-weighted pairs (the default,\n"
+      "                       robust to surfaces the model lacks)\n"
+      "  -bilateral           bilateral filter on the raw depth (off by default, as in the paper)\n"
+      "  -raw_normal_smoothing N  box radius (px, full resolution, 0 to 64) of the raw normals' smoothing (default 2;\n"
+      "                       0 = differentiate the raw depth as it is)\n"
+      "  -windows R2,R1,R0    association window radius per level in px (0 to 16), coarsest first, 3 radii (default\n"
+      "                       10,2,0; 0,0,0 = the paper's plain projective association)\n"
+      "  -no_hold             drop frames with an unconstrained direction as degenerate instead of holding it\n"
+      "  -free_space R        flag a converged frame when more than R of the raw points on the model lie behind it\n"
+      "                       (default 0.05; 1 = off; -method model only)\n"
+
+      "  -undistort           remove lens distortion from the raw depth (off by default; refused when the\n"
+      "                       intrinsics have none)\n"
+      "  -renderer NAME       vtk (VTK's offscreen OpenGL, the default) or software (the library's CPU\n"
+      "                       rasterizer: no X display, no allocation per frame)\n"
+      "  -threads N           OpenMP threads of the per-pixel stages, at least 1 (default: OpenMP's, one per core)\n"
+      "  -no_reset            never reset to ground truth (default: reset beyond 20 cm or 10 deg, paper Sec. 4)\n"
+      "  -corrected_gt        also report errors against the ground truth corrected by the best isometry between\n"
+      "                       the trajectories (Umeyama; the first paper's Section 4.1); needs ground truth\n"
+      "  -frames N            track only the first N frames (1 to the sequence's length; default: all)\n"
+      "  -out DIR             output folder (default out/track_<sequence>, out/track_<sequence>_frame_to_frame)\n"
+      "  -paper_histograms    metric_a.png and metric_b.png in the paper's 2 mm bins over +-50 mm (default: the range\n"
+      "                       of the data, 0.5th to 99.5th percentile, in 50 bins)\n"
+      "  -overlay DIR         per frame, DIR/overlay_NNNNN.png (the model's outline in white and depth edges in\n"
+      "                       magenta over the raw depth) and DIR/residual_NNNNN.png (raw - model in mm, colour bar)\n"
+      "  -view                a PCLVisualizer window: the model, the raw points at the tracked pose coloured by\n"
+      "                       residual (orange: beyond the distance gate), the trajectory, the state; space pauses,\n"
+      "                       n steps while paused, q closes (tracking goes on)\n"
+      "  -view_paused         start the viewer paused;  -view_screenshots DIR  save it as DIR/view_NNNNN.png\n"
+      "Every argument must belong to an option: unknown options, stray arguments, repeated options and values that\n"
+      "are not numbers are refused with exit status 2.\n",
+      program);
+}
+
+namespace {
+
+/** The options that fill TrackerOptions (the whole struct travels on; each option sets what it names). */
+void
+readTrackerOptions(CommandLine& command_line, TrackerOptions& options)
+{
+  command_line.list("-iterations", options.iterations_per_level,
+                    ListShape::exactly(3, "counts", "coarsest first (the 3 pyramid levels)"),
+                    Quantity{"ICP iterations", "10"}.atLeast(0));
+  command_line.value("-max_distance", options.max_distance_m, Quantity{"metres", "0.05"}.above(0));
+  command_line.value("-max_angle", options.max_angle_deg, Quantity{"degrees", "20"}.above(0).atMost(180));
+  command_line.value("-min_model_inliers", options.min_model_inlier_ratio,
+                     Quantity{"a fraction of the model's visible surface", "0.3"}.atLeast(0).atMost(1));
+  command_line.value("-median_factor", options.median_rejection_factor,
+                     Quantity{"a factor of the median pair distance", "3"}.atLeast(0));
+  options.raw_filter.bilateral = command_line.flag("-bilateral");
+  command_line.value("-raw_normal_smoothing", options.raw_normal_smoothing_px,
+                     Quantity{"a box radius in pixels", "2"}.atLeast(0).atMost(64));
+  command_line.list("-windows", options.search_radius_px_per_level,
+                    ListShape::exactly(3, "radii", "coarsest first (the 3 pyramid levels)"),
+                    Quantity{"a window radius in pixels", "10"}.atLeast(0).atMost(16));
+  if (command_line.flag("-no_hold"))
+    options.hold_unconstrained_directions = false;
+  command_line.value("-free_space", options.max_free_space_violation_ratio,
+                     Quantity{"a fraction of the raw points on the model", "0.05"}.atLeast(0).atMost(1));
+  options.tukey_weighting = !command_line.flag("-least_squares");
+  options.raw_filter.undistort = command_line.flag("-undistort");
+  std::string renderer_name = toString(options.renderer_backend);
+  command_line.choice("-renderer", renderer_name, {"vtk", "software"});
+  options.renderer_backend = parseDepthRendererBackend(renderer_name);
+  command_line.value("-threads", options.num_threads, Quantity{"the number of threads", "2"}.atLeast(1));
+}
+
+void
+readOutputOptions(CommandLine& command_line, OutputOptions& output)
+{
+  command_line.text("-out", output.out_dir, "an output folder");
+  output.histogram_binning =
+      command_line.flag("-paper_histograms") ? HistogramBinning::paper : HistogramBinning::from_data;
+  command_line.text("-overlay", output.overlay_dir, "a folder for the per-frame overlay images");
+  output.view = command_line.flag("-view");
+  output.view_paused = command_line.flag("-view_paused");
+  command_line.text("-view_screenshots", output.view_screenshot_dir, "a folder for the viewer's screenshots");
+  if ((output.view_paused || !output.view_screenshot_dir.empty()) && !output.view)
+    throw UsageError(std::string(output.view_paused ? "-view_paused" : "-view_screenshots") +
+                     " needs -view (the viewer window)");
+}
+
+} // namespace
+
+TrackOptions
+parseTrackOptions(CommandLine& command_line)
+{
+  TrackOptions options;
+  SourceOptions& source = options.source;
+  command_line.choice("-method", options.tracker.method, {"model", "frame_to_frame"});
+  command_line.text("-sequence", source.spec, "castle-simu, castel, a sequence folder, FILE.oni or openni2");
+  std::string device_uri;
+  if (command_line.text("-device", device_uri, "an OpenNI2 device URI")) {
+    if (command_line.given("-sequence"))
+      command_line.fail("-device names the camera to track live; -sequence names another source");
+    source.spec = "openni2:" + device_uri;
+  }
+  const std::vector<std::string> part_specs = command_line.texts("-model", "a CAD model part (see -h)");
+  source.intrinsics = readIntrinsicsArguments(command_line, false);
+  std::string initial_pose_text;
+  const bool initial_pose_given =
+      command_line.text("-initial_pose", initial_pose_text, "camera_from_model, 16 or 6 comma-separated numbers");
+  readTrackerOptions(command_line, options.tracker.options);
+  options.evaluation.resets = !command_line.flag("-no_reset");
+  options.evaluation.corrected_ground_truth = command_line.flag("-corrected_gt");
+  int frames_asked = 0;
+  if (command_line.value("-frames", frames_asked, Quantity{"the number of frames", "10"}.atLeast(1)))
+    source.frames = frames_asked;
+  readOutputOptions(command_line, options.output);
+
+  // By default the model-based tracker needs no prior: the first pose comes from GlobalPoseSearch (unless the user
+  // gives -initial_pose), and the same search runs on every frame the tracker is lost on (automatic recovery).
+  // -no_auto_init leaves the first pose to the dataset or the user, and runs no search.
+  const bool no_auto_init = command_line.flag("-no_auto_init");
+  const bool no_relocalize = command_line.flag("-no_relocalize");
+  const bool relocalize_asked = command_line.flag("-relocalize");
+  if (command_line.flag("-auto_init"))
+    command_line.fail("-auto_init is the default (and -no_auto_init turns it off)");
+  // 2: pcl_cad_benchmark_loss's recall of lost frames 0.95 on Target 1 (0.86 with 5, 1.00 with 1), at the cost of a
+  // search every second frame of a long uncertain run (the cube's).
+  InitializationOptions& initialization = options.initialization;
+  const bool uncertain_given =
+      command_line.value("-relocalize_uncertain", initialization.relocalize_after_uncertain_frames,
+                         Quantity{"the number of consecutive uncertain frames", "2"}.atLeast(0));
+  command_line.finish();
+
+  // Options that the chosen mode would not use are refused rather than dropped.
+  const bool search_possible = options.tracker.method == "model";
+  if (relocalize_asked && !search_possible)
+    command_line.fail("-relocalize needs -method model (the search needs the model)");
+  if (relocalize_asked && no_relocalize)
+    command_line.fail("-relocalize and -no_relocalize contradict each other");
+  initialization.relocalize = search_possible && !no_relocalize && (!no_auto_init || relocalize_asked);
+  if (uncertain_given && !initialization.relocalize)
+    command_line.fail(std::string("-relocalize_uncertain needs relocalization, which ") +
+                      (!search_possible ? "-method frame_to_frame does not have"
+                       : no_relocalize  ? "-no_relocalize turns off"
+                                        : "-no_auto_init turns off (add -relocalize to keep it)"));
+  if (command_line.given("-free_space") && !search_possible)
+    command_line.fail("-free_space applies to -method model only (the free-space test compares the raw points "
+                      "with the rendered model)");
+  initialization.auto_init = search_possible && !no_auto_init && !initial_pose_given;
+  if (initial_pose_given)
+    initialization.initial_pose = command_line.usage([&] { return parsePoseText(initial_pose_text, "-initial_pose"); });
+  for (const std::string& part_spec : part_specs)
+    options.model_parts.push_back(command_line.usage([&] { return parseCadModelPart(part_spec); }));
+  return options;
+}
+
+} // namespace examples
+} // namespace cad_tracking
+} // namespace pcl
