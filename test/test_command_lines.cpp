@@ -343,7 +343,7 @@ TEST_F(CommandLines, TrackRefusesOptionsTheChosenModeWouldDrop)
   expectUsageError("pcl_cad_track", {"-no_auto_init", "-relocalize_uncertain", "3"},
                    {"which -no_auto_init turns off (add -relocalize to keep it)"});
   expectUsageError("pcl_cad_track", {"-relocalize", "-no_relocalize"}, {"contradict each other"});
-  expectUsageError("pcl_cad_track", {"-auto_init"}, {"-auto_init is the default now"});
+  expectUsageError("pcl_cad_track", {"-auto_init"}, {"-auto_init is the default"});
   expectUsageError("pcl_cad_track", {"-method", "frame_to_frame", "-relocalize"}, {"-relocalize needs -method model"});
 }
 
