@@ -14,6 +14,10 @@ foreach(source ${PCL_CAD_TRACKING_PROGRAMS})
     install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endforeach()
+
+# pcl_cad_track's parts: its command line, its run and its report writers (examples/track/).
+file(GLOB PCL_CAD_TRACK_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/track/*.cpp)
+target_sources(pcl_cad_track PRIVATE ${PCL_CAD_TRACK_PARTS})
 # The readers benchmark compares the library's PCD and PLY readers with PCL's own (pcl_io, which the library does not
 # link).
 target_link_libraries(pcl_cad_benchmark_readers PRIVATE pcl_io)

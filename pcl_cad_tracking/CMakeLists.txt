@@ -32,7 +32,10 @@ function(pcl_cad_tracking_component name)
   target_compile_features(${target} PUBLIC cxx_std_17)
   # 0.x: every minor release may change the ABI, so the SONAME carries major.minor (libpcl_cad_tracking_core.so.0.1).
   set_target_properties(${target} PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PCL_CAD_TRACKING_SOVERSION}
-                                             EXPORT_NAME ${name} BUILD_RPATH ${CMAKE_BINARY_DIR}/lib)
+                                             EXPORT_NAME ${name} BUILD_RPATH ${CMAKE_BINARY_DIR}/lib
+                                             # Installed, the components find each other (and the libOpenNI2.so.0 link
+                                             # of a prefix install) in their own folder.
+                                             INSTALL_RPATH "$ORIGIN")
   pcl_cad_tracking_strict_warnings(${target})
   set(dependencies)
   foreach(dependency IN LISTS PCL_CAD_TRACKING_COMPONENT_${name}_DEPENDS)

@@ -343,7 +343,7 @@ TEST_F(CommandLines, TrackRefusesOptionsTheChosenModeWouldDrop)
   expectUsageError("pcl_cad_track", {"-no_auto_init", "-relocalize_uncertain", "3"},
                    {"which -no_auto_init turns off (add -relocalize to keep it)"});
   expectUsageError("pcl_cad_track", {"-relocalize", "-no_relocalize"}, {"contradict each other"});
-  expectUsageError("pcl_cad_track", {"-auto_init"}, {"-auto_init is the default now"});
+  expectUsageError("pcl_cad_track", {"-auto_init"}, {"-auto_init is the default"});
   expectUsageError("pcl_cad_track", {"-method", "frame_to_frame", "-relocalize"}, {"-relocalize needs -method model"});
 }
 
@@ -564,14 +564,12 @@ TEST_F(CommandLines, DocumentedCommandsParse)
       {"pcl_cad_track", "-least_squares"},
       {"pcl_cad_track", "-bilateral"},
       {"pcl_cad_track", "-method", "frame_to_frame", "-bilateral"},
-      {"pcl_cad_track", "-before_robustness"},
       {"pcl_cad_track", "-iterations", "1,1,1"},
       {"pcl_cad_track", "-least_squares", "-iterations", "1,1,1"},
       {"pcl_cad_track", "-model", ".../chateau.wrl", "-model",
        ".../cube.cao@-1,0,0,-0.2,0,0,1,0.12,0,1,0,-0.15,0,0,0,1"},
       {"pcl_cad_track", "-corrected_gt"},
       {"pcl_cad_track", "-renderer", "software", "-threads", "1"},
-      {"pcl_cad_track", "-renderer", "software", "-before_robustness"},
       {"pcl_cad_track", "-sequence", "castel", "-renderer", "software"},
       {"pcl_cad_track", "-sequence", simulated + "seq1.1_kinect_v1", "-renderer", "software"},
       {"pcl_cad_track", "-sequence", simulated + "cube_kinect_v1", "-renderer", "software", "-no_auto_init"},
@@ -579,7 +577,6 @@ TEST_F(CommandLines, DocumentedCommandsParse)
       {"pcl_cad_track", "-sequence", simulated + "seq1.1_ideal", "-renderer", "software"},
       {"pcl_cad_track", "-windows", "0,0,0"},
       {"pcl_cad_track", "-sequence", "castel"},
-      {"pcl_cad_track", "-sequence", "castel", "-before_robustness"},
       {"pcl_cad_track", "-sequence", "castel", "-iterations", "1,1,1"},
       {"pcl_cad_track", "-sequence", "castel", "-least_squares"},
       {"pcl_cad_track", "-sequence", "castel", "-undistort"},

@@ -143,6 +143,7 @@ struct DepthRenderer::Impl
   bool has_model = false;
   double min_near_m = 0.01;
   Timing timing;
+  std::size_t render_count = 0;
 };
 
 DepthRenderer::DepthRenderer(double min_near_m)
@@ -213,6 +214,12 @@ DepthRenderer::lastTiming() const
   return impl_->timing;
 }
 
+std::size_t
+DepthRenderer::renderCount() const
+{
+  return impl_->render_count;
+}
+
 DepthFrame
 DepthRenderer::render(const Eigen::Isometry3d& camera_from_model)
 {
@@ -240,6 +247,7 @@ DepthRenderer::render(const Eigen::Isometry3d& camera_from_model, DepthFrame& de
     depth.depth_m.resize(num_pixels);
   }
   impl_->timing = Timing();
+  ++impl_->render_count;
   impl_->rasterizer->render(camera_from_model, impl_->min_near_m, depth.depth_m.data(), impl_->timing);
 }
 
