@@ -421,7 +421,6 @@ FusedProjectiveIcp::Sums::add(const Sums& other)
 
 FusedProjectiveIcp::FusedProjectiveIcp()
 {
-  setMaxNormalAngleDeg(max_angle_deg_);
   total_.clear();
 }
 
@@ -522,8 +521,8 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
     offsets[b + 1] += offsets[b];
   const std::size_t total = std::min(offsets[num_blocks], level.valid); // equal unless level.valid is stale
   // Every stride-th valid point when the level has more than setMaxSourcePoints(): evenly spread over the image.
-  const std::size_t stride =
-      max_source_points_ > 0 && total > max_source_points_ ? (total + max_source_points_ - 1) / max_source_points_ : 1;
+  const std::size_t max_points = run_settings_->max_source_points;
+  const std::size_t stride = max_points > 0 && total > max_points ? (total + max_points - 1) / max_points : 1;
   last_source_stride_ = stride;
   float *x = compact.x_m.data(), *y = compact.y_m.data(), *z = compact.z_m.data();
   float *nx = compact.normal_x.data(), *ny = compact.normal_y.data(), *nz = compact.normal_z.data();
@@ -608,59 +607,148 @@ FusedProjectiveIcp::setTargetIntrinsics(const CameraIntrinsics& intrinsics)
 }
 
 void
+FusedProjectiveIcp::setSettings(const IcpSettings& settings)
+{
+  settings.validate("pcl::cad_tracking::FusedProjectiveIcp::setSettings");
+  settings_ = settings;
+}
+
+namespace {
+
+/** Writes one field through IcpSettings::validate(), the one place its range is checked; unchanged if it throws.
+ * Setters are configuration, not the per-frame path: the copy costs nothing that matters. */
+template <typename Field, typename Value>
+void
+setValidated(IcpSettings& settings, Field IcpSettings::*field, const Value& value, const char* who)
+{
+  IcpSettings candidate = settings;
+  candidate.*field = value;
+  candidate.validate(who);
+  settings = std::move(candidate);
+}
+
+} // namespace
+
+void
 FusedProjectiveIcp::setIterationsPerLevel(const std::vector<int>& iterations_coarse_to_fine)
 {
-  for (const int iterations : iterations_coarse_to_fine)
-    if (iterations < 0)
-      throw std::invalid_argument("FusedProjectiveIcp::setIterationsPerLevel: iteration counts must be >= 0");
-  iterations_per_level_ = iterations_coarse_to_fine;
+  IcpSettings candidate = settings_;
+  candidate.iterations_per_level = iterations_coarse_to_fine;
+  if (iterations_coarse_to_fine.size() == 1) // the single-level count (IcpSettings::max_iterations)
+    candidate.max_iterations = iterations_coarse_to_fine.front();
+  candidate.validate("pcl::cad_tracking::FusedProjectiveIcp::setIterationsPerLevel");
+  settings_ = std::move(candidate);
 }
 
 void
-FusedProjectiveIcp::setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine)
+FusedProjectiveIcp::setMaximumIterations(int iterations)
 {
-  for (const int radius_px : radius_px_coarse_to_fine)
-    if (radius_px < 0 || radius_px > kMaxSearchRadiusPx)
-      throw std::invalid_argument("FusedProjectiveIcp::setSearchRadiusPerLevel: radii must be in [0, " +
-                                  std::to_string(kMaxSearchRadiusPx) + "] px, got " + std::to_string(radius_px));
-  search_radius_per_level_ = radius_px_coarse_to_fine;
+  setValidated(settings_, &IcpSettings::max_iterations, iterations,
+               "pcl::cad_tracking::FusedProjectiveIcp::setMaximumIterations");
+}
+
+void
+FusedProjectiveIcp::setMaxCorrespondenceDistanceM(double max_distance_m)
+{
+  setValidated(settings_, &IcpSettings::max_distance_m, max_distance_m,
+               "pcl::cad_tracking::FusedProjectiveIcp::setMaxCorrespondenceDistanceM");
 }
 
 void
 FusedProjectiveIcp::setMaxNormalAngleDeg(double max_angle_deg)
 {
-  if (!(max_angle_deg >= 0.0 && max_angle_deg <= 180.0))
-    throw std::invalid_argument(
-        "FusedProjectiveIcp::setMaxNormalAngleDeg: the angle must be in [0, 180] degrees, got " +
-        std::to_string(max_angle_deg));
-  max_angle_deg_ = max_angle_deg;
-  // The same expression as CorrespondenceRejectorNormalAngle, so that both paths test against the same double.
-  min_cosine_ = std::cos(max_angle_deg * kPi / 180.0);
+  setValidated(settings_, &IcpSettings::max_angle_deg, max_angle_deg,
+               "pcl::cad_tracking::FusedProjectiveIcp::setMaxNormalAngleDeg");
+}
+
+void
+FusedProjectiveIcp::setIncrementEpsilons(double translation_m, double rotation_deg)
+{
+  IcpSettings candidate = settings_;
+  candidate.epsilon_translation_m = translation_m;
+  candidate.epsilon_rotation_deg = rotation_deg;
+  candidate.validate("pcl::cad_tracking::FusedProjectiveIcp::setIncrementEpsilons");
+  settings_ = std::move(candidate);
+}
+
+void
+FusedProjectiveIcp::setRelativeMseEpsilon(double relative_epsilon)
+{
+  setValidated(settings_, &IcpSettings::relative_mse_epsilon, relative_epsilon,
+               "pcl::cad_tracking::FusedProjectiveIcp::setRelativeMseEpsilon");
+}
+
+void
+FusedProjectiveIcp::setMinInliers(std::size_t min_inliers)
+{
+  setValidated(settings_, &IcpSettings::min_inliers, min_inliers,
+               "pcl::cad_tracking::FusedProjectiveIcp::setMinInliers");
 }
 
 void
 FusedProjectiveIcp::setMinimumReciprocalConditionNumber(double min_reciprocal_condition)
 {
-  if (!(min_reciprocal_condition >= 0.0 && min_reciprocal_condition <= 1.0))
-    throw std::invalid_argument("FusedProjectiveIcp::setMinimumReciprocalConditionNumber: must be in [0, 1], got " +
-                                std::to_string(min_reciprocal_condition));
-  min_reciprocal_condition_ = min_reciprocal_condition;
+  setValidated(settings_, &IcpSettings::min_reciprocal_condition, min_reciprocal_condition,
+               "pcl::cad_tracking::FusedProjectiveIcp::setMinimumReciprocalConditionNumber");
 }
 
 void
 FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition)
 {
-  if (!(min_reciprocal_condition <= 1.0))
-    throw std::invalid_argument(
-        "FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber: must be at most 1, got " +
-        std::to_string(min_reciprocal_condition));
-  near_min_reciprocal_condition_ = min_reciprocal_condition;
+  setValidated(settings_, &IcpSettings::near_min_reciprocal_condition, min_reciprocal_condition,
+               "pcl::cad_tracking::FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber");
+}
+
+void
+FusedProjectiveIcp::setHoldUnconstrainedDirections(bool hold)
+{
+  settings_.hold_unconstrained_directions = hold;
+}
+
+void
+FusedProjectiveIcp::setTukeyWeighting(bool enabled, double min_scale_m)
+{
+  IcpSettings candidate = settings_;
+  candidate.tukey_weighting = enabled;
+  candidate.tukey_min_scale_m = min_scale_m;
+  candidate.validate("pcl::cad_tracking::FusedProjectiveIcp::setTukeyWeighting");
+  settings_ = std::move(candidate);
+}
+
+void
+FusedProjectiveIcp::setMaxSourcePoints(std::size_t max_points)
+{
+  settings_.max_source_points = max_points;
+}
+
+void
+FusedProjectiveIcp::setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine)
+{
+  setValidated(settings_, &IcpSettings::search_radius_px_per_level, radius_px_coarse_to_fine,
+               "pcl::cad_tracking::FusedProjectiveIcp::setSearchRadiusPerLevel");
+}
+
+void
+FusedProjectiveIcp::setTukeyMaxLevel(int max_level)
+{
+  settings_.tukey_max_level = max_level;
 }
 
 bool
 FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
 {
-  // Reset without giving back the capacity of the report's vector and string: steady state allocates nothing.
+  if (!has_intrinsics_) {
+    resetResult(guess);
+    result_.failure_reason = detail::missingIntrinsicsMessage();
+    return false;
+  }
+  return align(settings_, target_intrinsics_, guess);
+}
+
+void
+FusedProjectiveIcp::resetResult(const Eigen::Matrix4f& guess)
+{
+  // Without giving back the capacity of the report's vector and string: steady state allocates nothing.
   result_.valid = false;
   result_.failure_reason.clear();
   result_.levels.clear();
@@ -668,35 +756,30 @@ FusedProjectiveIcp::align(const Eigen::Matrix4f& guess)
   result_.last_system_vector.setZero();
   result_.last_constraints = PointToPlaneConstraints();
   final_transformation_ = guess;
-  auto fail = [&](const std::string& reason) {
-    result_.valid = false;
-    result_.failure_reason = reason;
-    final_transformation_ = guess;
-    return false;
-  };
-  // The checks and their wording are ProjectiveIcp::computeTransformation()'s, in the same order.
-  // Single clouds are a one-level pyramid run for setMaximumIterations(), as in ProjectiveIcp.
-  const bool single_level = source_levels_.size() == 1 && target_levels_.size() == 1;
-  const int* const iterations = single_level ? &max_iterations_ : iterations_per_level_.data();
-  const std::size_t num_iteration_counts = single_level ? 1 : iterations_per_level_.size();
-  const std::string input_problem =
-      detail::checkIcpInputs(has_intrinsics_, source_levels_.size(), target_levels_.size(), num_iteration_counts);
-  if (!input_problem.empty())
-    return fail(input_problem);
+}
 
-  Eigen::Matrix4f estimate = guess;
+bool
+FusedProjectiveIcp::align(const IcpSettings& settings, const CameraIntrinsics& target_intrinsics,
+                          const Eigen::Matrix4f& guess)
+{
+  resetResult(guess);
+  run_settings_ = &settings;
+  run_intrinsics_ = &target_intrinsics;
+  // The same expression as CorrespondenceRejectorNormalAngle, so that both back ends test against the same double.
+  min_cosine_ = std::cos(settings.max_angle_deg * kPi / 180.0);
   window_used_ = false;
-  const int num_levels = static_cast<int>(source_levels_.size());
-  for (int i = 0; i < num_levels; ++i) {
-    const int level = num_levels - 1 - i; // coarsest first
-    if (iterations[i] == 0)
-      continue;
-    if (!alignLevel(level, iterations[i], estimate))
-      return fail(result_.failure_reason);
-  }
-  final_transformation_ = estimate;
-  result_.valid = true;
-  return true;
+  Eigen::Matrix4f estimate = guess;
+  const bool valid = detail::alignCoarseToFine(
+      settings, source_levels_.size(), target_levels_.size(), estimate, result_.failure_reason,
+      [this](int level, int iterations, Eigen::Matrix4f& level_estimate) {
+        return alignLevel(level, iterations, level_estimate);
+      });
+  // Back to this object's own settings: the caller's may not outlive the call.
+  run_settings_ = &settings_;
+  run_intrinsics_ = &target_intrinsics_;
+  result_.valid = valid;
+  final_transformation_ = valid ? estimate : guess;
+  return valid;
 }
 
 void
@@ -721,7 +804,7 @@ FusedProjectiveIcp::associate(const Level& source, const Level& target, const Ca
   const double width = static_cast<double>(target.width);
   const double height = static_cast<double>(target.height);
   // CorrespondenceRejectorDistance squares its float threshold in float and keeps distance < that square.
-  const float max_distance_f = static_cast<float>(max_distance_m_);
+  const float max_distance_f = static_cast<float>(run_settings_->max_distance_m);
   const float max_squared_distance_m2 = max_distance_f * max_distance_f;
 
   AssociationJob job;
@@ -734,7 +817,7 @@ FusedProjectiveIcp::associate(const Level& source, const Level& target, const Ca
   job.fx = fx, job.fy = fy, job.cx = cx, job.cy = cy, job.width = width, job.height = height;
   job.max_squared_distance_m2 = max_squared_distance_m2;
   job.min_cosine = min_cosine_;
-  job.keep_all_normals = max_angle_deg_ >= 180.0;
+  job.keep_all_normals = run_settings_->max_angle_deg >= 180.0;
   job.search_radius_px = search_radius_px_;
   job.target_width = target.width;
   job.target_height = target.height;
@@ -862,7 +945,8 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   };
   if (!source.present || !target.present)
     return failLevel("missing source or target cloud");
-  const CameraIntrinsics intrinsics = target_intrinsics_.scaledToLevel(level);
+  const IcpSettings& settings = *run_settings_;
+  const CameraIntrinsics intrinsics = run_intrinsics_->scaledToLevel(level);
   report.valid_source = source.valid;
   report.valid_target = target.valid;
   const std::string level_problem =
@@ -883,7 +967,8 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   // The level's association window and weighting (both indexed coarsest first, as the iteration counts).
   const std::size_t schedule_index = static_cast<std::size_t>(static_cast<int>(source_levels_.size()) - 1 - level);
   const int level_radius_px =
-      schedule_index < search_radius_per_level_.size() ? search_radius_per_level_[schedule_index] : 0;
+      schedule_index < settings.search_radius_px_per_level.size() ? settings.search_radius_px_per_level[schedule_index]
+                                                                  : 0;
   // The first iteration associates plainly; the window joins only if that step is large (the estimate far off).
   search_radius_px_ = 0;
   bool window_probed = false;
@@ -893,7 +978,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     search_radius_px_ = level_radius_px;
     window_used_ = true;
   };
-  const bool tukey_here = tukey_weighting_ && level <= tukey_max_level_;
+  const bool tukey_here = settings.tukey_weighting && level <= settings.tukey_max_level;
   double previous_mse_m2 = -1.0; // of the last iteration that composed its increment
 
   for (int iteration = 0; iteration < iterations; ++iteration) {
@@ -905,18 +990,19 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     report.inlier_ratio = static_cast<double>(statistics.inliers) / static_cast<double>(report.valid_source);
     // A plain probe that fails is the window's case too: far off, few pairs pass the gates.
     const bool probing = level_radius_px > 0 && !window_probed;
-    if (statistics.inliers < min_inliers_) {
+    if (statistics.inliers < settings.min_inliers) {
       if (probing) {
         switchToWindow();
         --iteration;
         continue;
       }
-      return failLevel(detail::tooFewInliersMessage(statistics.inliers, statistics.correspondences, min_inliers_));
+      return failLevel(
+          detail::tooFewInliersMessage(statistics.inliers, statistics.correspondences, settings.min_inliers));
     }
     report.rms_residual_m =
         std::sqrt(statistics.sum_squared_report_residual_m2 / static_cast<double>(statistics.inliers));
     if (tukey_here) {
-      const double sigma_m = std::max(1.4826 * medianAbsResidualM(), tukey_min_scale_m_);
+      const double sigma_m = std::max(1.4826 * medianAbsResidualM(), settings.tukey_min_scale_m);
       accumulateTukey(4.685 * sigma_m); // 95 % efficiency for Gaussian residuals
     }
 
@@ -940,9 +1026,9 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         system_matrix, system_vector, statistics.inliers,
         Eigen::Vector3d(statistics.sum_source_m[0], statistics.sum_source_m[1], statistics.sum_source_m[2]),
         statistics.sum_squared_source_norm_m2,
-        !window_used_ && near_min_reciprocal_condition_ >= 0.0 ? near_min_reciprocal_condition_
-                                                               : min_reciprocal_condition_,
-        hold_unconstrained_directions_, parameters,
+        !window_used_ && settings.near_min_reciprocal_condition >= 0.0 ? settings.near_min_reciprocal_condition
+                                                                       : settings.min_reciprocal_condition,
+        settings.hold_unconstrained_directions, parameters,
         reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;
     if (degenerate && probing) {
@@ -978,8 +1064,9 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     }
     const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
     const bool converged =
-        detail::composeIncrement<float>(increment, estimate, epsilon_translation_m_, epsilon_rotation_deg_) ||
-        detail::relativeMseConverged(previous_mse_m2, mse_m2, relative_mse_epsilon_);
+        detail::composeIncrement<float>(increment, estimate, settings.epsilon_translation_m,
+                                        settings.epsilon_rotation_deg) ||
+        detail::relativeMseConverged(previous_mse_m2, mse_m2, settings.relative_mse_epsilon);
     previous_mse_m2 = mse_m2;
     ++report.iterations;
     if (search_radius_px_ > 0 && step_px < kWindowOffStepPx)

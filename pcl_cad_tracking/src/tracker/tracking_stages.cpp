@@ -1,6 +1,6 @@
 #include "tracking_stages.h"
 
-#include <pcl/cad_tracking/registration/transformation_estimation_point_to_plane_cholesky.h>
+#include <pcl/cad_tracking/registration/icp_settings.h>
 
 #include <pcl/registration/correspondence_rejection_median_distance.h>
 
@@ -47,33 +47,33 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
   raw_pyramid_options_.normals.smoothing_radius_px = options.raw_normal_smoothing_px;
   if (raw_pyramid_options_.num_levels < 1)
     throw std::invalid_argument(std::string(who) + ": iterations_per_level must list at least one level");
-  icp_.setIterationsPerLevel(options.iterations_per_level);
-  icp_.setMaxCorrespondenceDistance(options.max_distance_m);
-  icp_.setMaxNormalAngleDeg(options.max_angle_deg);
-  icp_.setTargetIntrinsics(intrinsics);
-  icp_.setUseFusedPath(options.use_fused_path);
-  icp_.setTukeyMaxLevel(options.tukey_max_level);
-  if (!(options.near_min_constrained_eigenvalue_ratio <= 1.0))
-    throw std::invalid_argument(std::string(who) + ": near_min_constrained_eigenvalue_ratio must be at most 1");
-  icp_.setNearMinimumReciprocalConditionNumber(options.near_min_constrained_eigenvalue_ratio);
+  // The options' ICP fields as one IcpSettings, given once: both of ProjectiveIcp's back ends read it frame by frame.
+  IcpSettings icp_settings;
+  icp_settings.iterations_per_level = options.iterations_per_level;
+  if (options.iterations_per_level.size() == 1) // a one-level pyramid runs max_iterations (IcpSettings)
+    icp_settings.max_iterations = options.iterations_per_level.front();
+  icp_settings.max_distance_m = options.max_distance_m;
+  icp_settings.max_angle_deg = options.max_angle_deg;
+  icp_settings.tukey_weighting = options.tukey_weighting;
+  icp_settings.tukey_min_scale_m = options.tukey_min_scale_m;
+  icp_settings.tukey_max_level = options.tukey_max_level;
+  icp_settings.min_reciprocal_condition = options.min_constrained_eigenvalue_ratio;
+  icp_settings.near_min_reciprocal_condition = options.near_min_constrained_eigenvalue_ratio;
+  icp_settings.hold_unconstrained_directions = options.hold_unconstrained_directions;
   // The modular path has no window search: use_fused_path = false runs the paper's plain projective association.
   if (options.use_fused_path) {
     // Coarsest first, as the iteration counts: a shallower pyramid uses the first entries.
-    std::vector<int> windows = options.search_radius_px_per_level;
-    if (windows.size() > options.iterations_per_level.size())
-      windows.resize(options.iterations_per_level.size());
-    icp_.setSearchRadiusPerLevel(windows);
-    icp_.setMaxSourcePoints(options.max_source_points);
+    icp_settings.search_radius_px_per_level = options.search_radius_px_per_level;
+    if (icp_settings.search_radius_px_per_level.size() > options.iterations_per_level.size())
+      icp_settings.search_radius_px_per_level.resize(options.iterations_per_level.size());
+    icp_settings.max_source_points = options.max_source_points;
   }
-  {
-    auto estimation =
-        std::make_shared<TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal, float>>();
-    if (options.tukey_weighting)
-      estimation->setTukeyWeighting(true, options.tukey_min_scale_m);
-    estimation->setMinimumReciprocalConditionNumber(options.min_constrained_eigenvalue_ratio);
-    estimation->setHoldUnconstrainedDirections(options.hold_unconstrained_directions);
-    icp_.setTransformationEstimation(estimation);
-  }
+  icp_settings.validate(who); // names the field out of range
+  icp_.setSettings(icp_settings);
+  icp_.setTargetIntrinsics(intrinsics);
+  icp_.setUseFusedPath(options.use_fused_path);
+  // The trackers report a failed frame in TrackingReport; a console line per lost frame would only repeat it.
+  icp_.setPrintFailures(false);
   if (options.median_rejection_factor > 0.0) {
     auto median = std::make_shared<pcl::registration::CorrespondenceRejectorMedianDistance>();
     median->setMedianFactor(options.median_rejection_factor);

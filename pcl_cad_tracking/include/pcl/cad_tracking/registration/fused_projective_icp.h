@@ -3,6 +3,7 @@
 #include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/vertex_normal_map.h>
+#include <pcl/cad_tracking/registration/icp_settings.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
 
 #include <pcl/pcl_macros.h>
@@ -65,7 +66,7 @@ public:
 
   using Cloud = pcl::PointCloud<pcl::PointNormal>;
 
-  /** \brief ProjectiveIcp's defaults: 50 mm and 20 degree gates, iterations {10, 5, 4}, least squares. */
+  /** \brief IcpSettings' defaults (the paper's ICP). */
   FusedProjectiveIcp();
 
   /** \brief The source pyramid (level 0 = full resolution), the raw frame's points and normals in its camera frame,
@@ -88,107 +89,72 @@ public:
    * \throws std::invalid_argument when the intrinsics are invalid (CameraIntrinsics::validate()) */
   void setTargetIntrinsics(const CameraIntrinsics& intrinsics);
 
-  /** \brief Iterations per pyramid level, coarsest level first (default {10, 5, 4}); its size must equal the number
-   * of levels. Zero skips a level. \throws std::invalid_argument for a negative count */
+  /** \brief Every setting at once (IcpSettings documents each).
+   * \throws std::invalid_argument when a field is out of range (IcpSettings::validate()); nothing is changed then */
+  void setSettings(const IcpSettings& settings);
+
+  /** \brief The settings the plain align(guess) runs with. */
+  const IcpSettings& getSettings() const
+  {
+    return settings_;
+  }
+
+  // The setters below each write one field of getSettings() (see IcpSettings for what it does and its default) and
+  // throw std::invalid_argument, changing nothing, when the value is out of that field's range.
+
   void setIterationsPerLevel(const std::vector<int>& iterations_coarse_to_fine);
 
   const std::vector<int>& getIterationsPerLevel() const
   {
-    return iterations_per_level_;
+    return settings_.iterations_per_level;
   }
 
-  /** \brief Iterations when both pyramids have a single level (default 10), as ProjectiveIcp takes them from
-   * pcl::Registration::setMaximumIterations() in that case. */
-  void setMaximumIterations(int iterations)
-  {
-    max_iterations_ = iterations;
-  }
+  /** \brief IcpSettings::max_iterations: the iterations when both pyramids have a single level. */
+  void setMaximumIterations(int iterations);
 
-  /** \brief Distance gate, metres (default 0.05): pairs whose squared distance is not below its square (in float, as
-   * CorrespondenceRejectorDistance stores it) are rejected. */
-  void setMaxCorrespondenceDistanceM(double max_distance_m)
-  {
-    max_distance_m_ = max_distance_m;
-  }
+  void setMaxCorrespondenceDistanceM(double max_distance_m);
 
   double getMaxCorrespondenceDistanceM() const
   {
-    return max_distance_m_;
+    return settings_.max_distance_m;
   }
 
-  /** \brief Normal gate, degrees in [0, 180] (default 20): pairs whose normals differ more are rejected, as are NaN
-   * and zero normals. \throws std::invalid_argument outside [0, 180] */
   void setMaxNormalAngleDeg(double max_angle_deg);
 
   double getMaxNormalAngleDeg() const
   {
-    return max_angle_deg_;
+    return settings_.max_angle_deg;
   }
 
-  /** \brief Convergence: a level stops when the increment is below `translation_m` metres and `rotation_deg`
-   * degrees (defaults 1e-6 m and 1e-5 degrees). */
-  void setIncrementEpsilons(double translation_m, double rotation_deg)
-  {
-    epsilon_translation_m_ = translation_m;
-    epsilon_rotation_deg_ = rotation_deg;
-  }
+  /** \brief IcpSettings::epsilon_translation_m and epsilon_rotation_deg. */
+  void setIncrementEpsilons(double translation_m, double rotation_deg);
 
-  /** \brief PCL's relative-MSE criterion (ProjectiveIcp maps setEuclideanFitnessEpsilon() here): a level also stops
-   * when the inliers' mean squared point-to-plane residual changes by less than this fraction between two
-   * iterations. <= 0 (the default): off. */
-  void setRelativeMseEpsilon(double relative_epsilon)
-  {
-    relative_mse_epsilon_ = relative_epsilon;
-  }
+  void setRelativeMseEpsilon(double relative_epsilon);
 
-  /** \brief Minimum inliers per iteration (default 30); fewer makes the result invalid. */
-  void setMinInliers(std::size_t min_inliers)
-  {
-    min_inliers_ = min_inliers;
-  }
+  void setMinInliers(std::size_t min_inliers);
 
-  /** \brief Smallest reciprocal condition number of the normalized system (dimensionless, default 1e-6), as
-   * TransformationEstimationPointToPlaneCholesky::setMinimumReciprocalConditionNumber().
-   * \throws std::invalid_argument outside [0, 1] */
+  /** \brief IcpSettings::min_reciprocal_condition, as
+   * TransformationEstimationPointToPlaneCholesky::setMinimumReciprocalConditionNumber(). */
   void setMinimumReciprocalConditionNumber(double min_reciprocal_condition);
 
-  /** \brief The same threshold for an align() whose levels never switched an association window on
-   * (setSearchRadiusPerLevel()), the estimate then near the solution throughout; negative (the default):
-   * setMinimumReciprocalConditionNumber()'s everywhere. Far off, a weakly constrained direction must move (the
-   * windows correct it, and the rest of that align() keeps the low threshold); near the solution its step is mostly
-   * sensor noise, better held.
-   * \throws std::invalid_argument above 1 */
+  /** \brief IcpSettings::near_min_reciprocal_condition. */
   void setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition);
 
-  /** \brief Solve in the constrained subspace instead of failing on unconstrained directions, as
-   * TransformationEstimationPointToPlaneCholesky::setHoldUnconstrainedDirections() (off by default). */
-  void setHoldUnconstrainedDirections(bool hold)
-  {
-    hold_unconstrained_directions_ = hold;
-  }
+  void setHoldUnconstrainedDirections(bool hold);
 
-  /** \brief Tukey's biweight on the point-to-plane residuals (off by default), as
-   * TransformationEstimationPointToPlaneCholesky::setTukeyWeighting(): scale = max(1.4826 median |r|, min_scale_m)
-   * metres, weight (1 - u^2)^2 for u = r / (4.685 scale) inside the bound, 0 outside. Costs a second pass. */
-  void setTukeyWeighting(bool enabled, double min_scale_m = 1e-4)
-  {
-    tukey_weighting_ = enabled;
-    tukey_min_scale_m_ = min_scale_m;
-  }
+  /** \brief IcpSettings::tukey_weighting and tukey_min_scale_m, as
+   * TransformationEstimationPointToPlaneCholesky::setTukeyWeighting(). Costs a second pass over the pairs. */
+  void setTukeyWeighting(bool enabled, double min_scale_m = 1e-4);
 
-  /** \brief At most this many source points per level (0, the default: all): a level with more valid points uses
-   * every k-th of them, k = ceil(valid / max), which spreads them evenly over the image. A full-resolution frame of
-   * an object that fills the view has 250000 points, and four iterations over all of them cost 20 ms on two cores;
-   * the pose they determine hardly changes with a quarter of them. The level report's source_stride says k. */
-  void setMaxSourcePoints(std::size_t max_points)
-  {
-    max_source_points_ = max_points;
-  }
+  /** \brief IcpSettings::max_source_points. A full-resolution frame of an object that fills the view has 250000
+   * points; the level report's source_stride says which every k-th point was used. */
+  void setMaxSourcePoints(std::size_t max_points);
 
   /** \brief Largest window half-size setSearchRadiusPerLevel() takes, pixels. */
-  static constexpr int kMaxSearchRadiusPx = 16;
+  static constexpr int kMaxSearchRadiusPx = IcpSettings::kMaxSearchRadiusPx;
 
-  /** \brief Association window per pyramid level, coarsest first (default: none, the paper's projective association).
+  /** \brief Association window per pyramid level, coarsest first (IcpSettings::search_radius_px_per_level; default:
+   * none, the paper's projective association).
    * With radius r > 0 at a level, a source point is paired not with the target pixel it projects to but with the
    * nearest target point (Euclidean, after the move) within r pixels (Chebyshev) of that pixel whose normal passes the
    * angle gate; the projected pixel when none does. Far from the solution a point projects onto another surface of the
@@ -198,21 +164,22 @@ public:
    * is a compatible surface within two pixel footprints is kept without a search. A level probes first: its first
    * iteration associates plainly, and only when that step moves the image by 3 px or more, or fails, is it dropped
    * and redone with the window; the window is dropped again once a step moves the image by under half a pixel.
-   * A list shorter than the pyramid leaves the remaining (finer) levels at 0.
-   * \throws std::invalid_argument for a radius outside [0, kMaxSearchRadiusPx] */
+   * A list shorter than the pyramid leaves the remaining (finer) levels at 0. */
   void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine);
 
-  /** \brief Tukey's weighting (setTukeyWeighting) applies at the levels 0 .. max_level only; coarser levels solve
-   * plain least squares (default: every level). Far from the solution the median residual is dominated by pairs that
-   * are still wrong, and the biweight then discards the few right ones that would pull the estimate in. */
-  void setTukeyMaxLevel(int max_level)
-  {
-    tukey_max_level_ = max_level;
-  }
+  /** \brief IcpSettings::tukey_max_level. */
+  void setTukeyMaxLevel(int max_level);
 
-  /** \brief Runs the coarse-to-fine ICP from `guess` (maps source points into the target frame).
+  /** \brief Runs the coarse-to-fine ICP from `guess` (maps source points into the target frame) with getSettings()
+   * and the intrinsics of setTargetIntrinsics().
    * \return getResult().valid; on failure getFinalTransformation() is the guess */
   bool align(const Eigen::Matrix4f& guess = Eigen::Matrix4f::Identity());
+
+  /** \brief The same run with the caller's settings and target intrinsics, read in place during the call (nothing is
+   * copied: ProjectiveIcp's entry to this back end). `settings` must be valid (IcpSettings::validate()) and
+   * `target_intrinsics` too (CameraIntrinsics::validate()); both must outlive the call unchanged. */
+  bool align(const IcpSettings& settings, const CameraIntrinsics& target_intrinsics,
+             const Eigen::Matrix4f& guess = Eigen::Matrix4f::Identity());
 
   /** \brief target_from_source after the last align(). */
   const Eigen::Matrix4f& getFinalTransformation() const
@@ -281,6 +248,9 @@ private:
   void reserveForPoints(std::size_t points);
   /** The finite points of `level` and their normals, in order, as one row. */
   void compactValidPoints(const Level& level, VertexNormalMap& compact);
+  /** Clears the report (keeping its capacity) and sets the final transformation to the guess. */
+  void resetResult(const Eigen::Matrix4f& guess);
+  /** One level of the run in progress (detail::alignCoarseToFine() calls it). */
   bool alignLevel(int level, int iterations, Eigen::Matrix4f& estimate);
   /** Association and gates for every row; the compact pairs and the statistics, and the system too when
    * `accumulate_least_squares` (then weight 1, in the same sweep over the rows). */
@@ -295,26 +265,15 @@ private:
   std::vector<Level> target_levels_;
   CameraIntrinsics target_intrinsics_;
   bool has_intrinsics_ = false;
-  std::vector<int> iterations_per_level_ = {10, 5, 4};
-  int max_iterations_ = 10;
-  double max_distance_m_ = 0.05;
-  double max_angle_deg_ = 20.0;
-  double min_cosine_ = 0.0; ///< cos(max_angle_deg_), set by setMaxNormalAngleDeg()
-  double epsilon_translation_m_ = 1e-6;
-  double epsilon_rotation_deg_ = 1e-5;
-  double relative_mse_epsilon_ = 0.0;
-  std::size_t min_inliers_ = 30;
-  double min_reciprocal_condition_ = 1e-6;
-  bool hold_unconstrained_directions_ = false;
-  std::vector<int> search_radius_per_level_;
-  double near_min_reciprocal_condition_ = -1.0; ///< negative: min_reciprocal_condition_
+  IcpSettings settings_; ///< what align(guess) runs with
+
+  // The run in progress (align(settings, intrinsics, guess)): what it reads, and what it derives once per run.
+  const IcpSettings* run_settings_ = &settings_;
+  const CameraIntrinsics* run_intrinsics_ = &target_intrinsics_;
+  double min_cosine_ = 1.0; ///< cos(max_angle_deg), the expression CorrespondenceRejectorNormalAngle uses
   bool window_used_ = false; ///< some level of this align() switched its window on (the estimate was far off)
   int search_radius_px_ = 0; ///< the level being aligned
-  std::size_t max_source_points_ = 0;
   std::size_t last_source_stride_ = 1;
-  int tukey_max_level_ = std::numeric_limits<int>::max();
-  bool tukey_weighting_ = false;
-  double tukey_min_scale_m_ = 1e-4;
 
   // Reused between iterations and calls.
   std::vector<VertexNormalMap> source_storage_; ///< the cloud setters' copies

@@ -4,6 +4,8 @@
 #include <pcl/memory.h>
 #include <pcl/search/kdtree.h>
 
+#include <limits>
+
 #include <vector>
 
 namespace pcl {
@@ -14,7 +16,9 @@ namespace cad_tracking {
  * pcl::Registration hands every new target to its search tree; projective association never searches it, and
  * building a FLANN index over a 640 x 480 rendered cloud costs tens of milliseconds per frame. With this tree the
  * index is built only when something searches, such as getFitnessScore(). Non-finite query points find nothing, and
- * a cloud without a finite point gives an empty index (FLANN would refuse it with an error message).
+ * a cloud without a finite point gives an empty index (FLANN would refuse it with an error message); nearestKSearch()
+ * then returns 0 with no index and a single squared distance of +inf, which keeps pcl::Registration's own
+ * getFitnessScore() loop, which reads that distance unchecked, right for organized clouds with NaN points.
  *
  * Like pcl::search::KdTree, not safe to search from several threads before the first search has returned. */
 template <typename PointT>
@@ -43,8 +47,10 @@ public:
                      std::vector<float>& k_sqr_distances) const override
   {
     if (!pcl::isFinite(point) || !ensureBuilt()) {
+      // pcl::Registration::getFitnessScore() reads the first distance without looking at the count: +inf makes it
+      // skip the point (no max_range admits it) instead of counting a stale distance from an earlier query.
       k_indices.clear();
-      k_sqr_distances.clear();
+      k_sqr_distances.assign(1, std::numeric_limits<float>::infinity());
       return 0;
     }
     return Base::nearestKSearch(point, k, k_indices, k_sqr_distances);

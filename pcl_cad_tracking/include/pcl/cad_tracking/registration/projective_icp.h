@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/registration/icp_settings.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
 
 #include <memory>
@@ -49,7 +50,23 @@ class FusedProjectiveIcp;
  *
  * Pyramids: setInputSourcePyramid / setInputTargetPyramid take one cloud per level (0 = full resolution, each level
  * half the size of the one before, see DepthPyramid); setInputSource / setInputTarget alone give a single level.
- * The iterations per level run coarsest first ({10, 5, 4} by default).
+ * The iterations per level run coarsest first ({10, 5, 4} by default). One rule for the count: pyramids run
+ * getIterationsPerLevel(), a single source and target cloud runs getMaximumIterations() (PCL's setting, which
+ * setIterationsPerLevel() with a single entry sets as well).
+ *
+ * Settings: every setting is stored once, in one IcpSettings (getSettings(), setSettings(); each setter here writes
+ * one of its fields and IcpSettings documents what it does and why its default). Both back ends read that object
+ * during a run: FusedProjectiveIcp by reference, and the modular path through the default components, which it
+ * configures from it. PCL's own settings stay where pcl::Registration keeps them (its setters are not virtual:
+ * setMaximumIterations, setMaxCorrespondenceDistance, setTransformationEpsilon, setTransformationRotationEpsilon,
+ * setEuclideanFitnessEpsilon), and a run takes them from there into its settings. A component you set yourself keeps
+ * its own settings, and the run then takes the modular back end.
+ *
+ * Failures: align() leaves hasConverged() false and says why in getResult().failure_reason; it also prints the
+ * reason through PCL's console, as pcl::Registration does: PCL_ERROR for inputs that cannot be aligned (no target
+ * intrinsics, an unorganized or wrongly sized target, a pyramid mismatch, no valid points), PCL_WARN for a run that
+ * started but failed (too few inliers, with a hint when the clouds' normals are NaN; a degenerate system).
+ * setPrintFailures(false) silences it for a caller that reports failures itself (the trackers).
  *
  * \tparam PointSource, PointTarget point types with x, y, z and normal_x, normal_y, normal_z. Compiled into the library
  *   for pcl::PointNormal, pcl::PointXYZINormal and pcl::PointXYZRGBNormal, source and target of the same type, Scalar
@@ -86,47 +103,54 @@ public:
    * as in the paper. */
   void setCameraFromTarget(const Eigen::Matrix4f& camera_from_target);
 
-  /** \brief Iterations per pyramid level, coarsest level first (default {10, 5, 4}); its size must equal the number
-   * of levels in the pyramids given. Zero skips a level. */
+  /** \brief Every setting at once (IcpSettings documents each); also sets PCL's own members from the same fields
+   * (setMaximumIterations, setMaxCorrespondenceDistance, setIncrementEpsilons, setEuclideanFitnessEpsilon).
+   * \throws std::invalid_argument when a field is out of range (IcpSettings::validate()); nothing is changed then */
+  void setSettings(const IcpSettings& settings);
+
+  /** \brief The settings the next run reads, PCL's members included. */
+  IcpSettings getSettings() const;
+
+  // The setters below each write one field of the settings (IcpSettings says what it does and why its default) and
+  // throw std::invalid_argument, changing nothing, when the value is out of that field's range.
+
+  /** \brief IcpSettings::iterations_per_level; its size must equal the number of levels of the pyramids given. A
+   * single entry also sets getMaximumIterations(), which a single-level run reads (see the class documentation). */
   void setIterationsPerLevel(const std::vector<int>& iterations_coarse_to_fine);
 
   const std::vector<int>& getIterationsPerLevel() const
   {
-    return iterations_per_level_;
+    return settings_.iterations_per_level;
   }
 
-  /** \brief The fused path's association windows per level (FusedProjectiveIcp::setSearchRadiusPerLevel()); default
-   * none. The modular path has no window search: with a non-zero radius, a run that cannot take the fused path fails
-   * with a message saying so rather than silently associating differently. */
-  void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine)
-  {
-    search_radius_per_level_ = radius_px_coarse_to_fine;
-  }
+  /** \brief IcpSettings::search_radius_px_per_level: the fused path's association windows. The modular path has no
+   * window search: with a non-zero radius, a run that cannot take the fused path fails with a message saying so
+   * rather than silently associating differently. */
+  void setSearchRadiusPerLevel(const std::vector<int>& radius_px_coarse_to_fine);
 
-  /** \brief The fused path's cap on source points per level (FusedProjectiveIcp::setMaxSourcePoints()); 0 = all,
-   * the default. The modular path always uses every point. */
-  void setMaxSourcePoints(std::size_t max_points)
-  {
-    max_source_points_ = max_points;
-  }
+  /** \brief IcpSettings::max_source_points: the fused path's cap on source points per level; the modular path always
+   * uses every point. */
+  void setMaxSourcePoints(std::size_t max_points);
 
-  /** \brief Tukey's weighting only at levels 0 .. max_level (FusedProjectiveIcp::setTukeyMaxLevel()), on both paths:
-   * the modular path switches the Cholesky estimation's weighting per level. Default: every level. */
-  void setTukeyMaxLevel(int max_level)
-  {
-    tukey_max_level_ = max_level;
-  }
+  /** \brief IcpSettings::tukey_weighting and tukey_min_scale_m, for the default transformation estimation (both
+   * paths). */
+  void setTukeyWeighting(bool enabled, double min_scale_m = 1e-4);
 
-  /** \brief The Cholesky estimation's reciprocal-condition threshold for iterations without an association window
-   * (FusedProjectiveIcp::setNearMinimumReciprocalConditionNumber()); the modular path has no windows and uses it at
-   * every iteration. Negative (the default): the estimation's own value everywhere. */
-  void setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition)
-  {
-    near_min_reciprocal_condition_ = min_reciprocal_condition;
-  }
+  /** \brief IcpSettings::tukey_max_level, on both paths: the modular path switches the Cholesky estimation's weighting
+   * per level. */
+  void setTukeyMaxLevel(int max_level);
 
-  /** \brief Angle of the default normal rejector, degrees (default 20): pairs whose normals differ more are
-   * rejected, anti-parallel ones included. */
+  /** \brief IcpSettings::min_reciprocal_condition, for the default transformation estimation. */
+  void setMinimumReciprocalConditionNumber(double min_reciprocal_condition);
+
+  /** \brief IcpSettings::near_min_reciprocal_condition; the modular path has no windows and uses it at every
+   * iteration. */
+  void setNearMinimumReciprocalConditionNumber(double min_reciprocal_condition);
+
+  /** \brief IcpSettings::hold_unconstrained_directions, for the default transformation estimation. */
+  void setHoldUnconstrainedDirections(bool hold);
+
+  /** \brief IcpSettings::max_angle_deg: the default normal rejector's angle. */
   void setMaxNormalAngleDeg(double max_angle_deg);
 
   /** \brief Convergence in units: a level stops early when the increment's translation is below `translation_m` and
@@ -152,16 +176,19 @@ public:
   void align(PointCloudSource& output);
   void align(PointCloudSource& output, const Matrix4& guess);
 
-  /** \brief Minimum inliers per level (default 30); fewer makes the result invalid and leaves the estimate as it was
-   * before that level. */
-  void setMinInliers(std::size_t min_inliers)
+  /** \brief IcpSettings::min_inliers; fewer makes the result invalid and leaves the estimate at the guess. */
+  void setMinInliers(std::size_t min_inliers);
+
+  /** \brief Whether a failed align() prints its reason through PCL_ERROR / PCL_WARN (default true, as
+   * pcl::Registration does); false for a caller that reports failures itself. */
+  void setPrintFailures(bool print_failures)
   {
-    min_inliers_ = min_inliers;
+    print_failures_ = print_failures;
   }
 
-  /** \brief Whether align() may run the fused path (default true). With the default components unchanged (this
-   * class's estimation, the distance and angle rejectors and no others, the Cholesky estimation with any Tukey
-   * setting, camera_from_target identity) and pcl::PointNormal clouds, align() then runs FusedProjectiveIcp: one
+  /** \brief Whether align() may run the fused path (default true). With the default components (the ones this class
+   * created: its projective estimation, the distance and angle rejectors and no others, its Cholesky estimation;
+   * camera_from_target identity) and pcl::PointNormal clouds, align() then runs FusedProjectiveIcp: one
    * pass per iteration that associates, rejects and accumulates without building pcl::Correspondences, multi-
    * threaded, with the same result (test_fused_icp). Any other configuration runs the modular PCL path. */
   void setUseFusedPath(bool use_fused_path)
@@ -195,6 +222,7 @@ public:
 
 protected:
   using Base::converged_;
+  using Base::max_iterations_;
   using Base::corr_dist_threshold_;
   using Base::correspondence_estimation_;
   using Base::euclidean_fitness_epsilon_;
@@ -226,14 +254,26 @@ private:
   /** Gives PCL's max correspondence distance to the default distance rejectors when it changed since the last run. */
   void syncMaxCorrespondenceDistance();
 
-  /** Runs the ICP iterations of one level; returns false (with result_.failure_reason set) if it failed. */
+  /** Takes PCL's own members into settings_ (its setters are not virtual) at the start of a run; returns the reason
+   * when the settings cannot run (empty when they can). */
+  std::string takePclSettings();
+
+  /** Configures the default components this class created from settings_, for the modular path. */
+  void configureDefaultComponents();
+
+  /** Writes one field of settings_ through IcpSettings::validate(); unchanged if it throws. */
+  template <typename Field, typename Value>
+  void setSetting(Field IcpSettings::*field, const Value& value, const char* who);
+
+  /** Runs the ICP iterations of one level on the modular path; returns false (with result_.failure_reason set) if
+   * it failed. */
   bool alignLevel(int level, int iterations, Matrix4& estimate);
 
   /** Runs the fused path if the configuration allows it (see setUseFusedPath); returns false otherwise. */
   bool computeFused(PointCloudSource& output, const Matrix4& guess);
 
-  /** Creates fused_ if needed and gives it this object's settings; only when fusedPathApplies(). */
-  void configureFused();
+  /** Prints a failed run's reason through PCL_ERROR or PCL_WARN (see the class documentation). */
+  void printFailure() const;
 
   /** Takes the fused run's result, final transformation and iteration count. */
   void takeFusedResult();
@@ -247,15 +287,14 @@ private:
   CameraIntrinsics target_intrinsics_;
   bool has_intrinsics_ = false;
   Eigen::Matrix4f camera_from_target_ = Eigen::Matrix4f::Identity();
-  std::vector<int> iterations_per_level_ = {10, 5, 4};
-  std::vector<int> search_radius_per_level_;
-  std::size_t max_source_points_ = 0;
-  int tukey_max_level_ = std::numeric_limits<int>::max();
-  double near_min_reciprocal_condition_ = -1.0;
-  double synced_max_distance_m_ = 0.05; // corr_dist_threshold_ as last given to the distance rejectors
-  double max_angle_deg_ = 20.0;
-  std::size_t min_inliers_ = 30;
+  IcpSettings settings_; ///< every setting, read by both back ends (PCL's own members taken in at each run)
+  double synced_max_distance_m_;    ///< corr_dist_threshold_ as last given to the distance rejectors
+  // The components this class created, which settings_ configures; the fused path applies only with these.
+  pcl::registration::CorrespondenceRejector::Ptr default_distance_rejector_;
+  pcl::registration::CorrespondenceRejector::Ptr default_angle_rejector_;
+  typename Base::TransformationEstimationPtr default_estimation_;
   ProjectiveIcpResult result_;
+  bool print_failures_ = true;
   bool use_fused_path_ = true;
   bool last_run_was_fused_ = false;
   bool last_run_had_clouds_ = false; // false after alignPyramidsInPlace(): nothing for getFitnessScore() to score

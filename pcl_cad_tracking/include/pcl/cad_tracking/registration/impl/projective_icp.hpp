@@ -31,15 +31,22 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::ProjectiveIcp()
   // builds its index only if something searches it (getFitnessScore()), not tens of milliseconds per frame.
   this->setSearchMethodTarget(typename Base::KdTreePtr(new OnDemandKdTree<PointTarget>), false);
   correspondence_estimation_.reset(new CorrespondenceEstimationProjective<PointSource, PointTarget, Scalar>);
-  corr_dist_threshold_ = synced_max_distance_m_;
-  setIncrementEpsilons(1e-6, 1e-5);
+  // PCL's own members from the settings' defaults (its euclidean_fitness_epsilon_ default is off, as ours).
+  max_iterations_ = settings_.max_iterations;
+  corr_dist_threshold_ = settings_.max_distance_m;
+  synced_max_distance_m_ = corr_dist_threshold_;
+  setIncrementEpsilons(settings_.epsilon_translation_m, settings_.epsilon_rotation_deg);
   auto distance_rejector = std::make_shared<pcl::registration::CorrespondenceRejectorDistance>();
   distance_rejector->setMaximumDistance(static_cast<float>(corr_dist_threshold_));
+  default_distance_rejector_ = distance_rejector;
   this->addCorrespondenceRejector(distance_rejector);
   auto angle_rejector = std::make_shared<CorrespondenceRejectorNormalAngle>();
-  angle_rejector->setMaximumAngleDeg(max_angle_deg_);
+  angle_rejector->setMaximumAngleDeg(settings_.max_angle_deg);
+  default_angle_rejector_ = angle_rejector;
   this->addCorrespondenceRejector(angle_rejector);
-  transformation_estimation_.reset(new TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>);
+  default_estimation_.reset(new TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>);
+  transformation_estimation_ = default_estimation_;
+  configureDefaultComponents();
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -79,14 +86,168 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::setCameraFromTarget(const Eigen
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
+template <typename Field, typename Value>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setSetting(Field IcpSettings::*field, const Value& value,
+                                                            const char* who)
+{
+  // Configuration, not the per-frame path: the copy keeps settings_ unchanged when the value is refused.
+  IcpSettings candidate = settings_;
+  candidate.*field = value;
+  candidate.validate(who);
+  settings_ = std::move(candidate);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setSettings(const IcpSettings& settings)
+{
+  settings.validate("pcl::cad_tracking::ProjectiveIcp::setSettings");
+  settings_ = settings;
+  max_iterations_ = settings.max_iterations;
+  corr_dist_threshold_ = settings.max_distance_m;
+  euclidean_fitness_epsilon_ = settings.relative_mse_epsilon;
+  setIncrementEpsilons(settings.epsilon_translation_m, settings.epsilon_rotation_deg);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+IcpSettings
+ProjectiveIcp<PointSource, PointTarget, Scalar>::getSettings() const
+{
+  IcpSettings settings = settings_;
+  const Convergence c = convergence();
+  settings.max_iterations = max_iterations_;
+  settings.max_distance_m = corr_dist_threshold_;
+  settings.epsilon_translation_m = c.translation_m;
+  settings.epsilon_rotation_deg = c.rotation_deg;
+  settings.relative_mse_epsilon = c.relative_mse;
+  return settings;
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+std::string
+ProjectiveIcp<PointSource, PointTarget, Scalar>::takePclSettings()
+{
+  const int previous_max_iterations = settings_.max_iterations;
+  const double previous_max_distance_m = settings_.max_distance_m;
+  const double previous_translation_m = settings_.epsilon_translation_m;
+  const double previous_rotation_deg = settings_.epsilon_rotation_deg;
+  const double previous_relative_mse = settings_.relative_mse_epsilon;
+  const Convergence c = convergence();
+  settings_.max_iterations = max_iterations_;
+  settings_.max_distance_m = corr_dist_threshold_;
+  settings_.epsilon_translation_m = c.translation_m;
+  settings_.epsilon_rotation_deg = c.rotation_deg;
+  settings_.relative_mse_epsilon = c.relative_mse;
+  try {
+    settings_.validate("PCL's settings (setMaximumIterations, setMaxCorrespondenceDistance, ...)");
+  } catch (const std::invalid_argument& error) {
+    // Keep settings_ valid for the setters, which validate a copy of it.
+    settings_.max_iterations = previous_max_iterations;
+    settings_.max_distance_m = previous_max_distance_m;
+    settings_.epsilon_translation_m = previous_translation_m;
+    settings_.epsilon_rotation_deg = previous_rotation_deg;
+    settings_.relative_mse_epsilon = previous_relative_mse;
+    return error.what();
+  }
+  return std::string();
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::configureDefaultComponents()
+{
+  // Plain assignments, no allocation: the modular path's components read the same settings the fused path reads.
+  auto& angle = static_cast<CorrespondenceRejectorNormalAngle&>(*default_angle_rejector_);
+  if (angle.getMaximumAngleDeg() != settings_.max_angle_deg)
+    angle.setMaximumAngleDeg(settings_.max_angle_deg);
+  auto& cholesky =
+      static_cast<TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>&>(*default_estimation_);
+  cholesky.setTukeyWeighting(settings_.tukey_weighting, settings_.tukey_min_scale_m);
+  cholesky.setMinimumReciprocalConditionNumber(settings_.min_reciprocal_condition);
+  cholesky.setHoldUnconstrainedDirections(settings_.hold_unconstrained_directions);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
 void
 ProjectiveIcp<PointSource, PointTarget, Scalar>::setIterationsPerLevel(
     const std::vector<int>& iterations_coarse_to_fine)
 {
-  for (const int iterations : iterations_coarse_to_fine)
-    if (iterations < 0)
-      throw std::invalid_argument("ProjectiveIcp::setIterationsPerLevel: iteration counts must be >= 0");
-  iterations_per_level_ = iterations_coarse_to_fine;
+  // The single-level count is PCL's maximum (IcpSettings::max_iterations): one entry is that count, so that
+  // setIterationsPerLevel({20}) on single clouds runs 20 iterations, as it reads.
+  IcpSettings candidate = settings_;
+  candidate.iterations_per_level = iterations_coarse_to_fine;
+  if (iterations_coarse_to_fine.size() == 1)
+    candidate.max_iterations = iterations_coarse_to_fine.front();
+  candidate.validate("pcl::cad_tracking::ProjectiveIcp::setIterationsPerLevel");
+  settings_ = std::move(candidate);
+  if (iterations_coarse_to_fine.size() == 1)
+    max_iterations_ = iterations_coarse_to_fine.front();
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setSearchRadiusPerLevel(
+    const std::vector<int>& radius_px_coarse_to_fine)
+{
+  setSetting(&IcpSettings::search_radius_px_per_level, radius_px_coarse_to_fine,
+             "pcl::cad_tracking::ProjectiveIcp::setSearchRadiusPerLevel");
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setMaxSourcePoints(std::size_t max_points)
+{
+  settings_.max_source_points = max_points;
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setTukeyWeighting(bool enabled, double min_scale_m)
+{
+  IcpSettings candidate = settings_;
+  candidate.tukey_weighting = enabled;
+  candidate.tukey_min_scale_m = min_scale_m;
+  candidate.validate("pcl::cad_tracking::ProjectiveIcp::setTukeyWeighting");
+  settings_ = std::move(candidate);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setTukeyMaxLevel(int max_level)
+{
+  settings_.tukey_max_level = max_level;
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setMinimumReciprocalConditionNumber(double min_reciprocal_condition)
+{
+  setSetting(&IcpSettings::min_reciprocal_condition, min_reciprocal_condition,
+             "pcl::cad_tracking::ProjectiveIcp::setMinimumReciprocalConditionNumber");
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setNearMinimumReciprocalConditionNumber(
+    double min_reciprocal_condition)
+{
+  setSetting(&IcpSettings::near_min_reciprocal_condition, min_reciprocal_condition,
+             "pcl::cad_tracking::ProjectiveIcp::setNearMinimumReciprocalConditionNumber");
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setHoldUnconstrainedDirections(bool hold)
+{
+  settings_.hold_unconstrained_directions = hold;
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::setMinInliers(std::size_t min_inliers)
+{
+  settings_.min_inliers = min_inliers;
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -122,20 +283,18 @@ template <typename PointSource, typename PointTarget, typename Scalar>
 void
 ProjectiveIcp<PointSource, PointTarget, Scalar>::setMaxNormalAngleDeg(double max_angle_deg)
 {
-  max_angle_deg_ = max_angle_deg;
-  for (const auto& rejector : correspondence_rejectors_)
-    if (auto angle = std::dynamic_pointer_cast<CorrespondenceRejectorNormalAngle>(rejector))
-      angle->setMaximumAngleDeg(max_angle_deg);
+  setSetting(&IcpSettings::max_angle_deg, max_angle_deg, "pcl::cad_tracking::ProjectiveIcp::setMaxNormalAngleDeg");
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
 void
 ProjectiveIcp<PointSource, PointTarget, Scalar>::setIncrementEpsilons(double translation_m, double rotation_deg)
 {
-  if (!(translation_m >= 0.0 && translation_m < 1e100) || !(rotation_deg >= 0.0 && rotation_deg <= 180.0))
-    throw std::invalid_argument("pcl::cad_tracking::ProjectiveIcp::setIncrementEpsilons: need a translation >= 0 m "
-                                "and a rotation in [0, 180] degrees, got " +
-                                std::to_string(translation_m) + " m and " + std::to_string(rotation_deg) + " deg");
+  IcpSettings candidate = settings_;
+  candidate.epsilon_translation_m = translation_m;
+  candidate.epsilon_rotation_deg = rotation_deg;
+  candidate.validate("pcl::cad_tracking::ProjectiveIcp::setIncrementEpsilons");
+  // Stored where PCL keeps them (its setters are not virtual); takePclSettings() reads them back at each run.
   transformation_epsilon_ = translation_m * translation_m;
   transformation_rotation_epsilon_ = std::cos(rotation_deg * 3.14159265358979323846 / 180.0);
   // cos(0) = 1 is a valid threshold (only an exact zero rotation converges); PCL reads <= 0 as "derive it", so keep
@@ -176,23 +335,19 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::getFitnessScore(double max_rang
   // Registration::initCompute() gave the target to the on-demand tree; a user's replacement tree may not have it.
   if (tree_->getInputCloud() != target_)
     tree_->setInputCloud(target_);
+  // The source moved as pcl::Registration::getFitnessScore() moves it (pcl::transformPointCloud, float), so that
+  // this and PCL's non-virtual base method, called through a base pointer, give the same value.
+  PointCloudSource moved;
+  pcl::transformPointCloud(*input_, moved, final_transformation_);
   double sum_squared_m2 = 0.0;
   std::size_t pairs = 0;
   pcl::Indices nearest(1);
   std::vector<float> nearest_squared_m2(1);
-  const Eigen::Matrix<Scalar, 4, 4> target_from_source = final_transformation_;
-  for (const PointSource& point : input_->points) {
-    if (!pcl::isFinite(point))
-      continue;
-    PointSource moved = point;
-    moved.getVector3fMap() =
-        (target_from_source.template topLeftCorner<3, 3>() * point.getVector3fMap().template cast<Scalar>() +
-         target_from_source.template topRightCorner<3, 1>())
-            .template cast<float>();
+  for (const PointSource& point : moved.points) {
     PointTarget query;
-    query.x = moved.x;
-    query.y = moved.y;
-    query.z = moved.z;
+    query.x = point.x;
+    query.y = point.y;
+    query.z = point.z;
     if (!pcl::isFinite(query) || tree_->nearestKSearch(query, 1, nearest, nearest_squared_m2) < 1)
       continue;
     if (nearest_squared_m2[0] <= max_range) {
@@ -214,46 +369,92 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeTransformation(PointClou
   last_run_was_fused_ = false;
   last_run_had_clouds_ = true;
   syncMaxCorrespondenceDistance();
-  if (computeFused(output, guess))
+  auto fail = [&](const std::string& reason) {
+    result_.valid = false;
+    if (&reason != &result_.failure_reason)
+      result_.failure_reason = reason;
+    final_transformation_ = guess;
+    pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
+    printFailure();
+  };
+  const std::string settings_problem = takePclSettings();
+  if (!settings_problem.empty())
+    return fail(settings_problem);
+  if (computeFused(output, guess)) {
+    printFailure();
     return;
+  }
 
-  // Single clouds (plain setInputSource / setInputTarget) are a one-level pyramid run for getMaximumIterations().
+  // The modular back end. Single clouds (plain setInputSource / setInputTarget) are a one-level pyramid run.
   if (source_levels_.empty() || source_levels_.front() != input_)
     source_levels_ = {input_};
   if (target_levels_.empty() || target_levels_.front() != target_)
     target_levels_ = {target_};
-  std::vector<int> iterations = iterations_per_level_;
-  if (source_levels_.size() == 1 && target_levels_.size() == 1)
-    iterations = {this->max_iterations_};
-
-  auto fail = [&](const std::string& reason) {
-    result_.valid = false;
-    result_.failure_reason = reason;
-    final_transformation_ = guess;
-    pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
-  };
-  const std::string input_problem =
-      detail::checkIcpInputs(has_intrinsics_, source_levels_.size(), target_levels_.size(), iterations.size());
-  if (!input_problem.empty())
-    return fail(input_problem);
-  for (const int radius_px : search_radius_per_level_)
+  if (!has_intrinsics_)
+    return fail(detail::missingIntrinsicsMessage());
+  for (const int radius_px : settings_.search_radius_px_per_level)
     if (radius_px != 0)
       return fail("association windows (setSearchRadiusPerLevel) need the fused path, which this configuration "
                   "cannot take (see fusedPathApplies())");
+  configureDefaultComponents();
 
   Matrix4 estimate = guess;
-  const int num_levels = static_cast<int>(source_levels_.size());
-  for (int i = 0; i < num_levels; ++i) {
-    const int level = num_levels - 1 - i; // coarsest first
-    if (iterations[static_cast<std::size_t>(i)] == 0)
-      continue;
-    if (!alignLevel(level, iterations[static_cast<std::size_t>(i)], estimate))
-      return fail(result_.failure_reason);
-  }
+  if (!detail::alignCoarseToFine(settings_, source_levels_.size(), target_levels_.size(), estimate,
+                                 result_.failure_reason, [this](int level, int iterations, Matrix4& level_estimate) {
+                                   return alignLevel(level, iterations, level_estimate);
+                                 }))
+    return fail(result_.failure_reason);
   final_transformation_ = estimate;
   result_.valid = true;
   converged_ = true;
   pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+void
+ProjectiveIcp<PointSource, PointTarget, Scalar>::printFailure() const
+{
+  if (!print_failures_ || result_.valid)
+    return;
+  // Nothing paired and nothing iterated: the inputs could not be aligned at all (PCL_ERROR, as pcl::Registration
+  // reports bad input); otherwise a run that started and failed (PCL_WARN).
+  const bool input_problem =
+      result_.levels.empty() || (result_.levels.back().iterations == 0 && result_.levels.back().correspondences == 0);
+  std::string hint;
+  if (last_run_had_clouds_ && !result_.levels.empty()) {
+    // NaN normals fail the normal gate pair by pair, so such a run reads as "too few inliers"; say why.
+    const std::size_t level = static_cast<std::size_t>(result_.levels.back().level);
+    const auto countNaNNormals = [](const auto& cloud, std::size_t& valid) {
+      std::size_t nan_normals = 0;
+      valid = 0;
+      if (!cloud)
+        return nan_normals;
+      for (const auto& point : cloud->points) {
+        if (!pcl::isFinite(point))
+          continue;
+        ++valid;
+        if (!std::isfinite(point.normal_x) || !std::isfinite(point.normal_y) || !std::isfinite(point.normal_z))
+          ++nan_normals;
+      }
+      return nan_normals;
+    };
+    std::size_t valid_source = 0, valid_target = 0;
+    const std::size_t nan_source =
+        level < source_levels_.size() ? countNaNNormals(source_levels_[level], valid_source) : 0;
+    const std::size_t nan_target =
+        level < target_levels_.size() ? countNaNNormals(target_levels_[level], valid_target) : 0;
+    if (2 * nan_source > valid_source || 2 * nan_target > valid_target)
+      hint = " (" + std::to_string(nan_source) + " of " + std::to_string(valid_source) + " valid source and " +
+             std::to_string(nan_target) + " of " + std::to_string(valid_target) +
+             " valid target points have NaN normals, which the normal-angle gate rejects: give clouds with normals, "
+             "e.g. from depthFrameToPointNormalCloud() or pcl::NormalEstimation)";
+  }
+  if (input_problem)
+    PCL_ERROR("[pcl::cad_tracking::%s::align] %s%s\n", reg_name_.c_str(), result_.failure_reason.c_str(),
+              hint.c_str());
+  else
+    PCL_WARN("[pcl::cad_tracking::%s::align] %s%s\n", reg_name_.c_str(), result_.failure_reason.c_str(),
+             hint.c_str());
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -263,50 +464,16 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::fusedPathApplies() const
   if constexpr (std::is_same<PointSource, pcl::PointNormal>::value &&
                 std::is_same<PointTarget, pcl::PointNormal>::value && std::is_same<Scalar, float>::value) {
     using Estimation = CorrespondenceEstimationProjective<PointSource, PointTarget, Scalar>;
-    using Cholesky = TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>;
-    // Exact types, not dynamic_cast: a user's subclass of a default component may change what it computes.
+    // The components this class created, which the settings configure: a component set from outside keeps its own
+    // settings, which the fused kernel would not read. The estimation has no settings; its exact type suffices (a
+    // user's subclass may change what it computes).
     return use_fused_path_ && has_intrinsics_ && camera_from_target_.isIdentity() && correspondence_estimation_ &&
-           typeid(*correspondence_estimation_) == typeid(Estimation) && transformation_estimation_ &&
-           typeid(*transformation_estimation_) == typeid(Cholesky) && correspondence_rejectors_.size() == 2 &&
-           typeid(*correspondence_rejectors_[0]) == typeid(pcl::registration::CorrespondenceRejectorDistance) &&
-           typeid(*correspondence_rejectors_[1]) == typeid(CorrespondenceRejectorNormalAngle);
+           typeid(*correspondence_estimation_) == typeid(Estimation) &&
+           transformation_estimation_ == default_estimation_ && correspondence_rejectors_.size() == 2 &&
+           correspondence_rejectors_[0] == default_distance_rejector_ &&
+           correspondence_rejectors_[1] == default_angle_rejector_;
   } else {
     return false;
-  }
-}
-
-template <typename PointSource, typename PointTarget, typename Scalar>
-void
-ProjectiveIcp<PointSource, PointTarget, Scalar>::configureFused()
-{
-  if constexpr (std::is_same<PointSource, pcl::PointNormal>::value &&
-                std::is_same<PointTarget, pcl::PointNormal>::value && std::is_same<Scalar, float>::value) {
-    using Cholesky = TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>;
-    const auto& distance =
-        static_cast<const pcl::registration::CorrespondenceRejectorDistance&>(*correspondence_rejectors_[0]);
-    const auto& angle = static_cast<const CorrespondenceRejectorNormalAngle&>(*correspondence_rejectors_[1]);
-    const auto& cholesky = static_cast<const Cholesky&>(*transformation_estimation_);
-    if (!fused_)
-      fused_ = std::make_shared<FusedProjectiveIcp>();
-    fused_->setTargetIntrinsics(target_intrinsics_);
-    fused_->setIterationsPerLevel(iterations_per_level_);
-    fused_->setMaximumIterations(this->max_iterations_);
-    // The estimation's cut-off and the rejector's gate both apply; after syncMaxCorrespondenceDistance() they agree
-    // unless the rejector was set directly.
-    fused_->setMaxCorrespondenceDistanceM(
-        std::min(corr_dist_threshold_, static_cast<double>(distance.getMaximumDistance())));
-    fused_->setMaxNormalAngleDeg(angle.getMaximumAngleDeg());
-    const Convergence c = convergence();
-    fused_->setIncrementEpsilons(c.translation_m, c.rotation_deg);
-    fused_->setRelativeMseEpsilon(c.relative_mse);
-    fused_->setMinInliers(min_inliers_);
-    fused_->setMinimumReciprocalConditionNumber(cholesky.getMinimumReciprocalConditionNumber());
-    fused_->setHoldUnconstrainedDirections(cholesky.getHoldUnconstrainedDirections());
-    fused_->setTukeyWeighting(cholesky.getTukeyWeighting(), cholesky.getTukeyMinScaleM());
-    fused_->setTukeyMaxLevel(tukey_max_level_);
-    fused_->setNearMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
-    fused_->setSearchRadiusPerLevel(search_radius_per_level_);
-    fused_->setMaxSourcePoints(max_source_points_);
   }
 }
 
@@ -333,7 +500,8 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeFused(PointCloudSource& 
                 std::is_same<PointTarget, pcl::PointNormal>::value && std::is_same<Scalar, float>::value) {
     if (!fusedPathApplies())
       return false;
-    configureFused();
+    if (!fused_)
+      fused_ = std::make_shared<FusedProjectiveIcp>();
     // The same single-cloud rule as the modular path.
     if (source_levels_.empty() || source_levels_.front() != input_)
       source_levels_ = {input_};
@@ -341,7 +509,7 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::computeFused(PointCloudSource& 
       target_levels_ = {target_};
     fused_->setInputSourcePyramid(source_levels_);
     fused_->setInputTargetPyramid(target_levels_);
-    fused_->align(guess);
+    fused_->align(settings_, target_intrinsics_, guess);
     takeFusedResult();
     pcl::transformPointCloudWithNormals(*input_, output, final_transformation_);
     return true;
@@ -363,11 +531,22 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignPyramidsInPlace(const Dept
     if (!fusedPathApplies())
       return false;
     last_run_had_clouds_ = false;
-    configureFused();
+    const std::string settings_problem = takePclSettings();
+    if (!settings_problem.empty()) {
+      result_ = ProjectiveIcpResult();
+      result_.failure_reason = settings_problem;
+      converged_ = false;
+      final_transformation_ = guess;
+      printFailure();
+      return true;
+    }
+    if (!fused_)
+      fused_ = std::make_shared<FusedProjectiveIcp>();
     fused_->setInputSourcePyramid(source);
     fused_->setInputTargetPyramid(target);
-    fused_->align(guess);
+    fused_->align(settings_, target_intrinsics_, guess);
     takeFusedResult();
+    printFailure();
     return true;
   } else {
     (void)source;
@@ -441,10 +620,10 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
     settings_scope.tukey = cholesky->getTukeyWeighting();
     settings_scope.tukey_min_scale_m = cholesky->getTukeyMinScaleM();
     settings_scope.min_reciprocal_condition = cholesky->getMinimumReciprocalConditionNumber();
-    if (settings_scope.tukey && level > tukey_max_level_)
+    if (settings_scope.tukey && level > settings_.tukey_max_level)
       cholesky->setTukeyWeighting(false, settings_scope.tukey_min_scale_m);
-    if (near_min_reciprocal_condition_ >= 0.0)
-      cholesky->setMinimumReciprocalConditionNumber(near_min_reciprocal_condition_);
+    if (settings_.near_min_reciprocal_condition >= 0.0)
+      cholesky->setMinimumReciprocalConditionNumber(settings_.near_min_reciprocal_condition);
   }
   // With a distance rejector in the chain it is the gate (syncMaxCorrespondenceDistance() gave it PCL's distance) and
   // the estimation reports every pair, as the fused path counts them; without one PCL's distance cuts the estimation.
@@ -454,7 +633,6 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
                             std::dynamic_pointer_cast<pcl::registration::CorrespondenceRejectorDistance>(rejector);
   const double estimation_cutoff_m =
       has_distance_rejector ? std::numeric_limits<double>::max() : static_cast<double>(corr_dist_threshold_);
-  const Convergence convergence_settings = convergence();
   double previous_mse_m2 = -1.0;
   typename PointCloudSource::Ptr source_transformed(new PointCloudSource);
   pcl::Correspondences pairs;
@@ -466,8 +644,8 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
     applyRejectors(source_transformed, target, pairs);
     report.inliers = pairs.size();
     report.inlier_ratio = static_cast<double>(pairs.size()) / static_cast<double>(report.valid_source);
-    if (pairs.size() < min_inliers_)
-      return failLevel(detail::tooFewInliersMessage(pairs.size(), report.correspondences, min_inliers_));
+    if (pairs.size() < settings_.min_inliers)
+      return failLevel(detail::tooFewInliersMessage(pairs.size(), report.correspondences, settings_.min_inliers));
 
     double sum_squared_residual = 0.0;
     for (const pcl::Correspondence& pair : pairs) {
@@ -495,9 +673,9 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
     previous_transformation_ = estimate;
     const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
     const bool converged =
-        detail::composeIncrement<Scalar>(transformation_, estimate, convergence_settings.translation_m,
-                                         convergence_settings.rotation_deg) ||
-        detail::relativeMseConverged(previous_mse_m2, mse_m2, convergence_settings.relative_mse);
+        detail::composeIncrement<Scalar>(transformation_, estimate, settings_.epsilon_translation_m,
+                                         settings_.epsilon_rotation_deg) ||
+        detail::relativeMseConverged(previous_mse_m2, mse_m2, settings_.relative_mse_epsilon);
     previous_mse_m2 = mse_m2;
     ++report.iterations;
     ++nr_iterations_;

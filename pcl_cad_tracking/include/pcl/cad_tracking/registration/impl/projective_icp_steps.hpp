@@ -1,10 +1,12 @@
 #pragma once
 
-// The steps that ProjectiveIcp's modular path and FusedProjectiveIcp share word for word: the input checks and their
-// messages, and composing an increment onto the estimate. One copy, so that both report the same failures and take the
-// same convergence decisions (test_fused_icp compares them).
+// The steps that ProjectiveIcp's two back ends (its modular PCL components and FusedProjectiveIcp) share word for
+// word: the coarse-to-fine driver, the input checks and their messages, and composing an increment onto the estimate.
+// One copy, so that both report the same failures and take the same convergence decisions (test_fused_icp compares
+// them).
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/registration/icp_settings.h>
 
 #include <Eigen/Geometry>
 
@@ -17,13 +19,19 @@ namespace pcl {
 namespace cad_tracking {
 namespace detail {
 
+inline const char*
+missingIntrinsicsMessage()
+{
+  return "setTargetIntrinsics() was not called";
+}
+
 /** \brief The run-level checks, in order; an empty string when the run can start. */
 inline std::string
 checkIcpInputs(bool has_intrinsics, std::size_t source_levels, std::size_t target_levels,
                std::size_t iteration_counts)
 {
   if (!has_intrinsics)
-    return "setTargetIntrinsics() was not called";
+    return missingIntrinsicsMessage();
   if (source_levels != target_levels)
     return "the source pyramid has " + std::to_string(source_levels) + " levels, the target pyramid " +
            std::to_string(target_levels);
@@ -50,6 +58,37 @@ checkIcpLevel(const CameraIntrinsics& level_intrinsics, bool target_organized, s
   if (valid_target == 0)
     return "the target has no valid points (is the model in view?)";
   return std::string();
+}
+
+/** \brief The one coarse-to-fine loop of both back ends: checks the pyramids against the iteration schedule, then
+ * runs `align_level(level, iterations, estimate)` (returning false, with its reason written, when that level failed)
+ * from the coarsest level to level 0, skipping levels with zero iterations.
+ *
+ * The schedule's one rule: pyramids of several levels run settings.iterations_per_level (coarsest first, one count
+ * per level); a single source and target cloud runs settings.max_iterations (what pcl::Registration's
+ * setMaximumIterations() sets). Returns false with `failure_reason` set when the inputs do not fit. */
+template <typename Matrix4, typename AlignLevel>
+bool
+alignCoarseToFine(const IcpSettings& settings, std::size_t source_levels, std::size_t target_levels,
+                  Matrix4& estimate, std::string& failure_reason, AlignLevel&& align_level)
+{
+  const bool single_level = source_levels == 1 && target_levels == 1;
+  const int* const iterations = single_level ? &settings.max_iterations : settings.iterations_per_level.data();
+  const std::size_t num_iteration_counts = single_level ? 1 : settings.iterations_per_level.size();
+  const std::string input_problem = checkIcpInputs(true, source_levels, target_levels, num_iteration_counts);
+  if (!input_problem.empty()) {
+    failure_reason = input_problem;
+    return false;
+  }
+  const int num_levels = static_cast<int>(source_levels);
+  for (int i = 0; i < num_levels; ++i) {
+    const int level = num_levels - 1 - i; // coarsest first
+    if (iterations[i] == 0)
+      continue;
+    if (!align_level(level, iterations[i], estimate))
+      return false;
+  }
+  return true;
 }
 
 /** \brief A level's failure as the report states it: "level L: reason". */
