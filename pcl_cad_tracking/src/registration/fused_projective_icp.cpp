@@ -769,11 +769,11 @@ FusedProjectiveIcp::align(const IcpSettings& settings, const CameraIntrinsics& t
   min_cosine_ = std::cos(settings.max_angle_deg * kPi / 180.0);
   window_used_ = false;
   Eigen::Matrix4f estimate = guess;
-  const bool valid = detail::alignCoarseToFine(
-      settings, source_levels_.size(), target_levels_.size(), estimate, result_.failure_reason,
-      [this](int level, int iterations, Eigen::Matrix4f& level_estimate) {
-        return alignLevel(level, iterations, level_estimate);
-      });
+  const bool valid = detail::alignCoarseToFine(settings, source_levels_.size(), target_levels_.size(), estimate,
+                                               result_.failure_reason,
+                                               [this](int level, int iterations, Eigen::Matrix4f& level_estimate) {
+                                                 return alignLevel(level, iterations, level_estimate);
+                                               });
   // Back to this object's own settings: the caller's may not outlive the call.
   run_settings_ = &settings_;
   run_intrinsics_ = &target_intrinsics_;
@@ -966,9 +966,9 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
 
   // The level's association window and weighting (both indexed coarsest first, as the iteration counts).
   const std::size_t schedule_index = static_cast<std::size_t>(static_cast<int>(source_levels_.size()) - 1 - level);
-  const int level_radius_px =
-      schedule_index < settings.search_radius_px_per_level.size() ? settings.search_radius_px_per_level[schedule_index]
-                                                                  : 0;
+  const int level_radius_px = schedule_index < settings.search_radius_px_per_level.size()
+                                  ? settings.search_radius_px_per_level[schedule_index]
+                                  : 0;
   // The first iteration associates plainly; the window joins only if that step is large (the estimate far off).
   search_radius_px_ = 0;
   bool window_probed = false;
@@ -1028,8 +1028,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         statistics.sum_squared_source_norm_m2,
         !window_used_ && settings.near_min_reciprocal_condition >= 0.0 ? settings.near_min_reciprocal_condition
                                                                        : settings.min_reciprocal_condition,
-        settings.hold_unconstrained_directions, parameters,
-        reciprocal_condition, result_.last_constraints);
+        settings.hold_unconstrained_directions, parameters, reciprocal_condition, result_.last_constraints);
     report.held_directions = result_.last_constraints.held_directions;
     if (degenerate && probing) {
       switchToWindow();
@@ -1063,10 +1062,9 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
       }
     }
     const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
-    const bool converged =
-        detail::composeIncrement<float>(increment, estimate, settings.epsilon_translation_m,
-                                        settings.epsilon_rotation_deg) ||
-        detail::relativeMseConverged(previous_mse_m2, mse_m2, settings.relative_mse_epsilon);
+    const bool converged = detail::composeIncrement<float>(increment, estimate, settings.epsilon_translation_m,
+                                                           settings.epsilon_rotation_deg) ||
+                           detail::relativeMseConverged(previous_mse_m2, mse_m2, settings.relative_mse_epsilon);
     previous_mse_m2 = mse_m2;
     ++report.iterations;
     if (search_radius_px_ > 0 && step_px < kWindowOffStepPx)

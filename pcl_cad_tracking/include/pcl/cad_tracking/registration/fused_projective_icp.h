@@ -270,7 +270,7 @@ private:
   // The run in progress (align(settings, intrinsics, guess)): what it reads, and what it derives once per run.
   const IcpSettings* run_settings_ = &settings_;
   const CameraIntrinsics* run_intrinsics_ = &target_intrinsics_;
-  double min_cosine_ = 1.0; ///< cos(max_angle_deg), the expression CorrespondenceRejectorNormalAngle uses
+  double min_cosine_ = 1.0;  ///< cos(max_angle_deg), the expression CorrespondenceRejectorNormalAngle uses
   bool window_used_ = false; ///< some level of this align() switched its window on (the estimate was far off)
   int search_radius_px_ = 0; ///< the level being aligned
   std::size_t last_source_stride_ = 1;

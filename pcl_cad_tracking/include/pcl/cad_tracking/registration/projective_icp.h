@@ -222,13 +222,13 @@ public:
 
 protected:
   using Base::converged_;
-  using Base::max_iterations_;
   using Base::corr_dist_threshold_;
   using Base::correspondence_estimation_;
-  using Base::euclidean_fitness_epsilon_;
   using Base::correspondence_rejectors_;
+  using Base::euclidean_fitness_epsilon_;
   using Base::final_transformation_;
   using Base::input_;
+  using Base::max_iterations_;
   using Base::nr_iterations_;
   using Base::previous_transformation_;
   using Base::reg_name_;
@@ -287,8 +287,8 @@ private:
   CameraIntrinsics target_intrinsics_;
   bool has_intrinsics_ = false;
   Eigen::Matrix4f camera_from_target_ = Eigen::Matrix4f::Identity();
-  IcpSettings settings_; ///< every setting, read by both back ends (PCL's own members taken in at each run)
-  double synced_max_distance_m_;    ///< corr_dist_threshold_ as last given to the distance rejectors
+  IcpSettings settings_;         ///< every setting, read by both back ends (PCL's own members taken in at each run)
+  double synced_max_distance_m_; ///< corr_dist_threshold_ as last given to the distance rejectors
   // The components this class created, which settings_ configures; the fused path applies only with these.
   pcl::registration::CorrespondenceRejector::Ptr default_distance_rejector_;
   pcl::registration::CorrespondenceRejector::Ptr default_angle_rejector_;

@@ -161,8 +161,8 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::configureDefaultComponents()
   auto& angle = static_cast<CorrespondenceRejectorNormalAngle&>(*default_angle_rejector_);
   if (angle.getMaximumAngleDeg() != settings_.max_angle_deg)
     angle.setMaximumAngleDeg(settings_.max_angle_deg);
-  auto& cholesky =
-      static_cast<TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>&>(*default_estimation_);
+  auto& cholesky = static_cast<TransformationEstimationPointToPlaneCholesky<PointSource, PointTarget, Scalar>&>(
+      *default_estimation_);
   cholesky.setTukeyWeighting(settings_.tukey_weighting, settings_.tukey_min_scale_m);
   cholesky.setMinimumReciprocalConditionNumber(settings_.min_reciprocal_condition);
   cholesky.setHoldUnconstrainedDirections(settings_.hold_unconstrained_directions);
@@ -450,11 +450,9 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::printFailure() const
              "e.g. from depthFrameToPointNormalCloud() or pcl::NormalEstimation)";
   }
   if (input_problem)
-    PCL_ERROR("[pcl::cad_tracking::%s::align] %s%s\n", reg_name_.c_str(), result_.failure_reason.c_str(),
-              hint.c_str());
+    PCL_ERROR("[pcl::cad_tracking::%s::align] %s%s\n", reg_name_.c_str(), result_.failure_reason.c_str(), hint.c_str());
   else
-    PCL_WARN("[pcl::cad_tracking::%s::align] %s%s\n", reg_name_.c_str(), result_.failure_reason.c_str(),
-             hint.c_str());
+    PCL_WARN("[pcl::cad_tracking::%s::align] %s%s\n", reg_name_.c_str(), result_.failure_reason.c_str(), hint.c_str());
 }
 
 template <typename PointSource, typename PointTarget, typename Scalar>
@@ -672,10 +670,9 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
 
     previous_transformation_ = estimate;
     const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
-    const bool converged =
-        detail::composeIncrement<Scalar>(transformation_, estimate, settings_.epsilon_translation_m,
-                                         settings_.epsilon_rotation_deg) ||
-        detail::relativeMseConverged(previous_mse_m2, mse_m2, settings_.relative_mse_epsilon);
+    const bool converged = detail::composeIncrement<Scalar>(transformation_, estimate, settings_.epsilon_translation_m,
+                                                            settings_.epsilon_rotation_deg) ||
+                           detail::relativeMseConverged(previous_mse_m2, mse_m2, settings_.relative_mse_epsilon);
     previous_mse_m2 = mse_m2;
     ++report.iterations;
     ++nr_iterations_;

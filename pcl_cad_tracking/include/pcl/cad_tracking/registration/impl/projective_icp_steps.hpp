@@ -69,8 +69,8 @@ checkIcpLevel(const CameraIntrinsics& level_intrinsics, bool target_organized, s
  * setMaximumIterations() sets). Returns false with `failure_reason` set when the inputs do not fit. */
 template <typename Matrix4, typename AlignLevel>
 bool
-alignCoarseToFine(const IcpSettings& settings, std::size_t source_levels, std::size_t target_levels,
-                  Matrix4& estimate, std::string& failure_reason, AlignLevel&& align_level)
+alignCoarseToFine(const IcpSettings& settings, std::size_t source_levels, std::size_t target_levels, Matrix4& estimate,
+                  std::string& failure_reason, AlignLevel&& align_level)
 {
   const bool single_level = source_levels == 1 && target_levels == 1;
   const int* const iterations = single_level ? &settings.max_iterations : settings.iterations_per_level.data();
