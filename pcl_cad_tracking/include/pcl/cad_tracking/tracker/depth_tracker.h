@@ -16,57 +16,51 @@
 namespace pcl {
 namespace cad_tracking {
 
-/** \brief Options of the depth trackers (CadModelTracker, FrameToFrameTracker), with the paper's defaults. Each says
- * where it applies; FrameToFrameTracker takes every option except renderer_backend, as it renders nothing. */
+/** \brief Options of the depth trackers (CadModelTracker, FrameToFrameTracker): the paper's gates and iterations, with
+ * the robustness measures on. Each says where it applies; FrameToFrameTracker takes every option except
+ * renderer_backend, as it renders nothing. The ICP options reach ProjectiveIcp as one IcpSettings (its fields say
+ * what each does in the ICP); the measurements behind each default are in docs/ACCURACY.md, "The tracker's ICP
+ * defaults and the measurements behind them". */
 struct TrackerOptions
 {
-  std::vector<int> iterations_per_level = {10, 5, 4}; ///< ICP iterations per pyramid level, coarsest first
+  std::vector<int> iterations_per_level = {10, 5, 4}; ///< ICP iterations per pyramid level, coarsest first (paper)
   double max_distance_m = 0.05;                       ///< pairs farther apart are rejected (paper: 50 mm)
   double max_angle_deg = 20.0;                        ///< pairs whose normals differ more are rejected (paper: 20 deg)
-  /** Weights pairs by Tukey's biweight of their point-to-plane residual (TransformationEstimationPointToPlaneCholesky::
-   * setTukeyWeighting), as ViSP's dense depth tracker does; false gives the paper's plain least squares. On by
-   * default because CAD models rarely hold everything the camera sees: on Castle-simu, whose .cao model lacks a
-   * fifth of the scene, the mean error falls from 0.58 mm / 0.28 deg to 0.031 mm / 0.006 deg (docs/ACCURACY.md). */
+  /** Weights pairs by Tukey's biweight of their point-to-plane residual (IcpSettings::tukey_weighting), as ViSP's
+   * dense depth tracker does; false gives the paper's plain least squares. On because CAD models rarely hold
+   * everything the camera sees, and least squares lets the unmodelled part pull the pose (Castle-simu's `.cao` lacks
+   * a fifth of the scene: docs/ACCURACY.md, "Castle-simu"). */
   bool tukey_weighting = true;
   /** Floor of Tukey's residual scale, metres: below it exact data would down-weight the millimetre residuals of the
-   * first iterations. 0.1 mm measured best on Castle-simu (1 mm: 0.54 mm mean error; 0.01 mm: 0.075 mm). */
+   * first iterations; 0.1 mm measured best on Castle-simu. */
   double tukey_min_scale_m = 1e-4;
   /** Tukey's weighting applies at pyramid levels 0 .. tukey_max_level only (0: full resolution only); coarser levels
-   * solve least squares. Far from the solution the median residual is that of pairs still wrong, and the biweight
-   * then discards the few right ones: of 100 random 30 mm / 5 deg starts on Castle-simu frame 0 (with the windows
-   * below), 79 converge with Tukey at every level (15 to a wrong pose reported tracked) and 99 with least squares at
-   * the coarsest; with the finer levels weighted Castle-simu stays at 0.031 mm. */
+   * solve least squares: far from the solution the median residual is that of pairs still wrong, and the biweight
+   * would discard the few right ones. 1 widens the basin and keeps Castle-simu's accuracy. */
   int tukey_max_level = 1;
-  /** Association window per pyramid level, coarsest first (FusedProjectiveIcp::setSearchRadiusPerLevel()): each raw
-   * point pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the
-   * angle gate. With the paper's plain projective association ({0, 0, 0})
-   * a start 30 mm / 5 deg off Castle-simu frame 0 converged in 8 of 100 runs, with {8, 2, 0} in 95, with
-   * {10, 2, 0} in 99, with {16, 4, 0} in 99 (pcl_cad_benchmark_basin has the full table). A level uses its window
-   * only when its first, plain step moves the image by 3 px of the level or more, or fails (that probe is then
-   * redone with the window), and drops it once a step moves the image by under half a pixel; so tracking at a
-   * steady pace runs the paper's plain association (Castle-simu: pose update 6.0 ms against 8.2 ms with the window on
-   * every frame, same poses). Needs the fused path. A pyramid with fewer levels uses the first entries, one with more leaves its finest
-   * levels at 0. */
+  /** Association window per pyramid level, coarsest first (IcpSettings::search_radius_px_per_level): each raw point
+   * pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the angle
+   * gate. The paper's plain projective association ({0, 0, 0}) loses starts a few centimetres off, whose points
+   * project onto other surfaces of the model. A level uses its window only when its first, plain step moves the image
+   * by 3 px of the level or more, or fails, and drops it once a step moves the image by under half a pixel, so
+   * tracking at a steady pace runs the paper's association. Needs the fused path. A pyramid with fewer levels uses
+   * the first entries, one with more leaves its finest levels at 0. */
   std::vector<int> search_radius_px_per_level = {10, 2, 0};
-  /** At most this many raw points per pyramid level enter ICP (FusedProjectiveIcp::setMaxSourcePoints(); every k-th
-   * valid point beyond it; 0 = all). An object that fills a VGA frame has 250000 points at full resolution, whose four
-   * iterations cost about 20 ms on two cores; 65536 keeps every point of Castle-simu (its figures are unchanged) and
-   * a quarter of a full frame. */
+  /** At most this many raw points per pyramid level enter ICP (IcpSettings::max_source_points; every k-th valid point
+   * beyond it; 0 = all): bounds the pose update of an object that fills the view; 65536 keeps every point of
+   * Castle-simu and a quarter of a full VGA frame. */
   std::size_t max_source_points = 65536;
   /** A direction of the 6x6 step whose eigenvalue in the dimensionless system (PointToPlaneConstraints) is below this
-   * fraction of the largest counts as unconstrained by the visible geometry: a cube showing two faces leaves the
-   * translation along their edge, a plane three directions. The
-   * 1e-6 default flags exact degeneracy (rendered target normals are exact; the two-face cube's edge direction has
-   * about 1e-10) without holding the weakly constrained directions of a far start, which the windows then correct:
-   * 1e-3 held them and left 10 of 20 Castle-simu starts at 30 mm / 5 deg off. */
+   * fraction of the largest counts as unconstrained by the visible geometry (IcpSettings::min_reciprocal_condition):
+   * a cube showing two faces leaves the translation along their edge, a plane three directions. 1e-6 flags exact
+   * degeneracy only, and leaves a far start's weakly constrained directions free for the windows to correct. */
   double min_constrained_eigenvalue_ratio = 1e-6;
   /** The same threshold for a frame whose ICP never switched an association window on (the estimate near the
-   * solution throughout; negative: min_constrained_eigenvalue_ratio there too). A direction the view barely
-   * constrains is then estimated from the sensor's noise, and holding it helps the noisy cube and castle
-   * (docs/ACCURACY.md, "Weakly constrained directions"); Target 1, the bunny and Castle-simu are unchanged. A frame
-   * that needed a window keeps min_constrained_eigenvalue_ratio for the rest of its ICP: applied per iteration (only
-   * the windowed ones exempt), it let 51 of 500 far starts on Kinect Sequence 1.1 be reported tracked while off,
-   * against 3. */
+   * solution throughout; negative: min_constrained_eigenvalue_ratio there too; IcpSettings::
+   * near_min_reciprocal_condition). A direction the view barely constrains is then estimated from the sensor's
+   * noise, and holding it is better; a frame that needed a window keeps min_constrained_eigenvalue_ratio for the rest
+   * of its ICP, or far starts would be reported tracked while off (docs/ACCURACY.md, "Weakly constrained
+   * directions"). */
   double near_min_constrained_eigenvalue_ratio = 3e-4;
   /** Unconstrained directions are held at zero increment while the others are updated (the frame is tracked and the
    * report's icp.last_constraints says what was held); false flags such a frame as degenerate and drops it. */
@@ -77,11 +71,9 @@ struct TrackerOptions
   RawDepthFilterOptions raw_filter; ///< optional bilateral filter and lens undistortion, both off
   /** The raw frame's normals come from its depth box-averaged edge-aware (NormalEstimationOptions::
    * smoothing_radius_px; the points keep the raw depth); full resolution takes level 1's normals. They serve only the
-   * normal gate, which sensor noise otherwise fails at nearly every full-resolution pixel. With 2 (a 3 x 3 box at
-   * level 1, whose normals full resolution takes, none at level 2) 98.6 % of the full-resolution Kinect v1 normals
-   * are within 20 deg of the true surface against 21 % unsmoothed, as with the bilateral filter (98.1 %), and the raw
-   * pyramid costs 3.1 ms instead of the filter's 89 ms (pcl_cad_benchmark_raw_normals, docs/ACCURACY.md). 0
-   * differentiates the raw depth as it is at every level. */
+   * normal gate, which sensor noise otherwise fails at nearly every full-resolution pixel; 2 (a 3 x 3 box at level 1,
+   * none at level 2) does what the bilateral filter does for the gate at a small fraction of its cost
+   * (docs/ACCURACY.md, "Raw normals under noise"). 0 differentiates the raw depth as it is at every level. */
   int raw_normal_smoothing_px = 2;
   /** Adds PCL's CorrespondenceRejectorMedianDistance after the paper's two rejectors: pairs farther apart than this
    * many times the median pair distance are dropped. 0 = off (the paper's pipeline). */
@@ -99,16 +91,16 @@ struct TrackerOptions
    * raw points that land on the rendered model lie behind its surface by more than free_space_tolerance_m + 1 % of
    * the depth (the camera sees through where the model would be: a right pose cannot explain that, an occluder in
    * front can). Skipped for frames with held directions (the pose drifts along those by design). 1 disables it.
-   * Measured on level 1: the tracked frames of six noisy benchmark sequences reach at most 3.3 % (median under
-   * 0.1 %); a Castle-simu start that slid 29 mm along camera x gives 6.1 %, one that slid 36 mm 27 %. The margin is
-   * thin: this is a net under the association windows, which keep such slides from happening, not a proof. */
+   * 5 % lies between what tracked frames of noisy sequences reach and what a pose slid a few centimetres gives
+   * (docs/ACCURACY.md, section 1 of "Robust tracking"); the margin is thin: this is a net under the association
+   * windows, which keep such slides from happening, not a proof. */
   double max_free_space_violation_ratio = 0.05;
   double free_space_tolerance_m = 0.02; ///< see max_free_space_violation_ratio, metres
   int free_space_check_level = 1;       ///< pyramid level the free-space test runs on
   /** Threads for the per-pixel stages (pyramids, normals, fused ICP, the software renderer) through OpenMP; 0 =
    * OpenMP's default (OMP_NUM_THREADS, else one per core). The calling thread's OpenMP setting is restored after each
    * frame. On a machine whose cores are busy with other work, 1 avoids threads waiting on each other's time slices
-   * (Castle-simu on one thread: 10.6 ms per frame with the software renderer, docs/PERFORMANCE.md). */
+   * (docs/PERFORMANCE.md). */
   int num_threads = 0;
   /** How CadModelTracker renders the model at P(k-1): VTK's offscreen OpenGL pipeline (the default) or the library's
    * CPU rasterizer, which gives the same depth without a display, faster on a CPU-only machine, and without allocating
