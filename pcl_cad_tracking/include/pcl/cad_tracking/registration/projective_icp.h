@@ -108,7 +108,8 @@ public:
    * \throws std::invalid_argument when a field is out of range (IcpSettings::validate()); nothing is changed then */
   void setSettings(const IcpSettings& settings);
 
-  /** \brief The settings the next run reads, PCL's members included. */
+  /** \brief The settings the next run reads, PCL's members included. They configure the default components; a
+   * component set from outside (setTransformationEstimation, addCorrespondenceRejector) keeps its own settings. */
   IcpSettings getSettings() const;
 
   // The setters below each write one field of the settings (IcpSettings says what it does and why its default) and
@@ -150,7 +151,8 @@ public:
   /** \brief IcpSettings::hold_unconstrained_directions, for the default transformation estimation. */
   void setHoldUnconstrainedDirections(bool hold);
 
-  /** \brief IcpSettings::max_angle_deg: the default normal rejector's angle. */
+  /** \brief IcpSettings::max_angle_deg: the angle of the default normal rejector (the fused path's gate); a
+   * CorrespondenceRejectorNormalAngle added by the caller keeps its own. */
   void setMaxNormalAngleDeg(double max_angle_deg);
 
   /** \brief Convergence in units: a level stops early when the increment's translation is below `translation_m` and
