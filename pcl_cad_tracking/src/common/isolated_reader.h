@@ -4,8 +4,8 @@
 // VRML readers, PCL's PCD reader) in a child process, so that a file it crashes on, hangs on or allocates without end
 // on becomes an InputError naming the file, not the end of the caller's process.
 //
-// Why: our own checks run before these parsers (cad_model_io.cpp, depth_frame_io.cpp) and catch every class of bad
-// input found so far, but fuzzing keeps finding inputs that crash the parsers further in, in code of theirs that we
+// Why: our own checks run before these parsers (model/model_file_checks.h, depth_frame_io.cpp) and catch every class of
+// bad input found so far, but fuzzing keeps finding inputs that crash the parsers further in, in code of theirs that we
 // cannot fix or check from outside (docs/RELIABILITY.md: vtkPLY::ply_close freeing a bad pointer, vtkVRMLImporter's
 // parser dereferencing null, PCL's PCDReader overwriting its own heap). A child process is the boundary that holds
 // whatever they do. Costs: one fork() per file read (measured in docs/RELIABILITY.md), the result copied back through

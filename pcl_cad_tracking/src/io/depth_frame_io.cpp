@@ -2,6 +2,7 @@
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/input_error.h>
 
+#include "../common/little_endian.h"
 #include "../common/text_parsing.h"
 #include "../model/cao_reader.h"
 
@@ -283,12 +284,8 @@ loadVispDepthBin(const std::string& path, double depth_scale_m_per_unit)
                          std::to_string(file_bytes) + " bytes");
   std::array<unsigned char, header_bytes> header{};
   file.read(reinterpret_cast<char*>(header.data()), header_bytes);
-  const auto readUint32 = [&header](std::size_t at) {
-    return static_cast<std::uint32_t>(header[at]) | static_cast<std::uint32_t>(header[at + 1]) << 8 |
-           static_cast<std::uint32_t>(header[at + 2]) << 16 | static_cast<std::uint32_t>(header[at + 3]) << 24;
-  };
-  const std::uint32_t height = readUint32(0);
-  const std::uint32_t width = readUint32(4);
+  const std::uint32_t height = detail::littleEndian32(&header[0]);
+  const std::uint32_t width = detail::littleEndian32(&header[4]);
   // 64-bit arithmetic: a lying header (up to 2^32 x 2^32) must not wrap around.
   const std::uint64_t expected_bytes = header_bytes + 2ull * width * height;
   const std::string claim = "the header claims " + std::to_string(height) + " rows x " + std::to_string(width) +
@@ -635,11 +632,8 @@ checkPcdHeader(const std::string& path, std::ifstream& file, std::uint64_t file_
     std::array<unsigned char, 8> preamble{};
     if (data_bytes < preamble.size() || !file.read(reinterpret_cast<char*>(preamble.data()), 8))
       throw InputError(path, 0, "truncated PCD: binary_compressed data without its 8-byte size preamble");
-    const auto readUint32 = [&preamble](std::size_t at) {
-      return static_cast<std::uint64_t>(preamble[at]) | static_cast<std::uint64_t>(preamble[at + 1]) << 8 |
-             static_cast<std::uint64_t>(preamble[at + 2]) << 16 | static_cast<std::uint64_t>(preamble[at + 3]) << 24;
-    };
-    const std::uint64_t compressed_bytes = readUint32(0), uncompressed_bytes = readUint32(4);
+    const std::uint64_t compressed_bytes = detail::littleEndian32(&preamble[0]);
+    const std::uint64_t uncompressed_bytes = detail::littleEndian32(&preamble[4]);
     if (uncompressed_bytes != cloud_points * point_bytes)
       throw InputError(path, 0,
                        "corrupt PCD: the header announces " + claim + ", i.e. " +

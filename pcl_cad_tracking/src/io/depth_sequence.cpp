@@ -6,6 +6,7 @@
 #include <pcl/cad_tracking/io/input_error.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 
+#include "../common/little_endian.h"
 #include "../common/text_parsing.h"
 
 #include <Eigen/Dense>
@@ -48,13 +49,6 @@ bigEndian32(const unsigned char* bytes)
          std::uint32_t(bytes[3]);
 }
 
-std::uint32_t
-littleEndian32(const unsigned char* bytes)
-{
-  return std::uint32_t(bytes[3]) << 24 | std::uint32_t(bytes[2]) << 16 | std::uint32_t(bytes[1]) << 8 |
-         std::uint32_t(bytes[0]);
-}
-
 ImageSize
 checkedSize(const std::string& path, std::uint32_t width, std::uint32_t height)
 {
@@ -88,7 +82,7 @@ vispBinSize(const std::string& path, std::ifstream& file)
   if (file.gcount() != static_cast<std::streamsize>(header.size()))
     throw InputError(path, 0, "shorter than the 8-byte header of a ViSP depth file");
   // ViSP writes the height first, then the width.
-  return checkedSize(path, littleEndian32(&header[4]), littleEndian32(&header[0]));
+  return checkedSize(path, detail::littleEndian32(&header[4]), detail::littleEndian32(&header[0]));
 }
 
 ImageSize

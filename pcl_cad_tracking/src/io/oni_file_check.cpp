@@ -1,5 +1,7 @@
 #include "oni_file_check.h"
 
+#include "../common/little_endian.h"
+
 #include <pcl/cad_tracking/io/input_error.h>
 
 #include <algorithm>
@@ -74,15 +76,6 @@ struct Problem
   std::uint64_t offset;
   std::string what;
 };
-
-std::uint64_t
-littleEndian(const unsigned char* bytes, std::size_t size)
-{
-  std::uint64_t value = 0;
-  for (std::size_t i = 0; i < size; ++i)
-    value |= static_cast<std::uint64_t>(bytes[i]) << (8 * i);
-  return value;
-}
 
 /** Reads a record's fields (past its header): little-endian integers and OniFile's strings (u32 size, NUL
  * included, then the bytes). */

@@ -17,9 +17,9 @@ constexpr std::size_t max_calibration_file_bytes = std::size_t{1} << 20;
  * calibration files nest 3 to 5 levels. Checked by a scan of our own before that parser runs. */
 constexpr int max_calibration_xml_depth = 256;
 
-// YAML and JSON nesting is bounded by yaml-cpp's own guard (YAML::DepthGuard<2000>, counted in parser calls: about
-// 500 nested block mappings or sequences, measured), which raises YAML::DeepRecursion, reported as "nested too
-// deeply"; duplicate-key checks cost O(n log n) in the number of keys (60,000 keys: 0.4 s).
+// YAML and JSON nesting is bounded by yaml-cpp's own guard (YAML::DepthGuard), whose YAML::DeepRecursion is
+// reported as "nested too deeply"; the depth it allows and the cost of the duplicate-key checks are measured in
+// docs/RELIABILITY.md.
 
 // Every reader below:
 // - reads regular files of at most max_calibration_file_bytes (calibration files are a few kB; anything larger, a

@@ -70,8 +70,9 @@ DepthFrame loadDepthPng(const std::string& path, double units_per_metre);
 
 /** \brief Writes `frame` as a 16-bit grayscale PNG: raw = depth_m * units_per_metre rounded to nearest; NaN,
  * non-positive depths and depths beyond 65535 units are written as 0 (missing).
- * \param[in] zlib_level 0-9, or -1 for libpng's default (6); 1 writes a simulated Kinect VGA frame 3.3x faster
- *            (14 ms against 48) for a file 22 % larger, what sequence generation uses
+ * \param[in] zlib_level zlib's compression level 0-9, or -1 for libpng's default (6), which gives the smaller
+ *            files; 1 encodes about three times faster for files about a fifth larger (docs/PERFORMANCE.md), which
+ *            is why sequence generation uses it
  * \throws std::invalid_argument for a bad units_per_metre or zlib level, or an empty frame
  * \throws std::runtime_error when the file cannot be written */
 void saveDepthPng(const std::string& path, const DepthFrame& frame, double units_per_metre, int zlib_level = -1);

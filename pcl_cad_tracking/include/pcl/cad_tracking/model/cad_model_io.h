@@ -73,8 +73,8 @@ struct CadModelPart
  *    OFFSETS / CONNECTIVITY layout) and FIELD data are parsed, counts checked against the caps and the data, ids
  *    against the point count, and POINT_DATA / CELL_DATA counts against the points and cells;
  *  - VTP: the NumberOfPoints / NumberOf{Verts,Lines,Strips,Polys} of each Piece against the caps.
- * After the checks, VTK's reader (PLY, OBJ, legacy VTK, VTP, VRML) runs in a child process of the caller's (a fork,
- * about 15 ms here, once per file): fuzzing keeps finding files that pass every check and crash VTK's readers in
+ * After the checks, VTK's reader (PLY, OBJ, legacy VTK, VTP, VRML) runs in a child process of the caller's (one
+ * fork per file, its cost measured in docs/RELIABILITY.md): fuzzing keeps finding files that pass every check and crash VTK's readers in
  * their own code, and there such a crash, a hang past 60 s (plus 2 s per MB) or an allocation beyond the caller's
  * address space plus 4 GiB ends as an InputError naming the file and the reader (docs/RELIABILITY.md). STL and .cao
  * files are read by the library itself.
