@@ -121,6 +121,7 @@ public:
     int index = 0;
     bool tracked = false, relocalized = false, has_estimate = false, readable = false;
     bool has_model_depth = false;
+    bool pinhole_is_the_frame = false; ///< LoopFrame::pinhole_raw_depth is the frame's own depth (no undistortion)
     std::string failure;
     Eigen::Isometry3d estimate = Eigen::Isometry3d::Identity();
     std::optional<Eigen::Isometry3d> ground_truth;
@@ -146,6 +147,7 @@ public:
     seen.has_estimate = frame.has_estimate;
     seen.readable = frame.frame->readable();
     seen.has_model_depth = frame.model_depth != nullptr;
+    seen.pinhole_is_the_frame = frame.pinhole_raw_depth == &frame.frame->depth;
     seen.failure = frame.report->failure_reason;
     seen.estimate = frame.estimated_camera_from_model;
     seen.ground_truth = frame.frame->ground_truth_camera_from_model;
@@ -237,6 +239,7 @@ TEST(TrackingLoop, TracksAStreamOnceThroughAndHandsEveryObserverTheSameFrameAndR
       EXPECT_EQ(seen.index, static_cast<int>(i));
       EXPECT_TRUE(seen.tracked) << seen.failure;
       EXPECT_TRUE(seen.has_model_depth);
+      EXPECT_TRUE(seen.pinhole_is_the_frame); // the tracker does not undistort here
       EXPECT_FALSE(seen.relocalized);
       const PoseError error = computePoseError(*seen.ground_truth, seen.estimate);
       EXPECT_LT(error.translation_m, 1e-3) << "frame " << i;
