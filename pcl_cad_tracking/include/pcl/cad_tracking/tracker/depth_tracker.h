@@ -161,9 +161,9 @@ struct TrackingReport
   StageTimes times;
 };
 
-/** \brief A tracker that estimates camera_from_model frame by frame from raw depth: what an evaluation loop
- * (evaluateTracking()) needs of CadModelTracker (the paper's method) and FrameToFrameTracker (its KinectFusion-style
- * baseline) alike. Not thread-safe; one tracker per thread. */
+/** \brief A tracker that estimates camera_from_model frame by frame from raw depth: what the tracking loop
+ * (TrackingLoop, tracker/tracking_loop.h) needs of CadModelTracker (the paper's method) and FrameToFrameTracker (its
+ * KinectFusion-style baseline) alike. Not thread-safe; one tracker per thread. */
 class DepthTracker
 {
 public:
