@@ -3,6 +3,7 @@
 // the iteration count of single clouds, the same fitness score through a pcl::Registration pointer, and a one-call
 // cloud from a depth image. Scenes: the real Castle-simu CAD model rendered at the dataset's poses (exact ground truth)
 // and an analytic plane.
+#include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/depth/point_normal_cloud.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/registration/icp_settings.h>
@@ -185,6 +186,34 @@ TEST_F(IcpPipeline, BothBackEndsReadTheSameSettings)
   modular.align(aligned);
   ASSERT_FALSE(fused.getResult().levels.empty());
   EXPECT_EQ(fused.getResult().levels.front().inliers, modular.getResult().levels.front().inliers);
+}
+
+TEST_F(IcpPipeline, TheRealTimeEntryReadsTheSettingsOfEachRunNotACopy)
+{
+  // alignPyramidsInPlace() (the tracker's per-frame call) hands the fused kernel the one settings object: a setter
+  // called between two frames, PCL's own included, takes effect on the next without any reconfiguration step.
+  const Eigen::Isometry3d target_pose = dataset_->depthCameraFromModel(20);
+  DepthPyramid source, target;
+  source.build(renderer_->render(perturbation({0.01, 0.0, 0.0}, {0.0, 1.0, 0.0}, 2.0) * target_pose), k_,
+               DepthPyramidOptions::forRenderedDepth());
+  target.build(renderer_->render(target_pose), k_, DepthPyramidOptions::forRenderedDepth());
+  Icp icp;
+  icp.setTargetIntrinsics(k_);
+  ASSERT_TRUE(icp.alignPyramidsInPlace(source, target));
+  ASSERT_TRUE(icp.hasConverged()) << icp.getResult().failure_reason;
+  const std::size_t wide_inliers = icp.getResult().levels.front().inliers;
+  icp.setMaxCorrespondenceDistance(0.003);
+  icp.setPrintFailures(false); // a 3 mm gate on a 1 cm offset may leave a degenerate system: not the point here
+  ASSERT_TRUE(icp.alignPyramidsInPlace(source, target));
+  ASSERT_FALSE(icp.getResult().levels.empty());
+  EXPECT_LT(icp.getResult().levels.front().inliers, wide_inliers / 2);
+  icp.setMaxCorrespondenceDistance(0.05);
+  icp.setIterationsPerLevel({1, 1, 1});
+  ASSERT_TRUE(icp.alignPyramidsInPlace(source, target));
+  ASSERT_EQ(icp.getResult().levels.size(), 3u);
+  for (const ProjectiveIcpLevelReport& level : icp.getResult().levels)
+    EXPECT_EQ(level.iterations, 1) << "level " << level.level;
+  EXPECT_TRUE(icp.hasConverged()) << icp.getResult().failure_reason;
 }
 
 TEST_F(IcpPipeline, SingleCloudsRunTheOneEntryScheduleAndAMismatchIsRefusedLoudly)
