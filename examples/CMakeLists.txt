@@ -16,8 +16,14 @@ foreach(source ${PCL_CAD_TRACKING_PROGRAMS})
 endforeach()
 
 # pcl_cad_track's parts: its command line, its run and its report writers (examples/track/).
+# Compiled once for the two programs that use them.
 file(GLOB PCL_CAD_TRACK_PARTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/track/*.cpp)
-target_sources(pcl_cad_track PRIVATE ${PCL_CAD_TRACK_PARTS})
+add_library(pcl_cad_track_parts OBJECT ${PCL_CAD_TRACK_PARTS})
+target_link_libraries(pcl_cad_track_parts PUBLIC pcl_cad_tracking)
+pcl_cad_tracking_strict_warnings(pcl_cad_track_parts)
+target_link_libraries(pcl_cad_track PRIVATE pcl_cad_track_parts)
+# pcl_cad_track with the tracker as it was before the robustness measures, for the docs' before/after rows.
+target_link_libraries(pcl_cad_benchmark_before_robustness PRIVATE pcl_cad_track_parts)
 # The readers benchmark compares the library's PCD and PLY readers with PCL's own (pcl_io, which the library does not
 # link).
 target_link_libraries(pcl_cad_benchmark_readers PRIVATE pcl_io)

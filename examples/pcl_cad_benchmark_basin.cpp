@@ -9,6 +9,7 @@
 // GCC 12 reports -Warray-bounds inside Eigen's SSE loads when it inlines PCL's ICP templates (the false positive
 // pcl_cad_benchmark_tracking.cpp also silences); our own code is checked with it everywhere else.
 #pragma GCC diagnostic ignored "-Warray-bounds"
+#include "before_robustness.h"
 #include "command_line.h"
 
 #include <pcl/cad_tracking/common/progress_bar.h>
@@ -167,7 +168,7 @@ main(int argc, char** argv)
         options.renderer_backend = DepthRendererBackend::SOFTWARE;
         options.tukey_weighting = !method.least_squares;
         if (method.before_robustness)
-          disableRobustnessMeasures(options);
+          benchmark::disableRobustnessMeasures(options);
         CadModelTracker tracker(scene.model, scene.intrinsics, options);
         DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
         renderer.setModel(scene.model);

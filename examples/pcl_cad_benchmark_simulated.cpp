@@ -4,6 +4,7 @@
 // frame-to-frame baseline (the paper's KinectFusion role), each evaluated as pcl_cad_track evaluates (resets beyond
 // 20 cm / 10 deg, metrics A and B). Prints a Markdown table and writes one Figure-5-style
 // plot per sequence. Sequences missing under -data are simulated first (pcl_cad_simulate's layout).
+#include "before_robustness.h"
 #include "benchmark_support.h"
 #include "command_line.h"
 
@@ -94,7 +95,7 @@ main(int argc, char** argv)
     const std::vector<Method> methods = {
         {"model-based (defaults)", false, [](TrackerOptions&) {}},
         {"model-based (-least_squares)", false, [](TrackerOptions& o) { o.tukey_weighting = false; }},
-        {"model-based before the robustness issue", false, disableRobustnessMeasures},
+        {"model-based before the robustness issue", false, benchmark::disableRobustnessMeasures},
         {"defaults without raw-normal smoothing", false, [](TrackerOptions& o) { o.raw_normal_smoothing_px = 0; }},
         {"defaults without association windows", false,
          [](TrackerOptions& o) { o.search_radius_px_per_level.assign(o.iterations_per_level.size(), 0); }},

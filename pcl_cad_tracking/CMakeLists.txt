@@ -65,9 +65,8 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
 endif()
 
 # VTK, libpng, yaml-cpp, Boost and OpenNI2 stay out of every public header and are PRIVATE.
-pcl_cad_tracking_component(io PRIVATE Boost::filesystem PNG::PNG yaml-cpp OpenNI2::OpenNI2
-                           ${PCL_CAD_TRACKING_VTK_LIBRARIES})
-vtk_module_autoinit(TARGETS pcl_cad_tracking_io MODULES ${PCL_CAD_TRACKING_VTK_LIBRARIES})
+pcl_cad_tracking_component(io PRIVATE Boost::filesystem PNG::PNG yaml-cpp)
+pcl_cad_tracking_component(openni2 PRIVATE OpenNI2::OpenNI2)
 pcl_cad_tracking_component(vtk PRIVATE ${PCL_CAD_TRACKING_VTK_LIBRARIES} X11::X11 OpenGL::GLX)
 vtk_module_autoinit(TARGETS pcl_cad_tracking_vtk MODULES ${PCL_CAD_TRACKING_VTK_LIBRARIES})
 pcl_cad_tracking_component(simulation)
@@ -89,7 +88,7 @@ install(TARGETS pcl_cad_tracking EXPORT pcl_cad_trackingTargets)
 
 # OpenNI2 loads every lib*.so.0 in <directory of libOpenNI2.so.0 as the loader found it>/OpenNI2/Drivers (Debian reads
 # /etc/openni2/OpenNI.ini, which can only move that folder system-wide; see io/oni_io.h). In the build tree the
-# loader finds libOpenNI2.so.0 through a link beside libpcl_cad_tracking.so (its BUILD_RPATH), so the drivers come
+# loader finds libOpenNI2.so.0 through a link beside libpcl_cad_tracking_openni2.so (its BUILD_RPATH), so the drivers come
 # from lib/OpenNI2/Drivers: our virtual device's driver and a link to Debian's OniFile, both in one process.
 get_filename_component(PCL_CAD_TRACKING_OPENNI2_REAL "${OpenNI2_LIBRARY}" REALPATH)
 get_filename_component(PCL_CAD_TRACKING_OPENNI2_DIR "${PCL_CAD_TRACKING_OPENNI2_REAL}" DIRECTORY)
@@ -105,13 +104,12 @@ foreach(driver OniFile PS1080 PSLink)
          ${PCL_CAD_TRACKING_ONI_DRIVER_DIR}/lib${driver}.so.0 SYMBOLIC)
   endif()
 endforeach()
-set_target_properties(pcl_cad_tracking_io PROPERTIES BUILD_RPATH ${CMAKE_BINARY_DIR}/lib)
 
 # The virtual device (pcl_cad_tracking://SPEC serves openDepthSequence(SPEC)): an OpenNI2 driver, loaded by OpenNI2
 # only. OniDriverAPI.h is all it needs of OpenNI2; installed beside Debian's drivers, it is found there too.
 add_library(pcl_cad_tracking_oni_driver MODULE oni_driver/pcl_cad_tracking_oni_driver.cpp)
 target_include_directories(pcl_cad_tracking_oni_driver SYSTEM PRIVATE ${OpenNI2_INCLUDE_DIR})
-target_link_libraries(pcl_cad_tracking_oni_driver PRIVATE pcl_cad_tracking_io)
+target_link_libraries(pcl_cad_tracking_oni_driver PRIVATE pcl_cad_tracking_openni2)
 set_target_properties(pcl_cad_tracking_oni_driver PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PCL_CAD_TRACKING_ONI_DRIVER_DIR}
                                                              SUFFIX ".so.0" INSTALL_RPATH "$ORIGIN/../..")
 pcl_cad_tracking_strict_warnings(pcl_cad_tracking_oni_driver)

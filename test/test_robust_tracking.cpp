@@ -2,6 +2,8 @@
 // showed its cause: the 34 mm Castle-simu case (association windows, free-space test), random starts around
 // Castle-simu frame 0 (the basin), a cube showing two faces (held directions), the raw-normal smoothing, and the
 // subspace solve of the point-to-plane estimation.
+#include "../examples/before_robustness.h"
+
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
@@ -35,7 +37,7 @@ TrackerOptions
 beforeRobustness()
 {
   TrackerOptions options = defaults();
-  disableRobustnessMeasures(options);
+  benchmark::disableRobustnessMeasures(options);
   return options;
 }
 

@@ -138,7 +138,7 @@ readOutputOptions(CommandLine& command_line, OutputOptions& output)
 } // namespace
 
 TrackOptions
-parseTrackOptions(CommandLine& command_line)
+parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defaults)
 {
   TrackOptions options;
   SourceOptions& source = options.source;
@@ -155,6 +155,7 @@ parseTrackOptions(CommandLine& command_line)
   std::string initial_pose_text;
   const bool initial_pose_given =
       command_line.text("-initial_pose", initial_pose_text, "camera_from_model, 16 or 6 comma-separated numbers");
+  options.tracker.options = tracker_defaults;
   readTrackerOptions(command_line, options.tracker.options);
   options.evaluation.resets = !command_line.flag("-no_reset");
   options.evaluation.corrected_ground_truth = command_line.flag("-corrected_gt");

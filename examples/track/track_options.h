@@ -77,9 +77,10 @@ struct TrackOptions
 /** \brief pcl_cad_track -h. */
 void printTrackHelp(const char* program);
 
-/** \brief Reads and checks every option, then CommandLine::finish().
+/** \brief Reads and checks every option, then CommandLine::finish(). The tracker's options start from
+ * `tracker_defaults` (a benchmark's variant of the tracker); each option given overrides what it names.
  * \throws UsageError for what the command line gets wrong */
-TrackOptions parseTrackOptions(CommandLine& command_line);
+TrackOptions parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defaults = TrackerOptions());
 
 } // namespace examples
 } // namespace cad_tracking

@@ -30,7 +30,7 @@ echo "== 1. cmake --install --prefix $work/prefix"
 cmake --install "$build_dir" --prefix "$work/prefix" >"$work/install.log"
 prefix=$work/prefix
 libdir=$(cd "$prefix" && ls -d lib/x86_64-linux-gnu 2>/dev/null || echo lib)
-for component in core io vtk simulation evaluation visualization; do
+for component in core io vtk openni2 simulation evaluation visualization; do
   expect_file "$prefix/$libdir/libpcl_cad_tracking_$component.so"
   expect_file "$prefix/$libdir/pkgconfig/pcl_cad_tracking_$component.pc"
 done

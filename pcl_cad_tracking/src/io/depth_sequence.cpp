@@ -4,10 +4,11 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/common/input_error.h>
-#include <pcl/cad_tracking/io/oni_io.h>
 
+#include "../common/component_loader.h"
 #include "../common/little_endian.h"
 #include "../common/text_parsing.h"
+#include "openni2_openers.h"
 
 #include <Eigen/Dense>
 
@@ -18,8 +19,11 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <memory>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace pcl {
 namespace cad_tracking {
@@ -457,7 +461,50 @@ withGivenIntrinsics(std::unique_ptr<DepthSequence> sequence, const IntrinsicsSou
   return std::make_unique<SequenceWithGivenIntrinsics>(std::move(sequence), given);
 }
 
+struct OpenNi2Openers
+{
+  std::mutex mutex;
+  detail::OniRecordingOpener open_recording = nullptr;
+  detail::LiveCameraOpener open_camera = nullptr;
+};
+
+OpenNi2Openers&
+openNi2Openers()
+{
+  static OpenNi2Openers openers;
+  return openers;
+}
+
+/** The openni2 component's openers, loading the component if it has not registered yet. */
+std::pair<detail::OniRecordingOpener, detail::LiveCameraOpener>
+requireOpenNi2(const std::string& spec)
+{
+  OpenNi2Openers& openers = openNi2Openers();
+  {
+    const std::lock_guard<std::mutex> lock(openers.mutex);
+    if (openers.open_recording != nullptr)
+      return {openers.open_recording, openers.open_camera};
+  }
+  const std::string problem = detail::loadComponent("openni2");
+  const std::lock_guard<std::mutex> lock(openers.mutex);
+  if (openers.open_recording == nullptr)
+    throw std::runtime_error(spec + ": ONI recordings and OpenNI2 cameras are read by the pcl_cad_tracking::openni2 "
+                                    "component, which is not available (" +
+                             (problem.empty() ? std::string("it registered no reader") : problem) +
+                             "); link pcl_cad_tracking::openni2");
+  return {openers.open_recording, openers.open_camera};
+}
+
 } // namespace
+
+void
+detail::registerOpenNi2Openers(OniRecordingOpener open_recording, LiveCameraOpener open_camera)
+{
+  OpenNi2Openers& openers = openNi2Openers();
+  const std::lock_guard<std::mutex> lock(openers.mutex);
+  openers.open_recording = open_recording;
+  openers.open_camera = open_camera;
+}
 
 std::unique_ptr<DepthSequence>
 openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
@@ -468,7 +515,7 @@ openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
   if (spec == "castel")
     return withGivenIntrinsics(openVispCastelSequence(), options.intrinsics);
   if (detail::lowerCaseExtension(spec) == ".oni")
-    return openOniSequence(spec, options.intrinsics);
+    return requireOpenNi2(spec).first(spec, options.intrinsics);
   if (isLiveCameraSpec(spec))
     throw std::invalid_argument(spec + " is a live camera, a stream without random access: open it with "
                                        "openFrameSource()");
@@ -510,8 +557,8 @@ openFrameSource(const std::string& spec, const DepthSequenceOptions& options)
 {
   // A connected camera, live: the first one, or the one a URI names (openni2:URI).
   if (isLiveCameraSpec(spec))
-    return openOpenNi2Camera(spec == "openni2" ? std::string() : spec.substr(8), options.intrinsics,
-                             options.live_camera);
+    return requireOpenNi2(spec).second(spec == "openni2" ? std::string() : spec.substr(8), options.intrinsics,
+                                       options.live_camera);
   return openDepthSequence(spec, options);
 }
 

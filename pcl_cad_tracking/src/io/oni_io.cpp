@@ -1,5 +1,7 @@
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/common/input_error.h>
+
+#include "openni2_openers.h"
 #include <pcl/cad_tracking/io/oni_io.h>
 
 #include "oni_file_check.h"
@@ -727,6 +729,21 @@ liveCameraCounts(const FrameSource& source)
     return live->counts();
   return std::nullopt;
 }
+
+namespace {
+
+/** Registers the ONI and camera openers with openDepthSequence() / openFrameSource() (io) when the openni2 component is
+ * loaded (linked by the program, or loaded on demand by those functions). */
+const bool kRegistered = [] {
+  detail::registerOpenNi2Openers(
+      [](const std::string& path, const IntrinsicsSource& intrinsics) { return openOniSequence(path, intrinsics); },
+      [](const std::string& uri, const IntrinsicsSource& intrinsics, const LiveCameraOptions& options) {
+        return openOpenNi2Camera(uri, intrinsics, options);
+      });
+  return true;
+}();
+
+} // namespace
 
 } // namespace cad_tracking
 } // namespace pcl

@@ -1,14 +1,14 @@
 // loadCadModel(): the choice of reader by extension, the isolation of other projects' readers, composite models and
 // the command-line part syntax. The formats are read in their own files: .cao (cao_reader.cpp) and STL
-// (stl_reader.cpp) by the library itself, the others by VTK's readers (vtk_model_readers.cpp, reached only through
-// the table below) after our checks of each (model_file_checks.h).
+// (stl_reader.cpp) by the library itself, the others by VTK's readers (vtk_model_readers.cpp, in the vtk component,
+// which registers them when it is loaded) after our checks of each (model_file_checks.h).
 
 #include "cad_model_reader.h"
 #include "cao_reader.h"
 #include "model_file_checks.h"
 #include "stl_reader.h"
-#include "vtk_model_readers.h"
 
+#include "../common/component_loader.h"
 #include "../common/isolated_reader.h"
 #include "../common/text_parsing.h"
 
@@ -23,6 +23,8 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <mutex>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -42,12 +44,12 @@ checkOnly(const std::string& path)
 
 /** The formats other projects' readers read: every model format but .cao and STL. */
 const std::array<detail::CadModelReader, 6> other_readers = {{
-    {".ply", "VTK's PLY reader", &detail::checkPlyFile, &detail::readPlyWithVtk},
-    {".obj", "VTK's OBJ reader", &checkOnly<detail::validateObj>, &detail::readObjWithVtk},
-    {".vtk", "VTK's legacy VTK reader", &checkOnly<detail::validateLegacyVtk>, &detail::readLegacyVtkWithVtk},
-    {".vtp", "VTK's VTP (XML) reader", &checkOnly<detail::validateVtp>, &detail::readVtpWithVtk},
-    {".wrl", "VTK's VRML importer", &checkOnly<detail::validateVrml>, &detail::readVrmlWithVtk},
-    {".vrml", "VTK's VRML importer", &checkOnly<detail::validateVrml>, &detail::readVrmlWithVtk},
+    {".ply", "VTK's PLY reader", &detail::checkPlyFile},
+    {".obj", "VTK's OBJ reader", &checkOnly<detail::validateObj>},
+    {".vtk", "VTK's legacy VTK reader", &checkOnly<detail::validateLegacyVtk>},
+    {".vtp", "VTK's VTP (XML) reader", &checkOnly<detail::validateVtp>},
+    {".wrl", "VTK's VRML importer", &checkOnly<detail::validateVrml>},
+    {".vrml", "VTK's VRML importer", &checkOnly<detail::validateVrml>},
 }};
 
 /** The reader of `extension` (lower case, with its dot), or null. */
@@ -58,6 +60,46 @@ findReader(const std::string& extension)
     if (extension == reader.extension)
       return &reader;
   return nullptr;
+}
+
+struct ReadFunctionRegistry
+{
+  std::mutex mutex;
+  std::map<std::string, detail::CadModelReadFunction> functions;
+};
+
+ReadFunctionRegistry&
+readFunctionRegistry()
+{
+  static ReadFunctionRegistry registry;
+  return registry;
+}
+
+detail::CadModelReadFunction
+registeredReadFunction(const std::string& extension)
+{
+  ReadFunctionRegistry& registry = readFunctionRegistry();
+  const std::lock_guard<std::mutex> lock(registry.mutex);
+  const auto found = registry.functions.find(extension);
+  return found == registry.functions.end() ? nullptr : found->second;
+}
+
+/** The registered reader of `reader`'s format, loading the vtk component if none is yet. */
+detail::CadModelReadFunction
+readFunctionFor(const std::string& path, const detail::CadModelReader& reader)
+{
+  detail::CadModelReadFunction read = registeredReadFunction(reader.extension);
+  if (read != nullptr)
+    return read;
+  const std::string problem = detail::loadComponent("vtk");
+  read = registeredReadFunction(reader.extension);
+  if (read == nullptr)
+    throw InputError(path, 0,
+                     std::string(reader.extension) + " files are read by " + reader.reader_name +
+                         ", in the pcl_cad_tracking::vtk component, which is not available (" +
+                         (problem.empty() ? std::string("it registered no reader") : problem) +
+                         "); link pcl_cad_tracking::vtk, or convert the model to .stl or .cao");
+  return read;
 }
 
 [[noreturn]] void
@@ -107,6 +149,14 @@ meshFromBytes(const std::string& path, const std::string& reader_name, const std
 
 } // namespace
 
+void
+detail::registerCadModelReadFunction(const char* extension, CadModelReadFunction read)
+{
+  ReadFunctionRegistry& registry = readFunctionRegistry();
+  const std::lock_guard<std::mutex> lock(registry.mutex);
+  registry.functions[extension] = read;
+}
+
 TriangleMesh
 loadCadModel(const std::string& path, double unit_scale_m_per_unit)
 {
@@ -129,13 +179,14 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
   // process), then the reader itself in a child process (common/isolated_reader.h), where a crash of VTK's on a file
   // our checks did not foresee ends as an InputError.
   const detail::CadModelFileCheck check = reader->check(path);
+  const detail::CadModelReadFunction read = readFunctionFor(path, *reader);
   detail::IsolatedReadLimits limits;
   // Generous for real models (VTK reads a 100 MB PLY in a few seconds here), short of what a hang would take.
   std::error_code size_error;
   const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
   limits.timeout_s = 60.0 + (size_error ? 0.0 : 2.0 * static_cast<double>(file_bytes) / 1e6);
   const std::vector<unsigned char> bytes = detail::readIsolated(
-      path, reader->reader_name, [&] { return meshBytes(reader->read(path, unit_scale_m_per_unit, check)); }, limits);
+      path, reader->reader_name, [&] { return meshBytes(read(path, unit_scale_m_per_unit, check)); }, limits);
   return meshFromBytes(path, reader->reader_name, bytes);
 }
 

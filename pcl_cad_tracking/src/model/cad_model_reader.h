@@ -1,9 +1,10 @@
 #pragma once
 
-// Private to the model loaders: the interface through which loadCadModel() reaches the readers of other projects
-// (VTK's, vtk_model_readers.cpp). loadCadModel() holds a table of CadModelReader keyed by extension, so that the
-// readers can move into a library of their own (one that needs VTK) and register there, while the checks and the
-// isolation of the read stay with loadCadModel().
+// Private to the model loaders: the interface through which loadCadModel() (io component) reaches the readers of
+// other projects (VTK's, vtk_model_readers.cpp in the vtk component). loadCadModel() holds a table of CadModelReader
+// keyed by extension with our checks of each format; the readers themselves register from the vtk component when it
+// is loaded (registerCadModelReadFunction), so that io links no VTK, while the checks and the isolation of the read
+// stay with loadCadModel().
 
 #include <pcl/cad_tracking/model/triangle_mesh.h>
 
@@ -30,10 +31,16 @@ struct CadModelReader
   const char* reader_name;
   /** Our checks of what the reader trusts (model_file_checks.h); run in the caller's process, before `read`. */
   CadModelFileCheck (*check)(const std::string& path);
-  /** The reader itself, vertices scaled to metres; run in a child process (common/isolated_reader.h), so that a crash
-   * or hang of the reader on a file the checks did not foresee ends as an InputError. */
-  TriangleMesh (*read)(const std::string& path, double unit_scale_m_per_unit, const CadModelFileCheck& check);
 };
+
+/** \brief The reader itself, vertices scaled to metres; run in a child process (common/isolated_reader.h), so that a
+ * crash or hang of the reader on a file the checks did not foresee ends as an InputError. */
+using CadModelReadFunction = TriangleMesh (*)(const std::string& path, double unit_scale_m_per_unit,
+                                              const CadModelFileCheck& check);
+
+/** \brief Makes `read` the reader loadCadModel() uses for `extension` (lower case, with its dot); called by the vtk
+ * component's static initializer. */
+void registerCadModelReadFunction(const char* extension, CadModelReadFunction read);
 
 } // namespace detail
 } // namespace cad_tracking

@@ -384,6 +384,22 @@ readVtpWithVtk(const std::string& path, double unit_scale_m_per_unit, const CadM
   }
 }
 
+namespace {
+
+/** Registers the readers with loadCadModel() when the vtk component is loaded (linked by the program, or loaded on
+ * demand by loadCadModel() itself). */
+const bool kRegistered = [] {
+  registerCadModelReadFunction(".ply", &readPlyWithVtk);
+  registerCadModelReadFunction(".obj", &readObjWithVtk);
+  registerCadModelReadFunction(".vtk", &readLegacyVtkWithVtk);
+  registerCadModelReadFunction(".vtp", &readVtpWithVtk);
+  registerCadModelReadFunction(".wrl", &readVrmlWithVtk);
+  registerCadModelReadFunction(".vrml", &readVrmlWithVtk);
+  return true;
+}();
+
+} // namespace
+
 } // namespace detail
 } // namespace cad_tracking
 } // namespace pcl

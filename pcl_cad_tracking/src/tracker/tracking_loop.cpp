@@ -1,3 +1,4 @@
+#include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/tracker/tracking_loop.h>
 
 #include <cmath>
@@ -10,21 +11,13 @@ namespace cad_tracking {
 
 namespace {
 
-constexpr double kDegreesPerRadian = 57.29577951308232;
-
-/** Whether `a` and `b` lie within 20 mm and 5 deg of each other: the translation difference of the two
- * camera_from_model poses and the angle of Ra Rb^T, by the formulas of computePoseError() (evaluation/pose_errors.h,
- * a room above this one, so not callable from here), atan2 form included so that the rule decides alike. */
+/** Whether `a` and `b` lie within 20 mm and 5 deg of each other (translation difference of the camera_from_model
+ * poses, angle of Ra Rb^T). */
 bool
 withinAdoptionLimits(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b)
 {
-  const double translation_m = (a.translation() - b.translation()).stableNorm();
-  const Eigen::Matrix3d difference = a.linear() * b.linear().transpose();
-  const double cos_angle = 0.5 * (difference.trace() - 1.0);
-  const Eigen::Vector3d sin_axis(difference(2, 1) - difference(1, 2), difference(0, 2) - difference(2, 0),
-                                 difference(1, 0) - difference(0, 1));
-  const double rotation_deg = std::atan2(0.5 * sin_axis.norm(), cos_angle) * kDegreesPerRadian;
-  return translation_m < 0.02 && rotation_deg < 5.0;
+  const PoseError difference = computePoseError(a, b);
+  return difference.translation_m < 0.02 && difference.rotation_deg < 5.0;
 }
 
 /** A report for a frame the tracker was not given: failed, lost, no ICP, no times. */

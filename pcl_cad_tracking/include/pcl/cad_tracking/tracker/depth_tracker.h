@@ -108,12 +108,6 @@ struct TrackerOptions
   DepthRendererBackend renderer_backend = DepthRendererBackend::VTK_OPENGL;
 };
 
-/** \brief Switches off the robustness measures in `options`, leaving the rest as it is: the tracker as it was before
- * them, for before/after comparisons (pcl_cad_track -before_robustness, the benchmarks): the paper's projective
- * association at every level, raw normals differentiated as they are, Tukey's weighting at every level, every source
- * point, frames with an unconstrained direction dropped as degenerate, no free-space test. */
-void disableRobustnessMeasures(TrackerOptions& options);
-
 /** \brief Wall time of one frame's stages, in milliseconds, as in the paper's Table 1. */
 struct StageTimes
 {
