@@ -19,8 +19,8 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_cad_trackingConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/pcl_cad_trackingConfigVersion.cmake
         DESTINATION ${PCL_CAD_TRACKING_CMAKE_DIR})
 
-set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
-    "Real-time depth camera tracking against CAD models (Korkalo & Kahn 2016) as a PCL module")
+# Debian's limits: a synopsis under 80 characters, description lines under 80 (lintian).
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "real-time depth camera tracking against CAD models, as a PCL module")
 
 # pkg-config: one file per component (pcl_cad_tracking_core.pc, ...), each requiring the components it may include
 # and, for core, PCL's own .pc files (Debian's libpcl-dev ships pcl_common.pc, ...), which bring PCL's and Eigen's
@@ -72,7 +72,15 @@ set(CPACK_DEBIAN_PACKAGE_DEPENDS "libpcl-dev (>= 1.13), libeigen3-dev (>= 3.4)")
 # Rendering without a display starts Xvfb (see offscreen_display.h); ViSP's datasets are the programs' defaults.
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "xvfb, xauth, visp-images-data")
 set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
-    "Renders a CAD model at the previous pose, aligns the raw depth frame to the rendered depth with projective\\n\
-point-to-plane ICP as a pcl::Registration, and composes the increment onto the pose. Library, headers, CMake\\n\
-package (find_package(pcl_cad_tracking)), pkg-config file, the pcl_cad_* programs and the documentation.")
+    "The method of Korkalo & Kahn (2016): renders a CAD model at the previous\\n\
+pose, aligns the raw depth frame to the rendered depth with projective\\n\
+point-to-plane ICP as a pcl::Registration, and composes the increment onto\\n\
+the pose. Component libraries, headers, CMake package, pkg-config files, the\\n\
+pcl_cad_* programs and the documentation.")
+# lintian's findings on the package and what was done about each: docs/PACKAGING.md.
+set(CPACK_STRIP_FILES ON)
+set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
+set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS_POLICY ">=")
+# The shared libraries are in the multiarch folder: ldconfig runs through dpkg's trigger.
+set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA ${CMAKE_CURRENT_LIST_DIR}/debian/triggers)
 include(CPack)

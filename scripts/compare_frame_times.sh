@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Per-frame time of two builds of pcl_cad_track side by side, runs alternating (A, B, A, B, ...), on Castle-simu
-# and castel with both renderers, plain and with -overlay and -view: the median over runs of each run's median
-# "total" ms per frame (the summary's last line), and the ratio B / A. For docs/PERFORMANCE.md.
+# and castel with both renderers, plain and with -overlay and -view. Two figures per run: the tracker's median
+# "total" ms per frame (the summary's last line: track() alone), and the whole run's wall time per frame (start-up,
+# reading, tracking, the evaluation, overlay images, the viewer, the report), each the median over runs, with the
+# ratios B / A. For docs/PERFORMANCE.md.
 #   scripts/compare_frame_times.sh BIN_DIR_A BIN_DIR_B [RUNS]      (default 3 runs per build and configuration)
 # Starts one Xvfb for all runs when no DISPLAY is set (so that no run pays for starting its own).
 set -euo pipefail
@@ -29,13 +31,17 @@ configurations=(
   "castle-simu vtk -overlay|-renderer vtk -overlay OVERLAY"
   "castle-simu vtk -view|-renderer vtk -view"
 )
-total_ms() { # binary arguments...
-  local log=$work/run.log
+run_once() { # output file for "track_ms wall_ms_per_frame", binary arguments...
+  local result=$1 log=$work/run.log start end frames
+  shift
+  start=$(date +%s.%N)
   "$@" -no_auto_init -out "$work/out" >"$log" 2>&1 || { cat "$log" >&2; return 1; }
-  sed -n 's/^time per frame, median ms.*total \([0-9.]*\).*/\1/p' "$log"
+  end=$(date +%s.%N)
+  frames=$(sed -n 's/^frames tracked: [0-9]* of \([0-9]*\).*/\1/p' "$log")
+  echo "$(sed -n 's/^time per frame, median ms.*total \([0-9.]*\).*/\1/p' "$log") $(awk -v s="$start" -v e="$end" -v n="$frames" 'BEGIN {print (e - s) * 1000 / n}')" >>"$result"
 }
 median() { sort -g | awk '{v[NR]=$1} END {print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}'; }
-printf '%-28s %12s %12s %8s\n' "configuration" "A ms/frame" "B ms/frame" "B / A"
+printf '%-26s %9s %9s %7s   %9s %9s %7s\n' "configuration" "A track" "B track" "B / A" "A wall" "B wall" "B / A"
 for entry in "${configurations[@]}"; do
   name=${entry%%|*}
   args=${entry#*|}
@@ -44,12 +50,16 @@ for entry in "${configurations[@]}"; do
   for ((run = 0; run < runs; ++run)); do
     rm -rf "$work/overlay"
     # shellcheck disable=SC2086 # args is a list of options
-    total_ms "$bin_a/pcl_cad_track" ${args//OVERLAY/$work/overlay} >>"$work/a.txt"
+    run_once "$work/a.txt" "$bin_a/pcl_cad_track" ${args//OVERLAY/$work/overlay}
     rm -rf "$work/overlay"
     # shellcheck disable=SC2086
-    total_ms "$bin_b/pcl_cad_track" ${args//OVERLAY/$work/overlay} >>"$work/b.txt"
+    run_once "$work/b.txt" "$bin_b/pcl_cad_track" ${args//OVERLAY/$work/overlay}
   done
-  a=$(median <"$work/a.txt")
-  b=$(median <"$work/b.txt")
-  printf '%-28s %12.2f %12.2f %8.3f\n' "$name" "$a" "$b" "$(awk -v a="$a" -v b="$b" 'BEGIN {print b / a}')"
+  a=$(cut -d' ' -f1 "$work/a.txt" | median)
+  b=$(cut -d' ' -f1 "$work/b.txt" | median)
+  a_wall=$(cut -d' ' -f2 "$work/a.txt" | median)
+  b_wall=$(cut -d' ' -f2 "$work/b.txt" | median)
+  printf '%-26s %9.2f %9.2f %7.3f   %9.2f %9.2f %7.3f\n' "$name" "$a" "$b" \
+    "$(awk -v a="$a" -v b="$b" 'BEGIN {print b / a}')" "$a_wall" "$b_wall" \
+    "$(awk -v a="$a_wall" -v b="$b_wall" 'BEGIN {print b / a}')"
 done

@@ -18,6 +18,7 @@ packages=(
   libgtest-dev
   libx11-dev libgl-dev
   xvfb xauth
+  lintian
   visp-images-data
 )
 # shellcheck disable=SC2206 # a space-separated list of package names, split on purpose

@@ -133,6 +133,16 @@ foreign_links=$(grep '^l' "$work/deb.contents" | grep -v 'libpcl_cad_tracking' |
 if grep -q ' ./usr/lib/lib\| ./usr/lib/OpenNI2' "$work/deb.contents"; then
   fail "the package puts libraries outside the multiarch folder: $(grep ' ./usr/lib/lib\| ./usr/lib/OpenNI2' "$work/deb.contents")"
 fi
+# lintian: every finding left is one docs/PACKAGING.md explains; anything else fails the test.
+if command -v lintian >/dev/null; then
+  lintian "$deb" >"$work/lintian.txt" 2>&1 || true
+  explained='no-manual-page|link-to-shared-library-in-wrong-package|maintscript-calls-ldconfig|package-name-doesnt-match-sonames|no-copyright-file|no-changelog|bogus-mail-host'
+  unexplained=$(grep -E '^[EWX]: ' "$work/lintian.txt" | grep -vE ": ($explained)( |$)" || true)
+  [[ -z "$unexplained" ]] || fail "lintian findings that docs/PACKAGING.md does not explain: $unexplained"
+  echo "lintian: $(grep -cE '^[EW]: ' "$work/lintian.txt") findings, all of the $(echo "$explained" | tr '|' '\n' | wc -l) kinds docs/PACKAGING.md explains"
+else
+  echo "lintian: not installed, not run"
+fi
 dpkg-deb -x "$deb" "$work/debroot"
 build_consumer "$work/debroot/usr" "$work/consumer_deb"
 build_lean_consumers "$work/debroot/usr" "$work/lean_deb"
