@@ -133,8 +133,11 @@ foreign_links=$(grep '^l' "$work/deb.contents" | grep -v 'libpcl_cad_tracking' |
 if grep -q ' ./usr/lib/lib\| ./usr/lib/OpenNI2' "$work/deb.contents"; then
   fail "the package puts libraries outside the multiarch folder: $(grep ' ./usr/lib/lib\| ./usr/lib/OpenNI2' "$work/deb.contents")"
 fi
-# lintian: every finding left is one docs/PACKAGING.md explains; anything else fails the test.
-if command -v lintian >/dev/null; then
+# lintian: every finding left is one docs/PACKAGING.md explains; anything else fails the test. (Not on a sanitizer
+# build's package, whose instrumented binaries are not what a release ships.)
+if [[ -n $consumer_flags ]]; then
+  echo "lintian: not run on a sanitizer build's package"
+elif command -v lintian >/dev/null; then
   lintian "$deb" >"$work/lintian.txt" 2>&1 || true
   explained='no-manual-page|link-to-shared-library-in-wrong-package|maintscript-calls-ldconfig|package-name-doesnt-match-sonames|no-copyright-file|no-changelog|bogus-mail-host'
   unexplained=$(grep -E '^[EWX]: ' "$work/lintian.txt" | grep -vE ": ($explained)( |$)" || true)

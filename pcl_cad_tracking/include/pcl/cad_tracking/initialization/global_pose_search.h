@@ -94,25 +94,21 @@ struct GlobalPoseSearchOptions
   /** A verified pose must also move by less than this in its last refinement step (converged, not sliding). */
   double max_last_step_m = 0.002;
   /** And its depth must agree with the raw frame: of the pixels where the model rendered at the pose has depth, at
-   * least min_depth_agreement must have raw depth within depth_agreement_tolerance_m of it. The tracker's own gates
-   * (50 mm, 20 deg) pass a Castle-simu castle turned by 90 or 180 deg (agreement 0.63-0.66, against 0.99 at the
-   * truth and 0.83 on castel's real SR300 frame 0, measured with pcl_cad_benchmark_init). */
+   * least min_depth_agreement must have raw depth within depth_agreement_tolerance_m of it: the tracker's own gates
+   * (50 mm, 20 deg) pass a symmetric model turned onto itself, whose agreement stays well below a right pose's on real
+   * frames (the measurements: docs/ACCURACY.md, "Automatic initialization"). */
   double depth_agreement_tolerance_m = 0.01;
   double min_depth_agreement = 0.75;
   /** And at most this fraction of those pixels may have raw depth more than depth_agreement_tolerance_m in front of
    * the render: a model sunk into a larger surface (the castel castle's front into a wall) agrees on its flat part
-   * and hides the rest inside it. Initialization needs the object mostly unoccluded. 0.07 because, measured with
-   * pcl_cad_benchmark_init and test_global_pose_search, right poses give 0.000-0.048 (castel's real frame 0: 0.048),
-   * the castel castle sunk into a flat wall 0.088 (depth agreement 0.80, silhouette 0.17: every other test passed
-   * it), wrong Target 2 poses 0.068-0.098. */
+   * and hides the rest inside it. Initialization needs the object mostly unoccluded. 0.07 lies between what right
+   * poses give and what models sunk into a wall give (docs/ACCURACY.md, "Automatic initialization"). */
   double max_occluded_ratio = 0.07;
   /** And the frame must show its silhouette: of the render's edge pixels with evidence, at least
    * min_silhouette_agreement must have raw depth silhouette_offset_px beyond them that is missing or more than
-   * silhouette_tolerance_m behind the edge (see GlobalPoseSearchResult::silhouette_agreement). 0.1 because, measured
-   * with pcl_cad_benchmark_init, a model pressed into a larger surface (the bunny into the wall behind it, verified
-   * 200-300 mm off with depth agreement 0.82-0.91) scores 0.00-0.03, while right poses score 0.20 on castel's real
-   * frame 0 (the scene's base, which the model lacks, continues the castle's lower edge) and 0.38-0.74 on the
-   * simulated sequences. */
+   * silhouette_tolerance_m behind the edge (see GlobalPoseSearchResult::silhouette_agreement). 0.1 because a model
+   * pressed into a larger surface shows almost no silhouette, while a right pose shows one even where the scene
+   * continues the object's edge (docs/ACCURACY.md, "Automatic initialization"). */
   int silhouette_offset_px = 3;
   double silhouette_tolerance_m = 0.02;
   double min_silhouette_agreement = 0.1;
