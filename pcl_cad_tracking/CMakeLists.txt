@@ -42,6 +42,10 @@ function(pcl_cad_tracking_component name)
     list(APPEND dependencies pcl_cad_tracking_${dependency})
   endforeach()
   target_link_libraries(${target} PUBLIC ${dependencies} ${arg_PUBLIC} PRIVATE ${arg_PRIVATE})
+  # Only the libraries a component uses become its dependencies, whatever the toolchain's default: PCL's imported
+  # targets carry VTK in their link interface (pcl_features through pcl_2d), and without --as-needed (clang, or any
+  # compiler with -fsanitize) the core would then load VTK for nothing.
+  target_link_options(${target} PRIVATE LINKER:--as-needed)
   # The per-pixel stages parallelize with OpenMP where available (pragmas only in .cpp files).
   if(OpenMP_CXX_FOUND)
     target_link_libraries(${target} PRIVATE OpenMP::OpenMP_CXX)

@@ -198,7 +198,6 @@ private:
   TrackingEvaluatorOptions options_;
   TrackingEvaluation evaluation_;
   bool source_has_length_ = true;
-  bool tracker_undistorts_ = false;
   DepthFrame rendered_at_estimate_, rendered_at_truth_;
   /** The last frame with ground truth and a measurable estimate, for the per-frame RPE. */
   std::optional<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> previous_truth_and_estimate_;
