@@ -18,10 +18,11 @@ namespace cad_tracking {
 // file /etc/openni2/OpenNI.ini and loads every lib*.so.0 (Debian's suffix) in <directory of
 // libOpenNI2.so.0>/OpenNI2/Drivers, the directory being the path the dynamic loader recorded for libOpenNI2 (dladdr),
 // unless that INI sets [Drivers] Repository (relative to the same directory, or absolute). Environment variables play
-// no part. The build tree therefore holds a symbolic link lib/libOpenNI2.so.0 to Debian's library beside
-// libpcl_cad_tracking.so, whose RUNPATH makes the loader take that link, and lib/OpenNI2/Drivers/ holds our driver and
-// a link to Debian's libOniFile.so.0: one process sees both. oniDriverFolder() says which folder a process actually
-// uses.
+// no part. The build tree (and a prefix install) therefore holds a symbolic link lib/libOpenNI2.so.0 to Debian's
+// library beside libpcl_cad_tracking_openni2.so, whose RUNPATH makes the loader take that link, and
+// lib/OpenNI2/Drivers/ holds our driver and a link to Debian's libOniFile.so.0: one process sees both. The .deb instead
+// puts the driver into Debian's own drivers folder (docs/PACKAGING.md). oniDriverFolder() says which folder a process
+// actually uses.
 
 /** \brief "pcl_cad_tracking://": the URI scheme of the virtual OpenNI2 device of this project's driver
  * (libpcl_cad_tracking_oni_driver.so.0). `pcl_cad_tracking://SPEC` serves the depth frames of
