@@ -1,6 +1,8 @@
 // The core component on its own: a mesh built in code, depth frames rendered by the library's software rasterizer
-// along a known camera path (the ground truth), and CadModelTracker following them from the first pose. Exits
-// non-zero, saying why, when a pose is off or a frame is not tracked.
+// along a known camera path (the ground truth), and CadModelTracker following them from the first pose. Then the VTK
+// renderer, which this program does not link: the core loads the vtk component on demand from beside itself, and its
+// image must match the software one. Exits non-zero, saying why, when a pose is off, a frame is not tracked or the
+// two renders differ.
 #include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
@@ -9,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <iostream>
 
@@ -80,6 +83,32 @@ main()
                 num_frames, worst_translation_mm, worst_rotation_deg, camera.graphicsInfo().c_str());
     if (worst_translation_mm > 0.5 || worst_rotation_deg > 0.05) {
       std::cerr << "core_consumer: the tracker is off by more than 0.5 mm / 0.05 deg\n";
+      return 1;
+    }
+
+    // The VTK backend, loaded on demand (this program links pcl_cad_tracking::core only).
+    pct::DepthRenderer vtk_camera(pct::DepthRendererBackend::VTK_OPENGL);
+    vtk_camera.setModel(model);
+    vtk_camera.setIntrinsics(intrinsics);
+    const pct::DepthFrame software_depth = camera.render(cameraFromModel(0));
+    const pct::DepthFrame vtk_depth = vtk_camera.render(cameraFromModel(0));
+    std::size_t both = 0, only_one = 0;
+    double max_difference_m = 0.0;
+    for (std::size_t i = 0; i < software_depth.depth_m.size(); ++i) {
+      const bool a = std::isfinite(software_depth.depth_m[i]), b = std::isfinite(vtk_depth.depth_m[i]);
+      if (a && b) {
+        ++both;
+        max_difference_m = std::max(max_difference_m,
+                                    static_cast<double>(std::abs(software_depth.depth_m[i] - vtk_depth.depth_m[i])));
+      } else if (a != b) {
+        ++only_one;
+      }
+    }
+    std::printf("core_consumer: the VTK renderer, loaded on demand (%s): %zu pixels in both renders, largest depth "
+                "difference %.2e m, %zu pixels in one only\n",
+                vtk_camera.graphicsInfo().c_str(), both, max_difference_m, only_one);
+    if (both == 0 || max_difference_m > 1e-4 || only_one > both / 100) {
+      std::cerr << "core_consumer: the VTK render differs from the software render\n";
       return 1;
     }
   } catch (const std::exception& error) {
