@@ -62,6 +62,81 @@ renderDisagreement(DepthRenderer& renderer, const Eigen::Isometry3d& a, const Ei
   return either > 0 ? static_cast<double>(disagree) / static_cast<double>(either) : 1.0;
 }
 
+/** What the command line asks for: the sequences, the frame step, and GlobalPoseSearchOptions (for measuring other
+ * settings than the defaults; the ranges are GlobalPoseSearch's own). */
+struct InitBenchmarkOptions
+{
+  std::string list = "castle-simu,castel";
+  int every = 5;
+  GlobalPoseSearchOptions search;
+};
+
+/** Reads and checks every option, then CommandLine::finish(); throws UsageError for what the command line gets
+ * wrong. */
+InitBenchmarkOptions
+parseOptions(examples::CommandLine& command_line)
+{
+  using examples::Quantity;
+  InitBenchmarkOptions options;
+  command_line.text("-sequences", options.list, "comma-separated sequences");
+  command_line.value("-every", options.every, Quantity{"the frame step", "5"}.atLeast(1));
+  GlobalPoseSearchOptions& search_options = options.search;
+  const Quantity fraction = Quantity{"a fraction", "0.5"}.atLeast(0).atMost(1);
+  const Quantity count = Quantity{"a count", "10"}.atLeast(1);
+  command_line.value("-max_time", search_options.max_time_ms, Quantity{"milliseconds", "1000"}.above(0));
+  command_line.value("-min_depth_agreement", search_options.min_depth_agreement, fraction);
+  command_line.value("-max_occluded", search_options.max_occluded_ratio, fraction);
+  command_line.value("-min_silhouette_agreement", search_options.min_silhouette_agreement, fraction);
+  std::string method = globalPoseSearchMethodName(search_options.method);
+  command_line.choice("-method", method, {"view_templates", "fpfh_ransac"});
+  if (method == "fpfh_ransac")
+    search_options.method = GlobalPoseSearchMethod::fpfh_ransac;
+  const std::vector<std::string> fpfh_options = {"-voxel_fraction",    "-feature_radius", "-views",
+                                                 "-ransac_iterations", "-randomness",     "-similarity",
+                                                 "-inlier_fraction",   "-attempts"};
+  command_line.value("-voxel_fraction", search_options.voxel_fraction_of_diameter,
+                     Quantity{"a fraction of the model's diameter", "0.04"}.above(0).atMost(0.5));
+  command_line.value("-feature_radius", search_options.feature_radius_voxels,
+                     Quantity{"voxels", "5"}.atLeast(1).atMost(50));
+  command_line.value("-views", search_options.num_model_views, count.atMost(1000));
+  command_line.value("-ransac_iterations", search_options.ransac_iterations, count.atMost(1e7));
+  command_line.value("-randomness", search_options.correspondence_randomness, count.atMost(100));
+  command_line.value("-similarity", search_options.similarity_threshold, fraction.below(1));
+  command_line.value("-inlier_fraction", search_options.inlier_fraction, fraction.above(0));
+  command_line.value("-attempts", search_options.max_attempts, count.atMost(1000));
+  const std::vector<std::string> template_options = {
+      "-directions",     "-rolls",          "-template_points", "-prescore_points",   "-seed_spacing",    "-max_seeds",
+      "-icp_hypotheses", "-icp_iterations", "-candidates",      "-ranked_candidates", "-accept_agreement"};
+  command_line.value("-directions", search_options.template_directions, count.atMost(2000));
+  command_line.value("-rolls", search_options.template_rolls, count.atMost(360));
+  command_line.value("-template_points", search_options.template_points, count.atLeast(12).atMost(4096));
+  command_line.value("-prescore_points", search_options.template_prescore_points, count.atMost(4096));
+  command_line.value("-seed_spacing", search_options.template_seed_spacing,
+                     Quantity{"a fraction of the model's projected diameter", "0.1"}.above(0).atMost(10));
+  command_line.value("-max_seeds", search_options.template_max_seeds, count.atMost(1e5));
+  command_line.value("-icp_hypotheses", search_options.template_icp_hypotheses, count.atMost(1e7));
+  command_line.value("-icp_iterations", search_options.template_icp_iterations,
+                     Quantity{"ICP iterations", "12"}.atLeast(0).atMost(1000));
+  command_line.value("-candidates", search_options.template_candidates, count.atMost(1000));
+  command_line.value("-ranked_candidates", search_options.template_ranked_candidates, count.atMost(10000));
+  command_line.value("-accept_agreement", search_options.template_accept_depth_agreement, fraction);
+  command_line.finish();
+  const bool templates = search_options.method == GlobalPoseSearchMethod::view_templates;
+  for (const std::string& option : templates ? fpfh_options : template_options)
+    if (command_line.given(option))
+      command_line.fail(option + " applies to -method " + (templates ? "fpfh_ransac" : "view_templates") +
+                        " only, and the method is " + method);
+  if (search_options.template_prescore_points > search_options.template_points)
+    command_line.fail("-prescore_points " + std::to_string(search_options.template_prescore_points) +
+                      " exceeds the template points (" + std::to_string(search_options.template_points) +
+                      ", -template_points)");
+  if (search_options.template_ranked_candidates < search_options.template_candidates)
+    command_line.fail("-ranked_candidates " + std::to_string(search_options.template_ranked_candidates) +
+                      " is fewer than the candidates (" + std::to_string(search_options.template_candidates) +
+                      ", -candidates)");
+  return options;
+}
+
 } // namespace
 
 int
@@ -86,75 +161,18 @@ main(int argc, char** argv)
     return 0;
   }
   try {
-    using examples::Quantity;
-    std::string list = "castle-simu,castel";
-    int every = 5;
-    command_line.text("-sequences", list, "comma-separated sequences");
-    command_line.value("-every", every, Quantity{"the frame step", "5"}.atLeast(1));
-    // GlobalPoseSearchOptions from the command line, for measuring other settings than the defaults; the ranges
-    // are GlobalPoseSearch's own.
-    GlobalPoseSearchOptions search_options;
-    const Quantity fraction = Quantity{"a fraction", "0.5"}.atLeast(0).atMost(1);
-    const Quantity count = Quantity{"a count", "10"}.atLeast(1);
-    command_line.value("-max_time", search_options.max_time_ms, Quantity{"milliseconds", "1000"}.above(0));
-    command_line.value("-min_depth_agreement", search_options.min_depth_agreement, fraction);
-    command_line.value("-max_occluded", search_options.max_occluded_ratio, fraction);
-    command_line.value("-min_silhouette_agreement", search_options.min_silhouette_agreement, fraction);
-    std::string method = globalPoseSearchMethodName(search_options.method);
-    command_line.choice("-method", method, {"view_templates", "fpfh_ransac"});
-    if (method == "fpfh_ransac")
-      search_options.method = GlobalPoseSearchMethod::fpfh_ransac;
-    const std::vector<std::string> fpfh_options = {"-voxel_fraction",    "-feature_radius", "-views",
-                                                   "-ransac_iterations", "-randomness",     "-similarity",
-                                                   "-inlier_fraction",   "-attempts"};
-    command_line.value("-voxel_fraction", search_options.voxel_fraction_of_diameter,
-                       Quantity{"a fraction of the model's diameter", "0.04"}.above(0).atMost(0.5));
-    command_line.value("-feature_radius", search_options.feature_radius_voxels,
-                       Quantity{"voxels", "5"}.atLeast(1).atMost(50));
-    command_line.value("-views", search_options.num_model_views, count.atMost(1000));
-    command_line.value("-ransac_iterations", search_options.ransac_iterations, count.atMost(1e7));
-    command_line.value("-randomness", search_options.correspondence_randomness, count.atMost(100));
-    command_line.value("-similarity", search_options.similarity_threshold, fraction.below(1));
-    command_line.value("-inlier_fraction", search_options.inlier_fraction, fraction.above(0));
-    command_line.value("-attempts", search_options.max_attempts, count.atMost(1000));
-    const std::vector<std::string> template_options = {"-directions",        "-rolls",           "-template_points",
-                                                       "-prescore_points",   "-seed_spacing",    "-max_seeds",
-                                                       "-icp_hypotheses",    "-icp_iterations",  "-candidates",
-                                                       "-ranked_candidates", "-accept_agreement"};
-    command_line.value("-directions", search_options.template_directions, count.atMost(2000));
-    command_line.value("-rolls", search_options.template_rolls, count.atMost(360));
-    command_line.value("-template_points", search_options.template_points, count.atLeast(12).atMost(4096));
-    command_line.value("-prescore_points", search_options.template_prescore_points, count.atMost(4096));
-    command_line.value("-seed_spacing", search_options.template_seed_spacing,
-                       Quantity{"a fraction of the model's projected diameter", "0.1"}.above(0).atMost(10));
-    command_line.value("-max_seeds", search_options.template_max_seeds, count.atMost(1e5));
-    command_line.value("-icp_hypotheses", search_options.template_icp_hypotheses, count.atMost(1e7));
-    command_line.value("-icp_iterations", search_options.template_icp_iterations,
-                       Quantity{"ICP iterations", "12"}.atLeast(0).atMost(1000));
-    command_line.value("-candidates", search_options.template_candidates, count.atMost(1000));
-    command_line.value("-ranked_candidates", search_options.template_ranked_candidates, count.atMost(10000));
-    command_line.value("-accept_agreement", search_options.template_accept_depth_agreement, fraction);
-    command_line.finish();
-    const bool templates = search_options.method == GlobalPoseSearchMethod::view_templates;
-    for (const std::string& option : templates ? fpfh_options : template_options)
-      if (command_line.given(option))
-        command_line.fail(option + " applies to -method " + (templates ? "fpfh_ransac" : "view_templates") +
-                          " only, and the method is " + method);
-    if (search_options.template_prescore_points > search_options.template_points)
-      command_line.fail("-prescore_points " + std::to_string(search_options.template_prescore_points) +
-                        " exceeds the template points (" + std::to_string(search_options.template_points) +
-                        ", -template_points)");
-    if (search_options.template_ranked_candidates < search_options.template_candidates)
-      command_line.fail("-ranked_candidates " + std::to_string(search_options.template_ranked_candidates) +
-                        " is fewer than the candidates (" + std::to_string(search_options.template_candidates) +
-                        ", -candidates)");
+    const InitBenchmarkOptions options = parseOptions(command_line);
+    const GlobalPoseSearchOptions& search_options = options.search;
+    const int every = options.every;
+    const std::string& list = options.list;
     const std::vector<std::string> specs = benchmark::splitCommaList(list);
     std::printf("pcl_cad_benchmark_init: GlobalPoseSearch, method %s, then the tracker's ICP and verification; "
                 "software renderer; success = verified and within 5 mm / 2 deg\n\n",
                 globalPoseSearchMethodName(search_options.method));
     std::printf("| sequence | starts | object covers >= 5 %% | success | success where >= 5 %% | symmetric "
                 "equivalent | verified 5-20 mm / 2-5 deg off | verified farther off | not found | median ms | max ms | "
-                "least depth / silhouette agreement, most occluded of a success |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+                "least depth / silhouette agreement, most occluded of a success "
+                "|\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (const std::string& spec : specs) {
       const std::unique_ptr<DepthSequence> sequence = openDepthSequence(spec);
       const TriangleMesh model = loadCadModel(sequence->modelParts());
@@ -210,8 +228,8 @@ main(int argc, char** argv)
             pcl::console::print_warn("\n%s frame %d: verified %.1f mm / %.2f deg from the reference (depth "
                                      "agreement %.2f, silhouette %.2f); renders disagree on %.1f %% of the pixels%s\n",
                                      spec.c_str(), start.frame, error.translation_m * 1e3, error.rotation_deg,
-                                     result.depth_agreement, result.silhouette_agreement,
-                                     100.0 * disagreement, equivalent ? " (a symmetric equivalent)" : "");
+                                     result.depth_agreement, result.silhouette_agreement, 100.0 * disagreement,
+                                     equivalent ? " (a symmetric equivalent)" : "");
         }
         progress.update(static_cast<int>(k) + 1);
       }
@@ -220,10 +238,9 @@ main(int argc, char** argv)
       const int n = static_cast<int>(starts.size());
       std::printf("| %s | %d | %d | %d (%.0f %%) | %d of %d | %d | %d | %d | %d | %.0f | %.0f | %.2f / %.2f, %.3f |\n",
                   spec.c_str(), n, large, successes, n > 0 ? 100.0 * successes / n : 0.0, large_successes, large,
-                  equivalents, near, wrong, not_found,
-                  times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2], times_ms.empty() ? 0.0 : times_ms.back(),
-                  successes > 0 ? min_success_agreement : 0.0, successes > 0 ? min_success_silhouette : 0.0,
-                  max_success_occluded);
+                  equivalents, near, wrong, not_found, times_ms.empty() ? 0.0 : times_ms[times_ms.size() / 2],
+                  times_ms.empty() ? 0.0 : times_ms.back(), successes > 0 ? min_success_agreement : 0.0,
+                  successes > 0 ? min_success_silhouette : 0.0, max_success_occluded);
       std::fflush(stdout);
     }
     return 0;
