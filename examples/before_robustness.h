@@ -18,12 +18,12 @@ namespace benchmark {
 inline void
 disableRobustnessMeasures(TrackerOptions& options)
 {
-  options.search_radius_px_per_level.assign(options.iterations_per_level.size(), 0);
+  options.icp.search_radius_px_per_level.assign(options.icp.iterations_per_level.size(), 0);
   options.raw_normal_smoothing_px = 0;
-  options.tukey_max_level = std::numeric_limits<int>::max();
-  options.max_source_points = 0;
-  options.hold_unconstrained_directions = false;
-  options.near_min_constrained_eigenvalue_ratio = -1.0;
+  options.icp.tukey_max_level = std::numeric_limits<int>::max();
+  options.icp.max_source_points = 0;
+  options.icp.hold_unconstrained_directions = false;
+  options.icp.near_min_reciprocal_condition = -1.0;
   options.max_free_space_violation_ratio = 1.0;
 }
 

@@ -166,7 +166,7 @@ main(int argc, char** argv)
         const Method& method = methods[m];
         TrackerOptions options;
         options.renderer_backend = DepthRendererBackend::SOFTWARE;
-        options.tukey_weighting = !method.least_squares;
+        options.icp.tukey_weighting = !method.least_squares;
         if (method.before_robustness)
           benchmark::disableRobustnessMeasures(options);
         CadModelTracker tracker(scene.model, scene.intrinsics, options);

@@ -94,13 +94,13 @@ main(int argc, char** argv)
     // the frame-to-frame baseline (the paper's KinectFusion role).
     const std::vector<Method> methods = {
         {"model-based (defaults)", false, [](TrackerOptions&) {}},
-        {"model-based (-least_squares)", false, [](TrackerOptions& o) { o.tukey_weighting = false; }},
+        {"model-based (-least_squares)", false, [](TrackerOptions& o) { o.icp.tukey_weighting = false; }},
         {"model-based before the robustness issue", false, benchmark::disableRobustnessMeasures},
         {"defaults without raw-normal smoothing", false, [](TrackerOptions& o) { o.raw_normal_smoothing_px = 0; }},
         {"defaults without association windows", false,
-         [](TrackerOptions& o) { o.search_radius_px_per_level.assign(o.iterations_per_level.size(), 0); }},
+         [](TrackerOptions& o) { o.icp.search_radius_px_per_level.assign(o.icp.iterations_per_level.size(), 0); }},
         {"defaults, degenerate frames dropped (no hold)", false,
-         [](TrackerOptions& o) { o.hold_unconstrained_directions = false; }},
+         [](TrackerOptions& o) { o.icp.hold_unconstrained_directions = false; }},
         {"defaults without the free-space test", false,
          [](TrackerOptions& o) { o.max_free_space_violation_ratio = 1.0; }},
         {"frame-to-frame baseline (defaults)", true, [](TrackerOptions&) {}}};

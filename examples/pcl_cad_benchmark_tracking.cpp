@@ -283,13 +283,13 @@ main(int argc, char** argv)
                 "translation error mm | rotation error deg | failures | allocations / frame |\n");
     std::printf("|---|---|---|---|---|---|---|---|---:|---:|\n");
     TrackerOptions fused;
-    fused.tukey_weighting = false; // least squares, as stock PCL's point-to-plane ICP
+    fused.icp.tukey_weighting = false; // least squares, as stock PCL's point-to-plane ICP
     TrackerOptions fused_quick = fused;
-    fused_quick.iterations_per_level = {1, 1, 1};
+    fused_quick.icp.iterations_per_level = {1, 1, 1};
     TrackerOptions modular = fused, modular_quick = fused_quick;
     modular.use_fused_path = modular_quick.use_fused_path = false;
     TrackerOptions tukey, tukey_quick; // the tracker's defaults
-    tukey_quick.iterations_per_level = {1, 1, 1};
+    tukey_quick.icp.iterations_per_level = {1, 1, 1};
     TrackerOptions tukey_modular = tukey, tukey_modular_quick = tukey_quick;
     tukey_modular.use_fused_path = tukey_modular_quick.use_fused_path = false;
     const auto runAndPrint = [&sequence](const std::string& label, const TrackerOptions& options) {

@@ -442,7 +442,7 @@ TEST_F(CastleSimuEvaluation, AnUnreadableFrameIsOneFailedFrame)
   // before the schedule ends at level 0 (measured 2-3 iterations there).
   const std::vector<int>& iterations = run.frames[3].iterations_per_level;
   ASSERT_EQ(iterations.size(), 3u);
-  const std::vector<int> schedule = TrackerOptions().iterations_per_level;
+  const std::vector<int> schedule = TrackerOptions().icp.iterations_per_level;
   for (std::size_t l = 0; l < 3; ++l) {
     EXPECT_GE(iterations[l], 1) << "level index " << l;
     EXPECT_LE(iterations[l], schedule[l]) << "level index " << l;

@@ -93,7 +93,7 @@ TEST_F(CastleSimuFrameZero, TheThirtyFourMillimetreCaseConvergesAndIsFlaggedWith
   // Holding the unconstrained direction instead lets the slide through: the wrong pose reported as tracked, as the
   // issue measured with ProjectiveIcp alone.
   TrackerOptions held = beforeRobustness();
-  held.hold_unconstrained_directions = true;
+  held.icp.hold_unconstrained_directions = true;
   PoseError slid;
   const TrackingReport slid_report = step(held, start, slid);
   std::printf("before, holding: tracked %d, %.2f mm, held %d\n", slid_report.tracked, slid.translation_m * 1e3,
@@ -105,7 +105,7 @@ TEST_F(CastleSimuFrameZero, TheThirtyFourMillimetreCaseConvergesAndIsFlaggedWith
   // raw points on the model, against at most 3.3 % on the tracked frames of the noisy benchmark sequences). It runs
   // on frames without held directions, so it is shown here with the slide solved in full (no conditioning threshold).
   TrackerOptions checked = beforeRobustness();
-  checked.min_constrained_eigenvalue_ratio = 0.0;
+  checked.icp.min_reciprocal_condition = 0.0;
   checked.max_free_space_violation_ratio = defaults().max_free_space_violation_ratio;
   PoseError flagged;
   const TrackingReport checked_report = step(checked, start, flagged);
@@ -210,7 +210,7 @@ TEST(HeldDirections, ACubeShowingTwoFacesHoldsItsEdgeDirectionAndCorrectsTheOthe
 
   for (const bool hold : {true, false}) {
     TrackerOptions options = defaults();
-    options.hold_unconstrained_directions = hold;
+    options.icp.hold_unconstrained_directions = hold;
     CadModelTracker tracker(cube, intrinsics, options);
     tracker.reset(start);
     const TrackingReport report = tracker.track(raw);
@@ -232,7 +232,7 @@ TEST(HeldDirections, ACubeShowingTwoFacesHoldsItsEdgeDirectionAndCorrectsTheOthe
     EXPECT_GT(std::abs(held.tail<3>().dot(edge_in_camera)), 0.95);
     EXPECT_LT(split.constrained_m, 0.001) << "the constrained directions are corrected";
     // Along the held direction the full-resolution step moves nothing, and near the solution the coarse levels hold
-    // it too (TrackerOptions::near_min_constrained_eigenvalue_ratio): measured 3.0 mm, the start's (0.74 mm when
+    // it too (TrackerOptions::icp.near_min_reciprocal_condition): measured 3.0 mm, the start's (0.74 mm when
     // their blurred silhouette rows were allowed to move it). Never a jump.
     EXPECT_LE(split.held_m, 0.003) << "no worse than the start along the held direction";
   }
@@ -245,7 +245,7 @@ TEST(HeldDirections, NearTheSolutionAWeaklyConstrainedDirectionIsHeldNotPushedBy
   // blurred silhouettes give it noise to work with. Started 3 mm off along the edge and 3 mm across it (near the
   // solution: no window), the defaults hold it below 3e-4 of the largest eigenvalue at every level and keep
   // the start's 3 mm along it; with the one threshold of 1e-6 everywhere the coarse levels pushed it to 11 mm
-  // (measured). TrackerOptions::near_min_constrained_eigenvalue_ratio.
+  // (measured). TrackerOptions::icp.near_min_reciprocal_condition.
   const TwoFaceCube scene(0.2);
   const TriangleMesh& cube = scene.mesh;
   const CameraIntrinsics& intrinsics = scene.intrinsics;
@@ -256,7 +256,7 @@ TEST(HeldDirections, NearTheSolutionAWeaklyConstrainedDirectionIsHeldNotPushedBy
   for (const int near : {0, 1}) {
     TrackerOptions options = defaults();
     if (near == 0)
-      options.near_min_constrained_eigenvalue_ratio = -1.0; // 1e-6 everywhere
+      options.icp.near_min_reciprocal_condition = -1.0; // 1e-6 everywhere
     CadModelTracker tracker(cube, intrinsics, options);
     tracker.reset(start);
     const TrackingReport report = tracker.track(raw);

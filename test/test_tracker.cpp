@@ -96,7 +96,7 @@ TEST(TrackerOnCastleSimu, DefaultOptionsMeetTheAccuracyTargets)
 
   // One ICP iteration per level: the paper found it almost as good. Measured 0.18 mm / 0.078 deg mean.
   TrackerOptions one_each;
-  one_each.iterations_per_level = {1, 1, 1};
+  one_each.icp.iterations_per_level = {1, 1, 1};
   const RunSummary quick = trackSequence(*sequence, sequence->modelParts(), one_each);
   EXPECT_EQ(quick.failures, 0);
   EXPECT_EQ(quick.resets, 0);
@@ -114,7 +114,7 @@ TEST(TrackerOnCastleSimu, ThePapersLeastSquaresIsBiasedByWhatTheModelLacks)
   // with the modelled surfaces behind them within the 50 mm / 20 deg gates (docs/ACCURACY.md).
   const std::unique_ptr<DepthSequence> sequence = openCastleSimuSequence();
   TrackerOptions least_squares;
-  least_squares.tukey_weighting = false;
+  least_squares.icp.tukey_weighting = false;
   const RunSummary run = trackSequence(*sequence, sequence->modelParts(), least_squares);
   EXPECT_EQ(run.failures, 0);
   EXPECT_EQ(run.resets, 0);

@@ -93,11 +93,11 @@ namespace {
 void
 readTrackerOptions(CommandLine& command_line, TrackerOptions& options)
 {
-  command_line.list("-iterations", options.iterations_per_level,
+  command_line.list("-iterations", options.icp.iterations_per_level,
                     ListShape::exactly(3, "counts", "coarsest first (the 3 pyramid levels)"),
                     Quantity{"ICP iterations", "10"}.atLeast(0));
-  command_line.value("-max_distance", options.max_distance_m, Quantity{"metres", "0.05"}.above(0));
-  command_line.value("-max_angle", options.max_angle_deg, Quantity{"degrees", "20"}.above(0).atMost(180));
+  command_line.value("-max_distance", options.icp.max_distance_m, Quantity{"metres", "0.05"}.above(0));
+  command_line.value("-max_angle", options.icp.max_angle_deg, Quantity{"degrees", "20"}.above(0).atMost(180));
   command_line.value("-min_model_inliers", options.min_model_inlier_ratio,
                      Quantity{"a fraction of the model's visible surface", "0.3"}.atLeast(0).atMost(1));
   command_line.value("-median_factor", options.median_rejection_factor,
@@ -105,14 +105,14 @@ readTrackerOptions(CommandLine& command_line, TrackerOptions& options)
   options.raw_filter.bilateral = command_line.flag("-bilateral");
   command_line.value("-raw_normal_smoothing", options.raw_normal_smoothing_px,
                      Quantity{"a box radius in pixels", "2"}.atLeast(0).atMost(64));
-  command_line.list("-windows", options.search_radius_px_per_level,
+  command_line.list("-windows", options.icp.search_radius_px_per_level,
                     ListShape::exactly(3, "radii", "coarsest first (the 3 pyramid levels)"),
                     Quantity{"a window radius in pixels", "10"}.atLeast(0).atMost(16));
   if (command_line.flag("-no_hold"))
-    options.hold_unconstrained_directions = false;
+    options.icp.hold_unconstrained_directions = false;
   command_line.value("-free_space", options.max_free_space_violation_ratio,
                      Quantity{"a fraction of the raw points on the model", "0.05"}.atLeast(0).atMost(1));
-  options.tukey_weighting = !command_line.flag("-least_squares");
+  options.icp.tukey_weighting = !command_line.flag("-least_squares");
   options.raw_filter.undistort = command_line.flag("-undistort");
   std::string renderer_name = toString(options.renderer_backend);
   command_line.choice("-renderer", renderer_name, {"vtk", "software"});

@@ -349,11 +349,11 @@ printSummary(const RunDescription& run, const TrackingEvaluation& evaluation, co
   // Summary in the papers' terms.
   std::printf("\npcl_cad_track: %s, method %s, %d frames, %zu triangles, iterations", run.source_name.c_str(),
               evaluation.method.c_str(), evaluated_frames, run.model_triangles);
-  for (const int n : run.tracker_options.iterations_per_level)
+  for (const int n : run.tracker_options.icp.iterations_per_level)
     std::printf(" %d", n);
   std::printf(", rejection %.0f mm / %.0f deg, %s%s%s, %s renderer, %d thread(s)\n",
-              run.tracker_options.max_distance_m * 1e3, run.tracker_options.max_angle_deg,
-              run.tracker_options.tukey_weighting ? "Tukey-weighted" : "least squares",
+              run.tracker_options.icp.max_distance_m * 1e3, run.tracker_options.icp.max_angle_deg,
+              run.tracker_options.icp.tukey_weighting ? "Tukey-weighted" : "least squares",
               run.tracker_options.raw_filter.bilateral ? ", bilateral" : "",
               run.tracker_options.raw_filter.undistort ? ", undistort" : "",
               toString(run.tracker_options.renderer_backend).c_str(),

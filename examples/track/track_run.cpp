@@ -221,7 +221,7 @@ runTrack(const TrackOptions& options, CommandLine& command_line)
     TrackingViewerOptions viewer_options;
     viewer_options.screenshot_dir = options.output.view_screenshot_dir;
     viewer_options.start_paused = options.output.view_paused;
-    viewer_options.max_distance_m = tracker_options.max_distance_m;
+    viewer_options.max_distance_m = tracker_options.icp.max_distance_m;
     viewer = std::make_unique<TrackingViewer>(model, intrinsics, viewer_options);
     viewer_observer.emplace(*viewer);
     loop.addObserver(*viewer_observer);

@@ -972,34 +972,35 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
   // The first iteration associates plainly; the window joins only if that step is large (the estimate far off).
   search_radius_px_ = 0;
   bool window_probed = false;
-  // Ends the probe with the window on: the caller then redoes the iteration (--iteration; continue).
+  // Ends the probe with the window on: the step then asks iterateLevel() to redo the iteration (at most once).
   const auto switchToWindow = [&] {
     window_probed = true;
     search_radius_px_ = level_radius_px;
     window_used_ = true;
   };
   const bool tukey_here = settings.tukey_weighting && level <= settings.tukey_max_level;
-  double previous_mse_m2 = -1.0; // of the last iteration that composed its increment
 
-  for (int iteration = 0; iteration < iterations; ++iteration) {
+  // One iteration: the fused association and solve, and the window's probe; detail::iterateLevel() does the rest, as
+  // for the modular path.
+  const auto step = [&](const Eigen::Matrix4f& current, ProjectiveIcpLevelReport& level_report,
+                        Eigen::Matrix4f& increment) {
     // Least squares: one sweep. Tukey: the association sweep, the median, then the weighted system from the pairs.
-    associate(compact_source, target, intrinsics, estimate, !tukey_here);
+    associate(compact_source, target, intrinsics, current, !tukey_here);
     const Sums statistics = total_;
-    report.correspondences = statistics.correspondences;
-    report.inliers = statistics.inliers;
-    report.inlier_ratio = static_cast<double>(statistics.inliers) / static_cast<double>(report.valid_source);
+    level_report.correspondences = statistics.correspondences;
+    level_report.inliers = statistics.inliers;
+    level_report.inlier_ratio =
+        static_cast<double>(statistics.inliers) / static_cast<double>(level_report.valid_source);
     // A plain probe that fails is the window's case too: far off, few pairs pass the gates.
     const bool probing = level_radius_px > 0 && !window_probed;
     if (statistics.inliers < settings.min_inliers) {
       if (probing) {
         switchToWindow();
-        --iteration;
-        continue;
+        return detail::LevelIterationOutcome::redo;
       }
-      return failLevel(
-          detail::tooFewInliersMessage(statistics.inliers, statistics.correspondences, settings.min_inliers));
+      return detail::LevelIterationOutcome::too_few_inliers;
     }
-    report.rms_residual_m =
+    level_report.rms_residual_m =
         std::sqrt(statistics.sum_squared_report_residual_m2 / static_cast<double>(statistics.inliers));
     if (tukey_here) {
       const double sigma_m = std::max(1.4826 * medianAbsResidualM(), settings.tukey_min_scale_m);
@@ -1029,51 +1030,41 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
         !window_used_ && settings.near_min_reciprocal_condition >= 0.0 ? settings.near_min_reciprocal_condition
                                                                        : settings.min_reciprocal_condition,
         settings.hold_unconstrained_directions, parameters, reciprocal_condition, result_.last_constraints);
-    report.held_directions = result_.last_constraints.held_directions;
+    level_report.held_directions = result_.last_constraints.held_directions;
     if (degenerate && probing) {
       switchToWindow();
-      --iteration;
-      continue;
+      return detail::LevelIterationOutcome::redo;
     }
     if (degenerate)
-      return failLevel(detail::degenerateSystemMessage());
-    const Eigen::Matrix4f increment =
-        TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal,
-                                                     float>::transformationFromParameters(parameters);
+      return detail::LevelIterationOutcome::degenerate;
+    increment = TransformationEstimationPointToPlaneCholesky<pcl::PointNormal, pcl::PointNormal,
+                                                             float>::transformationFromParameters(parameters);
     if (!increment.allFinite())
-      return failLevel(detail::nonFiniteIncrementMessage());
+      return detail::LevelIterationOutcome::increment; // iterateLevel() fails the level, naming the cause
     // The step's image motion in pixels of this level decides the window (see kWindowOnStepPx, kWindowOffStepPx):
     // a first plain step that large means the estimate is far off, and that step is dropped and the iteration redone
     // with the window (tracking at a steady pace pays one plain association per level, not the window); once a step
     // moves the image by under half a pixel, the pairs are where the window would find them, and the rest of the
     // level runs plain projective association, whose fixed point is the paper's.
-    double step_px = 0.0;
     if (level_radius_px > 0) {
       const double centroid_depth_m = statistics.sum_source_m[2] / static_cast<double>(statistics.inliers);
-      step_px =
+      const double step_px =
           intrinsics.fx * (parameters.tail<3>().norm() / std::max(centroid_depth_m, 1e-3) + parameters.head<3>().norm());
       if (probing) {
         window_probed = true;
         if (step_px >= kWindowOnStepPx) {
           switchToWindow();
-          --iteration; // the plain probe does not count
-          continue;
+          return detail::LevelIterationOutcome::redo; // the plain probe does not count
         }
       }
+      if (search_radius_px_ > 0 && step_px < kWindowOffStepPx)
+        search_radius_px_ = 0; // from the next iteration on
     }
-    const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
-    const bool converged = detail::composeIncrement<float>(increment, estimate, settings.epsilon_translation_m,
-                                                           settings.epsilon_rotation_deg) ||
-                           detail::relativeMseConverged(previous_mse_m2, mse_m2, settings.relative_mse_epsilon);
-    previous_mse_m2 = mse_m2;
-    ++report.iterations;
-    if (search_radius_px_ > 0 && step_px < kWindowOffStepPx)
-      search_radius_px_ = 0;
-    if (converged) {
-      report.reached_epsilon = true;
-      break;
-    }
-  }
+    return detail::LevelIterationOutcome::increment;
+  };
+  std::string reason;
+  if (!detail::iterateLevel<float>(settings, iterations, report, estimate, reason, step))
+    return failLevel(reason);
   result_.levels.push_back(report);
   return true;
 }

@@ -36,7 +36,7 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
 {
   intrinsics.validate(who);
   intrinsics_ = intrinsics;
-  raw_pyramid_options_.num_levels = static_cast<int>(options.iterations_per_level.size());
+  raw_pyramid_options_.num_levels = static_cast<int>(options.icp.iterations_per_level.size());
   rendered_pyramid_options_.num_levels = raw_pyramid_options_.num_levels;
   if (options.raw_normal_smoothing_px < 0 || options.raw_normal_smoothing_px > 64)
     throw std::invalid_argument(std::string(who) + ": raw_normal_smoothing_px must be in [0, 64], got " +
@@ -46,27 +46,18 @@ TrackingStages::TrackingStages(const CameraIntrinsics& intrinsics, const Tracker
                                 std::to_string(options.max_free_space_violation_ratio));
   raw_pyramid_options_.normals.smoothing_radius_px = options.raw_normal_smoothing_px;
   if (raw_pyramid_options_.num_levels < 1)
-    throw std::invalid_argument(std::string(who) + ": iterations_per_level must list at least one level");
-  // The options' ICP fields as one IcpSettings, given once: both of ProjectiveIcp's back ends read it frame by frame.
-  IcpSettings icp_settings;
-  icp_settings.iterations_per_level = options.iterations_per_level;
-  if (options.iterations_per_level.size() == 1) // a one-level pyramid runs max_iterations (IcpSettings)
-    icp_settings.max_iterations = options.iterations_per_level.front();
-  icp_settings.max_distance_m = options.max_distance_m;
-  icp_settings.max_angle_deg = options.max_angle_deg;
-  icp_settings.tukey_weighting = options.tukey_weighting;
-  icp_settings.tukey_min_scale_m = options.tukey_min_scale_m;
-  icp_settings.tukey_max_level = options.tukey_max_level;
-  icp_settings.min_reciprocal_condition = options.min_constrained_eigenvalue_ratio;
-  icp_settings.near_min_reciprocal_condition = options.near_min_constrained_eigenvalue_ratio;
-  icp_settings.hold_unconstrained_directions = options.hold_unconstrained_directions;
-  // The modular path has no window search: use_fused_path = false runs the paper's plain projective association.
-  if (options.use_fused_path) {
-    // Coarsest first, as the iteration counts: a shallower pyramid uses the first entries.
-    icp_settings.search_radius_px_per_level = options.search_radius_px_per_level;
-    if (icp_settings.search_radius_px_per_level.size() > options.iterations_per_level.size())
-      icp_settings.search_radius_px_per_level.resize(options.iterations_per_level.size());
-    icp_settings.max_source_points = options.max_source_points;
+    throw std::invalid_argument(std::string(who) + ": icp.iterations_per_level must list at least one level");
+  // The options' IcpSettings as they are, but for what the pyramid's depth and the back end decide: a one-level
+  // pyramid runs max_iterations (IcpSettings' one rule), a shallower pyramid the first window entries, and the modular
+  // path (use_fused_path = false) has no windows or point cap, so it runs the paper's plain projective association.
+  IcpSettings icp_settings = options.icp;
+  if (icp_settings.iterations_per_level.size() == 1)
+    icp_settings.max_iterations = icp_settings.iterations_per_level.front();
+  if (icp_settings.search_radius_px_per_level.size() > icp_settings.iterations_per_level.size())
+    icp_settings.search_radius_px_per_level.resize(icp_settings.iterations_per_level.size());
+  if (!options.use_fused_path) {
+    icp_settings.search_radius_px_per_level.clear();
+    icp_settings.max_source_points = 0;
   }
   icp_settings.validate(who); // names the field out of range
   icp_.setSettings(icp_settings);

@@ -78,9 +78,20 @@ struct PCL_EXPORTS IcpSettings
   /** \brief Largest association window half-size, pixels. */
   static constexpr int kMaxSearchRadiusPx = 16;
 
-  /** \brief The tracker's settings: the paper's gates and iterations with the robustness measures on, as
-   * TrackerOptions::icp starts (what each value is for, and the measurements behind it: docs/ACCURACY.md,
-   * "Robustness"). */
+  /** \brief The tracker's settings (TrackerOptions::icp starts from them): the paper's gates and iterations, with
+   * - tukey_weighting on, tukey_max_level 1: CAD models rarely hold everything the camera sees, and least squares lets
+   *   the unmodelled part pull the pose (Castle-simu's `.cao` lacks a fifth of the scene); level 2 stays least
+   *   squares because far off the median residual is that of the pairs still wrong;
+   * - search_radius_px_per_level {10, 2, 0}: plain projective association loses starts a few centimetres off, whose
+   *   points project onto other surfaces; a level switches its window on only when its first plain step moves the
+   *   image by 3 px or more, or fails, so tracking at a steady pace runs the paper's association;
+   * - max_source_points 65536: bounds the update of an object that fills the view (every point of Castle-simu, a
+   *   quarter of a VGA frame);
+   * - near_min_reciprocal_condition 3e-4 and hold_unconstrained_directions: near the solution a direction the view
+   *   barely constrains would be estimated from the sensor's noise, so it is held (and reported) instead; a frame
+   *   that needed a window keeps 1e-6, or far starts would be reported tracked while off.
+   * The measurements behind each value: docs/ACCURACY.md, "The tracker's ICP defaults and the measurements behind
+   * them". */
   static IcpSettings forTracking();
 
   /** \brief Checks every field's range; `who` prefixes the message.

@@ -4,6 +4,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_filters.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/registration/icp_settings.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 
@@ -18,53 +19,15 @@ namespace cad_tracking {
 
 /** \brief Options of the depth trackers (CadModelTracker, FrameToFrameTracker): the paper's gates and iterations, with
  * the robustness measures on. Each says where it applies; FrameToFrameTracker takes every option except
- * renderer_backend, as it renders nothing. The ICP options reach ProjectiveIcp as one IcpSettings (its fields say
- * what each does in the ICP); the measurements behind each default are in docs/ACCURACY.md, "The tracker's ICP
- * defaults and the measurements behind them". */
+ * renderer_backend, as it renders nothing. The ICP's settings are one IcpSettings (`icp`), handed to ProjectiveIcp as
+ * they are; the measurements behind each default are in docs/ACCURACY.md, "The tracker's ICP defaults and the
+ * measurements behind them". */
 struct TrackerOptions
 {
-  std::vector<int> iterations_per_level = {10, 5, 4}; ///< ICP iterations per pyramid level, coarsest first (paper)
-  double max_distance_m = 0.05;                       ///< pairs farther apart are rejected (paper: 50 mm)
-  double max_angle_deg = 20.0;                        ///< pairs whose normals differ more are rejected (paper: 20 deg)
-  /** Weights pairs by Tukey's biweight of their point-to-plane residual (IcpSettings::tukey_weighting), as ViSP's
-   * dense depth tracker does; false gives the paper's plain least squares. On because CAD models rarely hold
-   * everything the camera sees, and least squares lets the unmodelled part pull the pose (Castle-simu's `.cao` lacks
-   * a fifth of the scene: docs/ACCURACY.md, "Castle-simu"). */
-  bool tukey_weighting = true;
-  /** Floor of Tukey's residual scale, metres: below it exact data would down-weight the millimetre residuals of the
-   * first iterations; 0.1 mm measured best on Castle-simu. */
-  double tukey_min_scale_m = 1e-4;
-  /** Tukey's weighting applies at pyramid levels 0 .. tukey_max_level only (0: full resolution only); coarser levels
-   * solve least squares: far from the solution the median residual is that of pairs still wrong, and the biweight
-   * would discard the few right ones. 1 widens the basin and keeps Castle-simu's accuracy. */
-  int tukey_max_level = 1;
-  /** Association window per pyramid level, coarsest first (IcpSettings::search_radius_px_per_level): each raw point
-   * pairs with the nearest rendered point within this many pixels of where it projects whose normal passes the angle
-   * gate. The paper's plain projective association ({0, 0, 0}) loses starts a few centimetres off, whose points
-   * project onto other surfaces of the model. A level uses its window only when its first, plain step moves the image
-   * by 3 px of the level or more, or fails, and drops it once a step moves the image by under half a pixel, so
-   * tracking at a steady pace runs the paper's association. Needs the fused path. A pyramid with fewer levels uses
-   * the first entries, one with more leaves its finest levels at 0. */
-  std::vector<int> search_radius_px_per_level = {10, 2, 0};
-  /** At most this many raw points per pyramid level enter ICP (IcpSettings::max_source_points; every k-th valid point
-   * beyond it; 0 = all): bounds the pose update of an object that fills the view; 65536 keeps every point of
-   * Castle-simu and a quarter of a full VGA frame. */
-  std::size_t max_source_points = 65536;
-  /** A direction of the 6x6 step whose eigenvalue in the dimensionless system (PointToPlaneConstraints) is below this
-   * fraction of the largest counts as unconstrained by the visible geometry (IcpSettings::min_reciprocal_condition):
-   * a cube showing two faces leaves the translation along their edge, a plane three directions. 1e-6 flags exact
-   * degeneracy only, and leaves a far start's weakly constrained directions free for the windows to correct. */
-  double min_constrained_eigenvalue_ratio = 1e-6;
-  /** The same threshold for a frame whose ICP never switched an association window on (the estimate near the
-   * solution throughout; negative: min_constrained_eigenvalue_ratio there too; IcpSettings::
-   * near_min_reciprocal_condition). A direction the view barely constrains is then estimated from the sensor's
-   * noise, and holding it is better; a frame that needed a window keeps min_constrained_eigenvalue_ratio for the rest
-   * of its ICP, or far starts would be reported tracked while off (docs/ACCURACY.md, "Weakly constrained
-   * directions"). */
-  double near_min_constrained_eigenvalue_ratio = 3e-4;
-  /** Unconstrained directions are held at zero increment while the others are updated (the frame is tracked and the
-   * report's icp.last_constraints says what was held); false flags such a frame as degenerate and drops it. */
-  bool hold_unconstrained_directions = true;
+  /** The projective ICP's settings: the paper's iterations ({10, 5, 4}) and gates (50 mm, 20 deg) with the robustness
+   * measures on (IcpSettings::forTracking(), where each default is explained); the one object both of ProjectiveIcp's
+   * back ends read. The number of pyramid levels is icp.iterations_per_level's size. */
+  IcpSettings icp = IcpSettings::forTracking();
   /** Lets ProjectiveIcp run its fused path (same result, several times faster); false forces the modular PCL
    * path, for comparisons. */
   bool use_fused_path = true;

@@ -631,19 +631,20 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
                             std::dynamic_pointer_cast<pcl::registration::CorrespondenceRejectorDistance>(rejector);
   const double estimation_cutoff_m =
       has_distance_rejector ? std::numeric_limits<double>::max() : static_cast<double>(corr_dist_threshold_);
-  double previous_mse_m2 = -1.0;
   typename PointCloudSource::Ptr source_transformed(new PointCloudSource);
   pcl::Correspondences pairs;
-  for (int iteration = 0; iteration < iterations; ++iteration) {
-    pcl::transformPointCloudWithNormals(*source, *source_transformed, estimate);
+  // One iteration through PCL's components: transform, associate, reject, estimate; detail::iterateLevel() does the
+  // rest, as for the fused path.
+  const auto step = [&](const Matrix4& current, ProjectiveIcpLevelReport& level_report, Matrix4& increment) {
+    pcl::transformPointCloudWithNormals(*source, *source_transformed, current);
     correspondence_estimation_->setInputSource(source_transformed);
     correspondence_estimation_->determineCorrespondences(pairs, estimation_cutoff_m);
-    report.correspondences = pairs.size();
+    level_report.correspondences = pairs.size();
     applyRejectors(source_transformed, target, pairs);
-    report.inliers = pairs.size();
-    report.inlier_ratio = static_cast<double>(pairs.size()) / static_cast<double>(report.valid_source);
+    level_report.inliers = pairs.size();
+    level_report.inlier_ratio = static_cast<double>(pairs.size()) / static_cast<double>(level_report.valid_source);
     if (pairs.size() < settings_.min_inliers)
-      return failLevel(detail::tooFewInliersMessage(pairs.size(), report.correspondences, settings_.min_inliers));
+      return detail::LevelIterationOutcome::too_few_inliers;
 
     double sum_squared_residual = 0.0;
     for (const pcl::Correspondence& pair : pairs) {
@@ -654,33 +655,26 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignLevel(int level, int itera
                               static_cast<double>(d.normal_z) * (s.z - d.z);
       sum_squared_residual += residual * residual;
     }
-    report.rms_residual_m = std::sqrt(sum_squared_residual / static_cast<double>(pairs.size()));
+    level_report.rms_residual_m = std::sqrt(sum_squared_residual / static_cast<double>(pairs.size()));
 
-    transformation_estimation_->estimateRigidTransformation(*source_transformed, *target, pairs, transformation_);
+    transformation_estimation_->estimateRigidTransformation(*source_transformed, *target, pairs, increment);
+    transformation_ = increment;
     if (cholesky != nullptr) {
       result_.last_system_matrix = cholesky->getLastSystemMatrix();
       result_.last_system_vector = cholesky->getLastSystemVector();
       result_.last_constraints = cholesky->getLastConstraints();
-      report.held_directions = result_.last_constraints.held_directions;
+      level_report.held_directions = result_.last_constraints.held_directions;
       if (cholesky->lastSystemWasDegenerate())
-        return failLevel(detail::degenerateSystemMessage());
+        return detail::LevelIterationOutcome::degenerate;
     }
-    if (!transformation_.allFinite())
-      return failLevel(detail::nonFiniteIncrementMessage());
-
-    previous_transformation_ = estimate;
-    const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
-    const bool converged = detail::composeIncrement<Scalar>(transformation_, estimate, settings_.epsilon_translation_m,
-                                                            settings_.epsilon_rotation_deg) ||
-                           detail::relativeMseConverged(previous_mse_m2, mse_m2, settings_.relative_mse_epsilon);
-    previous_mse_m2 = mse_m2;
-    ++report.iterations;
-    ++nr_iterations_;
-    if (converged) {
-      report.reached_epsilon = true;
-      break;
-    }
-  }
+    previous_transformation_ = current;
+    return detail::LevelIterationOutcome::increment;
+  };
+  std::string reason;
+  const bool aligned = detail::iterateLevel<Scalar>(settings_, iterations, report, estimate, reason, step);
+  nr_iterations_ += report.iterations;
+  if (!aligned)
+    return failLevel(reason);
   result_.levels.push_back(report);
   return true;
 }

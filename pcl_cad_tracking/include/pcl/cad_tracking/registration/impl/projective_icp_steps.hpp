@@ -1,12 +1,13 @@
 #pragma once
 
-// The steps that ProjectiveIcp's two back ends (its modular PCL components and FusedProjectiveIcp) share word for
-// word: the coarse-to-fine driver, the input checks and their messages, and composing an increment onto the estimate.
-// One copy, so that both report the same failures and take the same convergence decisions (test_fused_icp compares
-// them).
+// What ProjectiveIcp's two back ends (its modular PCL components and FusedProjectiveIcp) share word for word: the
+// coarse-to-fine driver, the per-level iteration loop (counting, failing, composing, convergence), the input checks
+// and their messages. A back end supplies only one iteration's association and 6x6 solve; one copy of the rest, so
+// that both report the same failures and take the same convergence decisions (test_fused_icp compares them).
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/registration/icp_settings.h>
+#include <pcl/cad_tracking/registration/projective_icp_result.h>
 
 #include <Eigen/Geometry>
 
@@ -149,6 +150,60 @@ relativeMseConverged(double previous_mse_m2, double mse_m2, double relative_epsi
   if (previous_mse_m2 == 0.0)
     return mse_m2 == 0.0;
   return std::abs(mse_m2 - previous_mse_m2) / previous_mse_m2 < relative_epsilon;
+}
+
+/** \brief What one iteration of a level ended with, as a back end's step tells iterateLevel(). */
+enum class LevelIterationOutcome
+{
+  increment,       ///< the step wrote an increment (and the report's pairs and residual) to compose
+  redo,            ///< the step is dropped and the iteration run again with other association settings (not counted)
+  too_few_inliers, ///< fewer inliers than settings.min_inliers: the level fails
+  degenerate       ///< the 6x6 system does not constrain all six directions: the level fails
+};
+
+/** \brief The one per-level loop of both back ends: up to `iterations` times, runs `step(estimate, report, increment)`
+ * (one association and solve at the current estimate, which fills report.correspondences, inliers, inlier_ratio,
+ * rms_residual_m and held_directions), then fails the level with the shared message, or composes the increment and
+ * stops once the increment is below both epsilons or the relative-MSE criterion holds. A step that returns `redo` must
+ * do so at most once per level (FusedProjectiveIcp's window probe), so that the loop ends. Returns false, with
+ * `failure_reason` set, when the level failed; report.iterations counts the composed increments either way. */
+template <typename Scalar, typename Step>
+bool
+iterateLevel(const IcpSettings& settings, int iterations, ProjectiveIcpLevelReport& report,
+             Eigen::Matrix<Scalar, 4, 4>& estimate, std::string& failure_reason, Step&& step)
+{
+  Eigen::Matrix<Scalar, 4, 4> increment = Eigen::Matrix<Scalar, 4, 4>::Identity();
+  double previous_mse_m2 = -1.0; // of the last iteration that composed its increment
+  for (int iteration = 0; iteration < iterations;) {
+    switch (step(estimate, report, increment)) {
+    case LevelIterationOutcome::redo:
+      continue;
+    case LevelIterationOutcome::too_few_inliers:
+      failure_reason = tooFewInliersMessage(report.inliers, report.correspondences, settings.min_inliers);
+      return false;
+    case LevelIterationOutcome::degenerate:
+      failure_reason = degenerateSystemMessage();
+      return false;
+    case LevelIterationOutcome::increment:
+      break;
+    }
+    if (!increment.allFinite()) {
+      failure_reason = nonFiniteIncrementMessage();
+      return false;
+    }
+    const double mse_m2 = report.rms_residual_m * report.rms_residual_m;
+    const bool converged =
+        composeIncrement<Scalar>(increment, estimate, settings.epsilon_translation_m, settings.epsilon_rotation_deg) ||
+        relativeMseConverged(previous_mse_m2, mse_m2, settings.relative_mse_epsilon);
+    previous_mse_m2 = mse_m2;
+    ++report.iterations;
+    ++iteration;
+    if (converged) {
+      report.reached_epsilon = true;
+      break;
+    }
+  }
+  return true;
 }
 
 } // namespace detail
