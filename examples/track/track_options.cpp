@@ -5,15 +5,43 @@
 
 #include <pcl/console/print.h>
 
+#include <sstream>
+#include <string>
+#include <vector>
+
 namespace pcl {
 namespace cad_tracking {
 namespace examples {
 
 using pcl::console::print_info;
 
+namespace {
+
+/** A default as the help prints it: the shortest form that reads back as the value (0.05, not 0.050000). */
+std::string
+number(double value)
+{
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
+std::string
+list(const std::vector<int>& values)
+{
+  std::string text;
+  for (const int value : values)
+    text += (text.empty() ? "" : ",") + std::to_string(value);
+  return text;
+}
+
+} // namespace
+
 void
 printTrackHelp(const char* program)
 {
+  // The defaults are the library's (TrackerOptions), printed from it rather than written again here.
+  const TrackerOptions defaults;
   print_info(
       "Tracks a depth sequence against a CAD model and evaluates the result.\n"
       "Usage: %s [options]\n"
@@ -47,23 +75,22 @@ printTrackHelp(const char* program)
       "                       or 5 deg away if the frame then tracks confidently (default 2; 0 = off); needs\n"
       "                       relocalization (-method model, not -no_relocalize, -relocalize with -no_auto_init)\n"
       "  -iterations L2,L1,L0 ICP iterations per level, coarsest first, 3 counts for the 3 pyramid levels (default\n"
-      "                       10,5,4)\n"
-      "  -max_distance M      pair rejection distance in metres, more than 0 (default 0.05)\n"
-      "  -max_angle DEG       pair rejection angle between normals in degrees, in (0, 180] (default 20)\n"
+      "                       %s)\n"
+      "  -max_distance M      pair rejection distance in metres, more than 0 (default %s)\n"
+      "  -max_angle DEG       pair rejection angle between normals in degrees, in (0, 180] (default %s)\n"
       "  -median_factor F     also reject pairs farther apart than F times the median pair distance (0 = off)\n"
       "  -min_model_inliers R flag a frame whose inliers cover less than R of the model's visible surface, in [0, 1]\n"
-      "                       (default 0.3)\n"
+      "                       (default %s)\n"
       "  -least_squares       the paper's plain least squares instead of Tukey-weighted pairs (the default,\n"
       "                       robust to surfaces the model lacks)\n"
       "  -bilateral           bilateral filter on the raw depth (off by default, as in the paper)\n"
-      "  -raw_normal_smoothing N  box radius (px, full resolution, 0 to 64) of the raw normals' smoothing (default 2;\n"
+      "  -raw_normal_smoothing N  box radius (px, full resolution, 0 to 64) of the raw normals' smoothing (default %s;\n"
       "                       0 = differentiate the raw depth as it is)\n"
       "  -windows R2,R1,R0    association window radius per level in px (0 to 16), coarsest first, 3 radii (default\n"
-      "                       10,2,0; 0,0,0 = the paper's plain projective association)\n"
+      "                       %s; 0,0,0 = the paper's plain projective association)\n"
       "  -no_hold             drop frames with an unconstrained direction as degenerate instead of holding it\n"
       "  -free_space R        flag a converged frame when more than R of the raw points on the model lie behind it\n"
-      "                       (default 0.05; 1 = off; -method model only)\n"
-
+      "                       (default %s; 1 = off; -method model only)\n"
       "  -undistort           remove lens distortion from the raw depth (off by default; refused when the\n"
       "                       intrinsics have none)\n"
       "  -renderer NAME       vtk (VTK's offscreen OpenGL, the default) or software (the library's CPU\n"
@@ -84,7 +111,10 @@ printTrackHelp(const char* program)
       "  -view_paused         start the viewer paused;  -view_screenshots DIR  save it as DIR/view_NNNNN.png\n"
       "Every argument must belong to an option: unknown options, stray arguments, repeated options and values that\n"
       "are not numbers are refused with exit status 2.\n",
-      program);
+      program, list(defaults.icp.iterations_per_level).c_str(), number(defaults.icp.max_distance_m).c_str(),
+      number(defaults.icp.max_angle_deg).c_str(), number(defaults.min_model_inlier_ratio).c_str(),
+      std::to_string(defaults.raw_normal_smoothing_px).c_str(), list(defaults.icp.search_radius_px_per_level).c_str(),
+      number(defaults.max_free_space_violation_ratio).c_str());
 }
 
 namespace {
