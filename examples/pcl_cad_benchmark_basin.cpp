@@ -208,15 +208,17 @@ main(int argc, char** argv)
                 estimation->setCameraCenters(static_cast<float>(stock_k.cx), static_cast<float>(stock_k.cy));
                 icp.setCorrespondenceEstimation(estimation);
               }
-              icp.setMaxCorrespondenceDistance(0.05);
+              const IcpSettings paper; // the paper's gates, as the project's ICP has them by default
+              icp.setMaxCorrespondenceDistance(paper.max_distance_m);
               // The rejector compares its threshold with Correspondence::distance, which PCL's kd-tree estimation
               // fills with squared distances and its organized projection with plain ones (a trap of PCL 1.13,
               // STYLE.md): 50 mm in each one's own unit.
               auto distance_rejector = std::make_shared<pcl::registration::CorrespondenceRejectorDistance>();
-              distance_rejector->setMaximumDistance(method.kind == 2 ? 0.05 : 0.05 * 0.05);
+              distance_rejector->setMaximumDistance(method.kind == 2 ? paper.max_distance_m
+                                                                   : paper.max_distance_m * paper.max_distance_m);
               icp.addCorrespondenceRejector(distance_rejector);
               auto normal_rejector = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
-              normal_rejector->setThreshold(std::cos(20.0 * M_PI / 180.0));
+              normal_rejector->setThreshold(std::cos(paper.max_angle_deg * M_PI / 180.0));
               icp.addCorrespondenceRejector(normal_rejector);
               icp.setMaximumIterations(50);
               icp.setTransformationEpsilon(1e-12);

@@ -197,11 +197,12 @@ runStockPcl(const BenchmarkSequence& sequence, int iterations)
       if (std::isfinite(point.z) && std::isfinite(point.normal_z))
         target->push_back(point);
     pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal> icp;
-    icp.setMaxCorrespondenceDistance(0.05); // the 50 mm gate, inside the kd-tree correspondence search
+    const IcpSettings paper;                             // the paper's gates, as the project's ICP has them by default
+    icp.setMaxCorrespondenceDistance(paper.max_distance_m); // the 50 mm gate, inside the kd-tree correspondence search
     // The 20 degree gate: PCL's surface-normal rejector, whose threshold is a cosine; the ICP hands it the transformed
     // source and the target every iteration.
     auto normal_rejector = std::make_shared<pcl::registration::CorrespondenceRejectorSurfaceNormal>();
-    normal_rejector->setThreshold(std::cos(20.0 * M_PI / 180.0));
+    normal_rejector->setThreshold(std::cos(paper.max_angle_deg * M_PI / 180.0));
     icp.addCorrespondenceRejector(normal_rejector);
     icp.setMaximumIterations(iterations);
     icp.setTransformationEpsilon(1e-12);

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl/cad_tracking/registration/icp_settings.h>
 #include <pcl/memory.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -164,7 +165,7 @@ private:
     return std::make_shared<const NormalCloudOf<PointT>>(cloud);
   }
 
-  double max_angle_deg_ = 20.0;
+  double max_angle_deg_ = IcpSettings().max_angle_deg; ///< the paper's gate, as ProjectiveIcp's default
   double min_cosine_ = 0.0; ///< cos(max_angle_deg_), set by the constructor
   shared_ptr<const NormalCloud> source_normals_;
   shared_ptr<const NormalCloud> target_normals_;
