@@ -489,7 +489,29 @@ FusedProjectiveIcp::reserveForPoints(std::size_t points)
 }
 
 void
-FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& compact)
+FusedProjectiveIcp::restrictTargetToObject(const Level& target, const std::uint16_t* ids, std::uint16_t object_id,
+                                          Level& owned)
+{
+  owned = target;
+  owned_target_nz_.resize(target.size); // capacity kept between frames
+  float* nz = owned_target_nz_.data();
+  const std::ptrdiff_t size = static_cast<std::ptrdiff_t>(target.size);
+  std::size_t valid = 0;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) reduction(+ : valid)
+#endif
+  for (std::ptrdiff_t i = 0; i < size; ++i) {
+    const bool mine = ids[i] == object_id;
+    nz[i] = mine ? target.nz[i] : std::numeric_limits<float>::quiet_NaN();
+    valid += (mine && std::isfinite(target.x[i]) && std::isfinite(target.y[i]) && std::isfinite(target.z[i])) ? 1 : 0;
+  }
+  owned.nz = nz;
+  owned.valid = valid;
+}
+
+void
+FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& compact, const std::uint16_t* ids,
+                                       std::uint16_t object_id)
 {
   for (std::vector<float>* plane :
        {&compact.x_m, &compact.y_m, &compact.z_m, &compact.normal_x, &compact.normal_y, &compact.normal_z})
@@ -500,8 +522,9 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
   constexpr std::size_t kBlock = 8192;
   const std::size_t num_blocks = (level.size + kBlock - 1) / kBlock;
   block_offsets_.resize(num_blocks + 1); // capacity kept
-  const auto isValid = [&level](std::size_t i) {
-    return std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i]);
+  const auto isValid = [&level, ids, object_id](std::size_t i) {
+    return std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i]) &&
+           (ids == nullptr || ids[i] == object_id || ids[i] == PixelOwnership::kUnowned);
   };
   std::size_t* offsets = block_offsets_.data();
   const std::ptrdiff_t num_blocks_signed = static_cast<std::ptrdiff_t>(num_blocks);
@@ -519,7 +542,8 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
   offsets[0] = 0;
   for (std::size_t b = 0; b < num_blocks; ++b)
     offsets[b + 1] += offsets[b];
-  const std::size_t total = std::min(offsets[num_blocks], level.valid); // equal unless level.valid is stale
+  // Equal unless level.valid is stale, or smaller with ownership (other objects' pixels left out).
+  const std::size_t total = std::min(offsets[num_blocks], level.valid);
   // Every stride-th valid point when the level has more than setMaxSourcePoints(): evenly spread over the image.
   const std::size_t max_points = run_settings_->max_source_points;
   const std::size_t stride = max_points > 0 && total > max_points ? (total + max_points - 1) / max_points : 1;
@@ -799,7 +823,7 @@ bool
 FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estimate)
 {
   const Level& source = source_levels_[static_cast<std::size_t>(level)];
-  const Level& target = target_levels_[static_cast<std::size_t>(level)];
+  const Level& whole_target = target_levels_[static_cast<std::size_t>(level)];
   ProjectiveIcpLevelReport report;
   report.level = level;
   auto failLevel = [&](const std::string& reason) {
@@ -807,8 +831,23 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
     result_.levels.push_back(report);
     return false;
   };
-  if (!source.present || !target.present)
+  if (!source.present || !whole_target.present)
     return failLevel("missing source or target cloud");
+  // One object of several: its share of the target, and of the source (PixelOwnership).
+  const std::uint16_t* ids = nullptr;
+  Level owned_target;
+  if (ownership_.active()) {
+    const std::size_t l = static_cast<std::size_t>(level);
+    if (l >= ownership_.target_ids_per_level.size() || ownership_.target_ids_per_level[l] == nullptr)
+      return failLevel("setOwnership() gave no object ids for this level");
+    if (!source.organized || source.width != whole_target.width || source.height != whole_target.height)
+      return failLevel("ownership needs a source of the target's size (the same camera), got " +
+                       std::to_string(source.width) + " x " + std::to_string(source.height) + " and " +
+                       std::to_string(whole_target.width) + " x " + std::to_string(whole_target.height));
+    ids = ownership_.target_ids_per_level[l];
+    restrictTargetToObject(whole_target, ids, ownership_.object_id, owned_target);
+  }
+  const Level& target = ids != nullptr ? owned_target : whole_target;
   const IcpSettings& settings = *run_settings_;
   const CameraIntrinsics intrinsics = run_intrinsics_->scaledToLevel(level);
   report.valid_source = source.valid;
@@ -821,10 +860,12 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
 
   // Only the valid source points, in their order, once per level rather than once per iteration: most pixels of a
   // frame are usually background without depth (80 % on Castle-simu), and they would cost every iteration a visit.
-  compactValidPoints(source, compact_source_storage_);
+  compactValidPoints(source, compact_source_storage_, ids, ownership_.object_id);
   reserveForPoints(source.size);
   report.source_stride = static_cast<int>(last_source_stride_);
   report.valid_source = compact_source_storage_.num_valid_points;
+  if (report.valid_source == 0) // only with ownership: every valid raw pixel is another object's
+    return failLevel("the source has no valid points outside the other objects' pixels");
   Level compact_source;
   viewOf(compact_source_storage_, false, compact_source);
 

@@ -4,6 +4,7 @@
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
 
 #include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -17,6 +18,21 @@ FusedProjectiveIcp::setTargetIntrinsics(const CameraIntrinsics& intrinsics)
   intrinsics.validate("FusedProjectiveIcp::setTargetIntrinsics");
   target_intrinsics_ = intrinsics;
   has_intrinsics_ = true;
+}
+
+void
+FusedProjectiveIcp::setOwnership(const PixelOwnership& ownership)
+{
+  if (ownership.object_id == PixelOwnership::kUnowned)
+    throw std::invalid_argument("pcl::cad_tracking::FusedProjectiveIcp::setOwnership: object_id " +
+                                std::to_string(ownership.object_id) + " is PixelOwnership::kUnowned, no object's id");
+  ownership_ = ownership;
+}
+
+void
+FusedProjectiveIcp::clearOwnership()
+{
+  ownership_.target_ids_per_level.clear(); // capacity kept
 }
 
 void

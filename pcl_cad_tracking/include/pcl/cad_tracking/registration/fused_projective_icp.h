@@ -4,6 +4,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/vertex_normal_map.h>
 #include <pcl/cad_tracking/registration/icp_settings.h>
+#include <pcl/cad_tracking/registration/pixel_ownership.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
 
 #include <pcl/pcl_macros.h>
@@ -170,6 +171,15 @@ public:
   /** \brief IcpSettings::tukey_max_level. */
   void setTukeyMaxLevel(int max_level);
 
+  /** \brief Aligns one object of a target rendered with several (PixelOwnership says which pixels it owns and what
+   * that does to the pairs) in the next align()s, until clearOwnership(). The level report's valid_target then counts
+   * the object's pixels only, so its inlier ratio is of the object's visible surface. A level whose source and target
+   * differ in size, or that has no ids, fails with a reason.
+   * \throws std::invalid_argument for object_id kUnowned */
+  void setOwnership(const PixelOwnership& ownership);
+  /** \brief Back to the whole target (one object). */
+  void clearOwnership();
+
   /** \brief Runs the coarse-to-fine ICP from `guess` (maps source points into the target frame) with getSettings()
    * and the intrinsics of setTargetIntrinsics().
    * \return getResult().valid; on failure getFinalTransformation() is the guess */
@@ -246,8 +256,13 @@ private:
   static void viewLevels(const DepthPyramid& pyramid, std::vector<Level>& levels);
   /** Reserves the per-pair buffers for a level of `points` source points. */
   void reserveForPoints(std::size_t points);
-  /** The finite points of `level` and their normals, in order, as one row. */
-  void compactValidPoints(const Level& level, VertexNormalMap& compact);
+  /** The finite points of `level` and their normals, in order, as one row; with `ids`, only the points whose pixel
+   * is `object_id`'s or nobody's (PixelOwnership). */
+  void compactValidPoints(const Level& level, VertexNormalMap& compact, const std::uint16_t* ids = nullptr,
+                          std::uint16_t object_id = 0);
+  /** `target` with the normals of every pixel not `object_id`'s NaN (so that no gate passes there, windows included)
+   * and its valid count the object's, into `owned` (its normal plane in owned_target_nz_). */
+  void restrictTargetToObject(const Level& target, const std::uint16_t* ids, std::uint16_t object_id, Level& owned);
   /** Clears the report (keeping its capacity) and sets the final transformation to the guess. */
   void resetResult(const Eigen::Matrix4f& guess);
   /** One level of the run in progress (detail::alignCoarseToFine() calls it). */
@@ -266,6 +281,8 @@ private:
   CameraIntrinsics target_intrinsics_;
   bool has_intrinsics_ = false;
   IcpSettings settings_; ///< what align(guess) runs with
+  PixelOwnership ownership_;            ///< inactive: the whole target
+  std::vector<float> owned_target_nz_; ///< restrictTargetToObject()'s normal plane, reused
 
   // The run in progress (align(settings, intrinsics, guess)): what it reads, and what it derives once per run.
   const IcpSettings* run_settings_ = &settings_;

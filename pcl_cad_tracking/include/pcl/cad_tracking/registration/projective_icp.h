@@ -2,6 +2,7 @@
 
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/registration/icp_settings.h>
+#include <pcl/cad_tracking/registration/pixel_ownership.h>
 #include <pcl/cad_tracking/registration/projective_icp_result.h>
 
 #include <memory>
@@ -208,6 +209,12 @@ public:
    * \param[in] source the raw frame's pyramid; \param[in] target the rendered frame's pyramid, seen by the camera of
    *  setTargetIntrinsics(); both must stay alive and unchanged during the call */
   bool alignPyramidsInPlace(const DepthPyramid& source, const DepthPyramid& target,
+                            const Matrix4& guess = Matrix4::Identity());
+
+  /** \brief The same for one object of a target rendered with several: only its pixels pair, and only the raw pixels
+   * no other object owns are sources (PixelOwnership, FusedProjectiveIcp::setOwnership()). The modular path has no
+   * ownership: false (nothing done) unless fusedPathApplies(). */
+  bool alignPyramidsInPlace(const DepthPyramid& source, const DepthPyramid& target, const PixelOwnership& ownership,
                             const Matrix4& guess = Matrix4::Identity());
 
   /** \brief True if the last align() ran the fused path. */

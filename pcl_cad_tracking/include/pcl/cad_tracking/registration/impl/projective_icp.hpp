@@ -523,6 +523,16 @@ bool
 ProjectiveIcp<PointSource, PointTarget, Scalar>::alignPyramidsInPlace(const DepthPyramid& source,
                                                                       const DepthPyramid& target, const Matrix4& guess)
 {
+  return alignPyramidsInPlace(source, target, PixelOwnership(), guess);
+}
+
+template <typename PointSource, typename PointTarget, typename Scalar>
+bool
+ProjectiveIcp<PointSource, PointTarget, Scalar>::alignPyramidsInPlace(const DepthPyramid& source,
+                                                                      const DepthPyramid& target,
+                                                                      const PixelOwnership& ownership,
+                                                                      const Matrix4& guess)
+{
   if constexpr (std::is_same<Scalar, float>::value) {
     last_run_was_fused_ = false;
     syncMaxCorrespondenceDistance();
@@ -542,13 +552,17 @@ ProjectiveIcp<PointSource, PointTarget, Scalar>::alignPyramidsInPlace(const Dept
       fused_ = std::make_shared<FusedProjectiveIcp>();
     fused_->setInputSourcePyramid(source);
     fused_->setInputTargetPyramid(target);
+    if (ownership.active())
+      fused_->setOwnership(ownership);
     fused_->align(settings_, target_intrinsics_, guess);
+    fused_->clearOwnership();
     takeFusedResult();
     printFailure();
     return true;
   } else {
     (void)source;
     (void)target;
+    (void)ownership;
     (void)guess;
     return false;
   }
