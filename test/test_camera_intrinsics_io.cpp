@@ -1,6 +1,6 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
-#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/common/input_error.h>
+#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 
 #include "test_support.h"
 
@@ -1124,7 +1124,8 @@ TEST_F(CameraIntrinsicsIoTest, HostileInputIsRejectedCleanly)
   rejectedByAll(write("blank.json", " \n\t\n"), "empty");
   rejectedByAll(dir_.string(), "is a directory");
   rejectedByAll("/dev/zero", "not a regular file");
-  rejectedByAll(write("huge.yaml", std::string((1 << 20) + 1, '#')), "larger than 1 MiB");
+  rejectedByAll(write("huge.yaml", std::string((1 << 20) + 1, '#')),
+                "more than the 1 MiB (max_calibration_file_bytes) a calibration file may have");
 
   // Nesting that would exhaust the stack of a recursive parser.
   const std::string deep_yaml = write("deep.yaml", std::string(200000, '['));

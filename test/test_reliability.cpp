@@ -6,10 +6,14 @@
 #include "test_support.h"
 #include "tracker_test_support.h"
 
+// The child-process boundary of the model readers (private; its answer to a reader out of memory is tested here).
+#include "../pcl_cad_tracking/src/common/isolated_reader.h"
+
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
@@ -20,9 +24,11 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <cstdint>
+#include <future>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -32,7 +38,10 @@
 #include <utility>
 #include <vector>
 
+#include <fcntl.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 using namespace pcl::cad_tracking;
 using pcl::cad_tracking::test::contains;
@@ -208,6 +217,25 @@ TEST_P(ReliabilityTest, CaoIncludeDiamondStopsAtTheFileLoadCap)
     }
   }
   EXPECT_LT(peakRssBytes(), kPeakRssLimitBytes);
+}
+
+TEST_P(ReliabilityTest, LegacyVtkHeaderEndingWithoutLineEndIsRefusedAtItsLastLine)
+{
+  // Found by the independent re-probe (issue 30): a header line that is the file's last, with no line end, made
+  // std::out_of_range escape loadCadModel() ("basic_string::substr: __pos (which is 23) > this->size() (which is
+  // 22)", no file named). Now the line the header lacks, at the last line there is.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"vtk_header_only_22b.vtk", {":1:", "the file ends after line 1, before the title line"}},
+      {"vtk_title_no_newline.vtk", {":2:", "the file ends after line 2, before the line ASCII or BINARY"}},
+      {"vtk_dataset_line_no_newline.vtk", {":4:", "the file ends on its DATASET line"}}};
+  for (const auto& [name, phrases] : cases) {
+    if (!fs::is_regular_file(file(name)))
+      GTEST_SKIP() << "this folder predates the reproducer " << name;
+    const std::string path = file(name);
+    const auto start = std::chrono::steady_clock::now();
+    expectRefused([&] { loadCadModel(path); }, path, phrases);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1.0) << path;
+  }
 }
 
 // Reproducers of the first fuzzing run (fuzz/findings): refused by our checks before VTK or PCL sees them. They
@@ -700,6 +728,230 @@ TEST_F(ReliabilityScratchTest, CaoPlacementsThatLeaveFloatRangeAreRefused)
                                            "0])\n0\n0\n0\n0\n");
   // Each translation is within float range, but a unit scale of 10 pushes the vertices beyond it.
   expectRefused([&] { loadCadModel(top, 10.0); }, top, {"beyond float range", "after the unit scale"});
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Special files in the place of a text file or a model (issue 30's re-probe): a FIFO blocked pcl_cad_track in open()
+// for ever; a link to /dev/zero or a 3 GiB sparse file was read line by line until about 1.1 GB were allocated (16.8
+// GB without a limit), then taken for an empty file. Each must now be refused before it is opened: within a second
+// and without memory to speak of, in a message naming the file and saying what it is.
+
+/** The process's resident memory, and its peak since the last reset (Linux's VmRSS and VmHWM), in bytes. */
+std::uint64_t
+procStatusBytes(const char* field)
+{
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind(field, 0) == 0)
+      return std::stoull(line.substr(std::string(field).size())) * 1024; // "VmHWM:    1234 kB"
+  return 0;
+}
+
+/** How much a call raised the process's peak resident memory: Linux resets the peak (VmHWM) to the present size
+ * when "5" is written to /proc/self/clear_refs, so the peak afterwards less the size before is what the call took
+ * at its most. */
+class PeakMemoryGrowth
+{
+public:
+  PeakMemoryGrowth()
+  {
+    std::ofstream("/proc/self/clear_refs") << "5";
+    before_bytes_ = procStatusBytes("VmRSS:");
+  }
+  std::uint64_t bytes() const
+  {
+    const std::uint64_t peak_bytes = procStatusBytes("VmHWM:");
+    return peak_bytes > before_bytes_ ? peak_bytes - before_bytes_ : 0;
+  }
+
+private:
+  std::uint64_t before_bytes_ = 0;
+};
+
+constexpr double kRefusalTimeLimitS = 1.0; // a hang guard: the refusals take well under a millisecond
+constexpr std::uint64_t kRefusalMemoryLimitBytes = std::uint64_t{50} << 20;
+
+class SpecialFileTest : public test::ScratchDirectoryTest
+{
+protected:
+  enum class Kind { fifo, link_to_dev_zero, sparse_3_gib };
+
+  /** Makes a special file of `kind` at `name` in the scratch folder. */
+  std::string make(Kind kind, const std::string& name) const
+  {
+    const std::string at = path(name);
+    fs::remove(at);
+    if (kind == Kind::fifo) {
+      EXPECT_EQ(::mkfifo(at.c_str(), 0600), 0) << at;
+    } else if (kind == Kind::link_to_dev_zero) {
+      fs::create_symlink("/dev/zero", at);
+    } else {
+      std::ofstream(at, std::ios::binary).put('#');
+      fs::resize_file(at, std::uint64_t{3} << 30); // sparse: no disk space taken
+    }
+    return at;
+  }
+
+  /** What the refusal of each kind must say. */
+  static std::string phrase(Kind kind)
+  {
+    switch (kind) {
+    case Kind::fifo:
+      return "is a FIFO, not a regular file";
+    case Kind::link_to_dev_zero:
+      return "is a character device (a symbolic link to /dev/zero), not a regular file";
+    case Kind::sparse_3_gib:
+      return "the file has 3221225472 bytes, more than the";
+    }
+    return "";
+  }
+
+  /** Expects `load` to refuse the special file `at` with an InputError naming it, phrase(kind) and `cap_phrase` (the
+   * cap, for the sparse file), within kRefusalTimeLimitS and kRefusalMemoryLimitBytes. Should a reader open a FIFO
+   * again, it would block in open() until a writer comes: after the time limit this test opens the FIFO's writing
+   * end once, which ends that wait, so that the regression fails the test rather than hanging it. */
+  void expectRefusedQuickly(const std::function<void()>& load, const std::string& at, Kind kind,
+                            const std::string& cap_phrase = "")
+  {
+    SCOPED_TRACE(at + ": " + phrase(kind));
+    std::vector<std::string> phrases = {phrase(kind)};
+    if (kind == Kind::sparse_3_gib && !cap_phrase.empty())
+      phrases.push_back(cap_phrase);
+    const PeakMemoryGrowth memory;
+    const auto start = std::chrono::steady_clock::now();
+    std::future<void> refusal = std::async(std::launch::async, [&] { expectRefused(load, at, phrases); });
+    if (refusal.wait_for(std::chrono::duration<double>(kRefusalTimeLimitS)) != std::future_status::ready &&
+        kind == Kind::fifo) {
+      ADD_FAILURE() << "still waiting after " << kRefusalTimeLimitS << " s: the reader opened the FIFO";
+      const int writer = ::open(at.c_str(), O_WRONLY | O_NONBLOCK);
+      if (writer >= 0)
+        ::close(writer);
+    }
+    refusal.get();
+    const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_LT(elapsed_s, kRefusalTimeLimitS);
+    EXPECT_LT(memory.bytes(), kRefusalMemoryLimitBytes);
+    std::printf("%-44s refused in %.3f ms, peak memory +%.1f MB\n", fs::path(at).filename().string().c_str(),
+                elapsed_s * 1e3, static_cast<double>(memory.bytes()) / 1e6);
+  }
+
+  /** A TUM folder with one frame (its size is read where the intrinsics come from a file). */
+  std::string tumFolder() const
+  {
+    fs::create_directories(path("tum/depth"));
+    DepthFrame frame(8, 6);
+    std::fill(frame.depth_m.begin(), frame.depth_m.end(), 1.0f);
+    saveDepthPng(path("tum/depth/0.png"), frame, 5000.0);
+    std::ofstream(path("tum/depth.txt")) << "# timestamp filename\n1305031102.175304 depth/0.png\n";
+    return path("tum");
+  }
+
+  static constexpr Kind kinds[] = {Kind::fifo, Kind::link_to_dev_zero, Kind::sparse_3_gib};
+};
+
+TEST_F(SpecialFileTest, PoseFilesAreRefusedBeforeOpening)
+{
+  for (const Kind kind : kinds) {
+    const std::string pose = make(kind, "pose.txt");
+    expectRefusedQuickly([&] { loadPoseMatrixText(pose); }, pose, kind, "1 MiB (max_pose_file_bytes)");
+  }
+}
+
+TEST_F(SpecialFileTest, TumGroundTruthAndDepthListsAreRefusedBeforeOpening)
+{
+  TumSequenceOptions options;
+  options.intrinsics.intrinsics = tumDefaultIntrinsics();
+  const std::string folder = tumFolder();
+  for (const Kind kind : kinds) {
+    const std::string ground_truth = make(kind, "tum/groundtruth.txt");
+    expectRefusedQuickly([&] { openTumSequence(folder, options); }, ground_truth, kind,
+                         "256 MiB (max_tum_list_file_bytes) a ground-truth file may have");
+  }
+  fs::remove(path("tum/groundtruth.txt"));
+  for (const Kind kind : kinds) {
+    // Through openDepthSequence(), as pcl_cad_track opens it: a FIFO depth.txt was "missing" before.
+    const std::string list = make(kind, "tum/depth.txt");
+    expectRefusedQuickly([&] { openDepthSequence(folder); }, list, kind,
+                         "256 MiB (max_tum_list_file_bytes) a TUM depth frame list may have");
+  }
+}
+
+TEST_F(SpecialFileTest, TumCalibrationFileInPlaceIsRefusedNotSkipped)
+{
+  // A FIFO or a device depth_camera.yaml was skipped without a word (the run then said its files carry no
+  // intrinsics).
+  const std::string folder = tumFolder();
+  for (const Kind kind : kinds) {
+    const std::string calibration = make(kind, std::string("tum/") + tumCalibrationFileName());
+    expectRefusedQuickly([&] { openTumSequence(folder, TumSequenceOptions()); }, calibration, kind,
+                         "1 MiB (max_calibration_file_bytes)");
+  }
+}
+
+TEST_F(SpecialFileTest, CalibrationModelAndDepthFilesAreRefusedBeforeOpening)
+{
+  for (const Kind kind : kinds) {
+    const std::string yaml = make(kind, "camera.yaml");
+    expectRefusedQuickly([&] { loadCameraIntrinsics(yaml); }, yaml, kind, "1 MiB (max_calibration_file_bytes)");
+    const std::string xml = make(kind, "camera.xml");
+    expectRefusedQuickly([&] { loadVispCameraXml(xml); }, xml, kind, "1 MiB (max_calibration_file_bytes)");
+    for (const char* extension : {".ply", ".vtk", ".stl", ".cao"}) {
+      const std::string model = make(kind, std::string("model") + extension);
+      expectRefusedQuickly([&] { loadCadModel(model); }, model, kind, "1 GiB (max_cad_model_file_bytes)");
+    }
+    const std::string png = make(kind, "depth.png");
+    expectRefusedQuickly([&] { loadDepthPng(png, 1000.0); }, png, kind, "1 GiB (max_depth_file_bytes)");
+    expectRefusedQuickly([&] { readDepthImageSize(png); }, png, kind, "1 GiB (max_depth_file_bytes)");
+  }
+}
+
+TEST_F(ReliabilityScratchTest, ModelReadersOutOfMemoryAreRefusedInWords)
+{
+  // The re-probe found VTP files refused with "std::bad_alloc" and "vector::_M_default_append" as the reason (the
+  // files themselves were not kept). A VTP whose counts are far beyond its data makes VTK's reader allocate from
+  // them in the child process, whose address space is limited: the answer must say so in words.
+  const std::string vtp = write("huge_counts.vtp", R"(<?xml version="1.0"?>
+<VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">
+  <PolyData>
+    <Piece NumberOfPoints="3" NumberOfPolys="1">
+      <Points>
+        <DataArray type="Float32" NumberOfComponents="3" format="ascii">0 0 0 1 0 0 0 1 0</DataArray>
+      </Points>
+      <Polys>
+        <DataArray type="Int64" Name="connectivity" format="ascii">0 1 2</DataArray>
+        <DataArray type="Int64" Name="offsets" format="ascii">3</DataArray>
+      </Polys>
+    </Piece>
+  </PolyData>
+</VTKFile>
+)");
+  // The good file loads; its twin announcing 4e18 points is refused, by our check or by the reader in words.
+  EXPECT_EQ(loadCadModel(vtp).triangles.size(), 1u);
+  std::ifstream good(vtp);
+  std::string text((std::istreambuf_iterator<char>(good)), std::istreambuf_iterator<char>());
+  text.replace(text.find("NumberOfPoints=\"3\""), 18, "NumberOfPoints=\"4000000000000000000\"");
+  const std::string huge = write("huge_points.vtp", text);
+  const InputError error = expectInputError([&] { loadCadModel(huge); }, huge);
+  EXPECT_FALSE(contains(error, "std::")) << error.what();
+  EXPECT_FALSE(contains(error, "_M_")) << error.what();
+
+  // Whatever check a future file slips past: a reader in the child that runs out of memory, or asks a vector for
+  // more than it can hold, answers in words, naming the file and the reader.
+  const std::vector<std::function<std::vector<unsigned char>()>> exhausted = {
+      []() -> std::vector<unsigned char> { throw std::bad_alloc(); },
+      []() -> std::vector<unsigned char> {
+        std::vector<unsigned char> bytes;
+        bytes.resize(std::numeric_limits<std::size_t>::max()); // std::length_error "vector::_M_default_append"
+        return bytes;
+      }};
+  for (const auto& read : exhausted) {
+    const InputError answer = expectInputError([&] { detail::readIsolated(huge, "VTK's XML PolyData reader", read); }, huge);
+    EXPECT_TRUE(contains(answer, "VTK's XML PolyData reader")) << answer.what();
+    EXPECT_TRUE(contains(answer, "the file declares more data than it holds, or than memory allows")) << answer.what();
+    EXPECT_FALSE(contains(answer, "std::")) << answer.what();
+    EXPECT_FALSE(contains(answer, "_M_")) << answer.what();
+  }
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -285,8 +285,20 @@ FrameRecorder::FrameRecorder(const std::string& out_dir, const std::string& run_
 void
 FrameRecorder::record(const FrameEvaluation& record)
 {
-  if (record.has_estimate) // frames before an automatic initialization found a pose have none
+  // The trajectory holds the poses the tracker estimated from their frame: `tracking` and `uncertain` ones (an
+  // uncertain pose was updated from the frame, with less coverage or a held direction: TrackingState; leaving it out
+  // would also leave out the hard frames from what evo scores). A lost frame was not used: the pose held on it is the
+  // previous frame's, which would pass for an estimate of this one, so it is left out as TUM and evo expect of a
+  // trajectory with gaps (frames.csv still has it, with the state). Frames before an automatic initialization found
+  // a pose have none.
+  if (!record.has_estimate)
+    ++frames_without_estimate_;
+  else if (!record.tracked() || record.state == TrackingState::lost)
+    ++lost_frames_left_out_;
+  else {
     writeTumPose(trajectory_, record.timestamp_s, record.estimated_camera_from_model);
+    ++trajectory_poses_;
+  }
   writeFramesCsvLine(frames_csv_, record);
   rows_.append(record);
   if (keep_pose_pairs_ && record.tracked() && record.error && record.ground_truth_camera_from_model) {
@@ -388,6 +400,11 @@ printSummary(const RunDescription& run, const TrackingEvaluation& evaluation, co
                           : ", initialized on frame " + std::to_string(evaluation.first_relocalized_frame);
   std::printf("states: tracking %d, uncertain %d, lost %d%s\n", state_counts[0], state_counts[1], state_counts[2],
               relocalization.c_str());
+  std::printf("trajectory_tum.txt: %d poses; left out: %d lost frame(s) (their held pose is in frames.csv)%s\n",
+              frames.trajectoryPoses(), frames.lostFramesLeftOut(),
+              frames.framesWithoutEstimate() > 0
+                  ? (", " + std::to_string(frames.framesWithoutEstimate()) + " frame(s) before the first pose").c_str()
+                  : "");
   // Errors that overflowed are left out of the statistics (and said so) rather than ending the run here.
   std::size_t non_finite_errors = 0;
   // The tracked frames with ground truth whose last step held directions (the evaluation's held-frame series).

@@ -92,7 +92,8 @@ private:
 };
 
 /** \brief Every frame's results, written out as soon as the frame is evaluated (TrackingEvaluatorOptions::on_frame):
- * trajectory_tum.txt and frames.csv (also kept, up to the last frame, if the run is interrupted), the summary's rows;
+ * trajectory_tum.txt (the frames in state tracking or uncertain: the lost ones are left out, see record()) and
+ * frames.csv (every frame; also kept, up to the last frame, if the run is interrupted), the summary's rows;
  * and, for -corrected_gt only, the tracked pose pairs its alignment needs all at once (256 bytes per frame). */
 class FrameRecorder
 {
@@ -110,6 +111,21 @@ public:
   {
     return rows_;
   }
+  /** \brief The poses written to trajectory_tum.txt: the frames in state tracking or uncertain. */
+  int trajectoryPoses() const
+  {
+    return trajectory_poses_;
+  }
+  /** \brief The lost frames left out of trajectory_tum.txt (frames.csv has the pose held on them). */
+  int lostFramesLeftOut() const
+  {
+    return lost_frames_left_out_;
+  }
+  /** \brief The frames before an automatic initialization found the first pose (no pose to write). */
+  int framesWithoutEstimate() const
+  {
+    return frames_without_estimate_;
+  }
   const std::vector<Eigen::Isometry3d>& trackedEstimates() const
   {
     return tracked_estimates_;
@@ -123,6 +139,7 @@ private:
   std::ofstream trajectory_, frames_csv_;
   SummaryRows rows_;
   bool keep_pose_pairs_ = false;
+  int trajectory_poses_ = 0, lost_frames_left_out_ = 0, frames_without_estimate_ = 0;
   std::vector<Eigen::Isometry3d> tracked_estimates_, tracked_ground_truths_;
 };
 

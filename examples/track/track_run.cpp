@@ -2,6 +2,7 @@
 
 #include "track_report.h"
 
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
 #include <pcl/cad_tracking/evaluation/tracking_evaluation.h>
@@ -24,6 +25,7 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -112,6 +114,16 @@ private:
   std::chrono::steady_clock::time_point last_status_ = std::chrono::steady_clock::now();
 };
 
+/** The model's file, or its parts' files separated by ", ", for messages. */
+std::string
+modelFileNames(const std::vector<CadModelPart>& parts)
+{
+  std::string names;
+  for (const CadModelPart& part : parts)
+    names += (names.empty() ? "" : ", ") + part.path;
+  return names;
+}
+
 } // namespace
 
 int
@@ -171,7 +183,15 @@ runTrack(const TrackOptions& options, CommandLine& command_line)
   if (initialization.relocalize) {
     TrackerOptions search_tracker_options = tracker_options;
     search_tracker_options.renderer_backend = DepthRendererBackend::SOFTWARE; // its own renderer; needs no display
-    search = std::make_unique<GlobalPoseSearch>(model, intrinsics, search_tracker_options);
+    try {
+      search = std::make_unique<GlobalPoseSearch>(model, intrinsics, search_tracker_options);
+    } catch (const std::invalid_argument& error) {
+      // The search's own message cannot name the model's file (it is given a mesh); the user needs it.
+      throw InputError(modelFileNames(parts), 0,
+                       std::string("this model cannot serve the global pose search, which finds the first pose "
+                                   "and relocalizes (-no_auto_init runs none): ") +
+                           error.what());
+    }
     RelocalizationTriggers triggers;
     triggers.initialize = initialization.auto_init;
     triggers.after_uncertain_frames = initialization.relocalize_after_uncertain_frames;

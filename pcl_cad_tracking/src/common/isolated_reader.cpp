@@ -14,6 +14,8 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <new>
+#include <stdexcept>
 #include <string>
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -38,6 +40,11 @@ namespace {
 constexpr unsigned char tag_result = 'R';
 constexpr unsigned char tag_input_error = 'I';
 constexpr unsigned char tag_other_error = 'E';
+
+/** The words for a std::bad_alloc or std::length_error in the child: its parsers size their arrays from the file's
+ * counts, so either means that the counts are beyond the data or beyond the child's memory limit. */
+constexpr const char* too_much_data =
+    "it ran out of memory: the file declares more data than it holds, or than memory allows";
 
 bool
 writeAll(int fd, const unsigned char* data, std::size_t size)
@@ -110,6 +117,14 @@ runChild(int fd, const std::function<std::vector<unsigned char>()>& read, std::u
     appendBytes(answer, &path_size, 1);
     appendBytes(answer, error.path().data(), error.path().size());
     appendBytes(answer, error.problem().data(), error.problem().size());
+  } catch (const std::bad_alloc&) {
+    // What() of these is library jargon ("std::bad_alloc", "vector::_M_default_append"); a reader that throws them
+    // was sizing its arrays from the file's counts.
+    answer.assign(1, tag_other_error);
+    appendBytes(answer, too_much_data, std::strlen(too_much_data));
+  } catch (const std::length_error&) {
+    answer.assign(1, tag_other_error);
+    appendBytes(answer, too_much_data, std::strlen(too_much_data));
   } catch (const std::exception& error) {
     answer.assign(1, tag_other_error);
     appendBytes(answer, error.what(), std::strlen(error.what()));

@@ -2,6 +2,7 @@
 
 #include "camera_intrinsics_reading.h"
 
+#include "../common/file_checks.h"
 #include "../common/text_parsing.h"
 
 #include <boost/property_tree/xml_parser.hpp>
@@ -71,25 +72,10 @@ sizeText(int width, int height)
 std::string
 readWholeFile(const std::string& path)
 {
-  std::error_code error;
-  const std::filesystem::file_status status = std::filesystem::status(path, error);
-  if (error || !std::filesystem::exists(status))
-    throw InputError(path, 0, "cannot open the file (missing or unreadable)");
-  if (std::filesystem::is_directory(status))
-    throw InputError(path, 0, "is a directory, not a calibration file");
-  // Devices such as /dev/zero never end, and pipes cannot be re-read: only regular files are calibration files.
-  if (!std::filesystem::is_regular_file(status))
-    throw InputError(path, 0, "is not a regular file (a device, pipe or socket), so it is no calibration file");
-  std::ifstream file(path, std::ios::binary);
-  if (!file)
-    throw InputError(path, 0, "cannot open the file (missing or unreadable)");
-  std::string text(max_calibration_file_bytes + 1, '\0');
-  file.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (file.bad())
-    throw InputError(path, 0, "read error");
-  text.resize(static_cast<std::size_t>(file.gcount()));
-  if (text.size() > max_calibration_file_bytes)
-    throw InputError(path, 0, "the file is larger than 1 MiB; calibration files are a few kB (is it the right file?)");
+  // Devices such as /dev/zero never end, and a FIFO blocks its reader until a writer comes: only regular files of at
+  // most max_calibration_file_bytes are calibration files.
+  std::string text = detail::readRegularFile(
+      path, {"calibration file", max_calibration_file_bytes, "max_calibration_file_bytes", true});
   if (detail::trimmed(text).empty())
     throw InputError(path, 0, "the file is empty");
   return text;

@@ -1,7 +1,8 @@
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/depth/depth_frame_conversions.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
-#include <pcl/cad_tracking/common/input_error.h>
 
+#include "../common/file_checks.h"
 #include "../common/little_endian.h"
 #include "../common/text_parsing.h"
 #include "../model/cao_reader.h"
@@ -14,12 +15,12 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <csetjmp>
 #include <cstdint>
 #include <cstdio>
-#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -49,34 +50,18 @@ requireNonEmpty(const DepthFrame& frame, const char* what)
     throw std::invalid_argument(std::string(what) + ": the frame is empty or its size does not match its data");
 }
 
-/** Opens `path` for binary reading and returns its size in bytes. Missing and empty files, directories and anything
- * but a regular file are InputErrors: a directory opens as a stream of 2^63 - 1 bytes (PCL's header reader then
- * never returns) and a device such as /dev/zero never ends. */
+/** Opens `path` for binary reading and returns its size in bytes, after detail::requireRegularFile(): missing and
+ * empty files, directories and anything but a regular file are InputErrors (a directory opens as a stream of
+ * 2^63 - 1 bytes, on which PCL's header reader never returned, and a device such as /dev/zero never ends). */
 std::uint64_t
 openForReading(const std::string& path, std::ifstream& file)
 {
-  namespace fs = std::filesystem;
-  std::error_code error;
-  const fs::file_status status = fs::status(path, error);
-  if (error || !fs::exists(status))
-    throw InputError(path, 0, "cannot open the file (missing or unreadable)");
-  if (fs::is_directory(status))
-    throw InputError(path, 0, "is a directory, not a depth image file");
-  if (!fs::is_regular_file(status))
-    throw InputError(path, 0, "is not a regular file (a device, pipe or socket), so it is no depth image file");
-  const std::uintmax_t size = fs::file_size(path, error);
-  if (error)
-    throw InputError(path, 0, "cannot determine the file size: " + error.message());
-  if (size == 0)
-    throw InputError(path, 0, "the file is empty");
-  if (size > max_depth_file_bytes)
-    throw InputError(path, 0,
-                     "the file has " + std::to_string(size) + " bytes, more than the " +
-                         std::to_string(max_depth_file_bytes) + " (max_depth_file_bytes) a depth frame may have");
+  const std::uint64_t size =
+      detail::requireRegularFile(path, {"depth image file", max_depth_file_bytes, "max_depth_file_bytes"});
   file.open(path, std::ios::binary);
   if (!file)
-    throw InputError(path, 0, "cannot open the file (missing or unreadable)");
-  return static_cast<std::uint64_t>(size);
+    throw InputError(path, 0, "cannot open the file for reading");
+  return size;
 }
 
 /** Throws InputError when a header's image size is beyond the caps of depth_frame_io.h. */

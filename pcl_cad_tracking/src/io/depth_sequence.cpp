@@ -1,11 +1,13 @@
 // The DepthSequence base class, the distortion-direction helpers, intrinsics resolution and the command-line entry
 // point. The readers themselves are in depth_sequence_visp.cpp, depth_sequence_tum.cpp and depth_sequence_pcd.cpp.
 
-#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
-#include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/common/input_error.h>
+#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/io/depth_frame_io.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
 
 #include "../common/component_loader.h"
+#include "../common/file_checks.h"
 #include "../common/little_endian.h"
 #include "../common/text_parsing.h"
 #include "openni2_openers.h"
@@ -337,9 +339,7 @@ readDepthImageSize(const std::string& path)
   const std::string extension = detail::lowerCaseExtension(path);
   if (extension != ".png" && extension != ".pcd" && extension != ".bin")
     throw InputError(path, 0, "unknown depth image extension '" + extension + "'; expected .png, .pcd or .bin");
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error))
-    throw InputError(path, 0, "missing: no such depth image file");
+  detail::requireRegularFile(path, {"depth image file", max_depth_file_bytes, "max_depth_file_bytes"});
   std::ifstream file(path, std::ios::binary);
   if (!file)
     throw InputError(path, 0, "cannot open the depth image");
@@ -521,13 +521,16 @@ openDepthSequence(const std::string& spec, const DepthSequenceOptions& options)
                                        "openFrameSource()");
   std::error_code error;
   const fs::path folder(spec);
+  if (!detail::specialFileKind(spec).empty())
+    throw InputError(spec, 0, "is " + detail::specialFileKind(spec) + ", not a depth sequence folder or recording");
   if (!fs::is_directory(folder, error))
     throw InputError(spec, 0, "neither a dataset name (castle-simu, castel) nor an existing folder");
   if (fs::is_directory(folder / "Depth", error) && fs::is_directory(folder / "CameraPose", error))
     return withGivenIntrinsics(openCastleSimuSequence(spec), options.intrinsics);
   if (fs::is_directory(folder / "castel", error))
     return withGivenIntrinsics(openVispCastelSequence(spec), options.intrinsics);
-  if (fs::is_regular_file(folder / "depth.txt", error)) {
+  // Anything named depth.txt makes a TUM folder, so that a FIFO or a device there is refused as what it is.
+  if (detail::somethingExistsAt((folder / "depth.txt").string())) {
     TumSequenceOptions tum;
     tum.intrinsics = options.intrinsics;
     tum.depth_units_per_metre = options.tum_depth_units_per_metre;

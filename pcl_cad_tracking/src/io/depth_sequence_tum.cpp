@@ -1,15 +1,15 @@
 // TUM RGB-D benchmark folders (depth.txt, depth/*.png, optional groundtruth.txt) as DepthSequences.
 
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
-#include <pcl/cad_tracking/common/input_error.h>
 
+#include "../common/file_checks.h"
 #include "../common/text_parsing.h"
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -49,8 +49,9 @@ fieldsOf(const std::string& line)
 /** Calls `row(fields, line_number)` for every line of `file` that is not blank or a comment, with its fields. */
 template <typename Row>
 void
-forEachRow(std::ifstream& file, const Row& row)
+forEachRow(const std::string& text, const Row& row)
 {
+  std::istringstream file(text);
   std::string line;
   int line_number = 0;
   while (std::getline(file, line)) {
@@ -74,14 +75,13 @@ std::vector<TumFrame>
 readDepthList(const std::string& folder)
 {
   const std::string list_path = folder + "/depth.txt";
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(list_path, error))
+  if (!detail::somethingExistsAt(list_path))
     throw InputError(list_path, 0, "missing: a TUM RGB-D folder lists its depth frames in depth.txt");
-  std::ifstream file(list_path);
-  if (!file)
-    throw InputError(list_path, 0, "cannot open the depth frame list");
+  // An empty list gets this reader's own message below.
+  const std::string text = detail::readRegularFile(
+      list_path, {"TUM depth frame list", max_tum_list_file_bytes, "max_tum_list_file_bytes", true});
   std::vector<TumFrame> frames;
-  forEachRow(file, [&](const std::vector<std::string>& fields, int line_number) {
+  forEachRow(text, [&](const std::vector<std::string>& fields, int line_number) {
     if (fields.size() != 2)
       throw InputError(list_path, line_number,
                        "expected 'timestamp filename', got " + std::to_string(fields.size()) + " fields");
@@ -106,14 +106,13 @@ std::vector<TumPose>
 readGroundTruth(const std::string& folder)
 {
   const std::string path = folder + "/groundtruth.txt";
-  std::error_code error;
   std::vector<TumPose> poses;
-  if (!std::filesystem::exists(path, error))
+  // Optional; but a FIFO or a device in its place is refused, not taken for a missing file.
+  if (!detail::somethingExistsAt(path))
     return poses;
-  std::ifstream file(path);
-  if (!file)
-    throw InputError(path, 0, "cannot open the ground-truth file");
-  forEachRow(file, [&](const std::vector<std::string>& fields, int line_number) {
+  const std::string text =
+      detail::readRegularFile(path, {"ground-truth file", max_tum_list_file_bytes, "max_tum_list_file_bytes", true});
+  forEachRow(text, [&](const std::vector<std::string>& fields, int line_number) {
     if (fields.size() != 8)
       throw InputError(path, line_number,
                        "expected 'timestamp tx ty tz qx qy qz qw', got " + std::to_string(fields.size()) + " fields");
@@ -182,9 +181,7 @@ public:
         !std::isfinite(options.max_ground_truth_time_difference_s))
       throw std::invalid_argument("TUM sequence: max_ground_truth_time_difference_s must be positive, got " +
                                   std::to_string(options.max_ground_truth_time_difference_s));
-    std::error_code error;
-    if (!std::filesystem::is_directory(folder, error))
-      throw InputError(folder, 0, "not a directory; expected a TUM RGB-D sequence folder");
+    detail::requireDirectory(folder, "TUM RGB-D sequence folder");
 
     frames_ = readDepthList(folder);
     const std::vector<TumPose> poses = readGroundTruth(folder);
@@ -201,11 +198,13 @@ public:
       paths.push_back(frame.path);
     IntrinsicsSource intrinsics_source = options.intrinsics;
     const std::filesystem::path folder_path(folder);
+    // Both optional files are taken when anything is there by their names, so that the readers refuse a FIFO or a
+    // device in their place in words (is_regular_file() skipped them without one).
     if (!intrinsics_source.intrinsics && intrinsics_source.path.empty() &&
-        std::filesystem::is_regular_file(folder_path / tumCalibrationFileName(), error))
+        detail::somethingExistsAt((folder_path / tumCalibrationFileName()).string()))
       intrinsics_source.path = (folder_path / tumCalibrationFileName()).string();
     intrinsics_ = intrinsics_source.resolve(paths, "TUM sequence " + folder);
-    if (std::filesystem::is_regular_file(folder_path / tumModelFileName(), error))
+    if (detail::somethingExistsAt((folder_path / tumModelFileName()).string()))
       model_path_ = (folder_path / tumModelFileName()).string();
     // The PNGs' unit is a property of the files, so it overrides whatever scale the calibration carried.
     intrinsics_.depth_scale_m_per_unit = 1.0 / depth_units_per_metre_;

@@ -1,5 +1,6 @@
 #include "oni_file_check.h"
 
+#include "../common/file_checks.h"
 #include "../common/little_endian.h"
 
 #include <pcl/cad_tracking/common/input_error.h>
@@ -328,6 +329,8 @@ isGenerator(std::uint32_t node_type)
 OniRecordingSummary
 checkOniRecording(const std::string& path)
 {
+  // No size cap: recordings run to gigabytes, and this check reads them by seeking, record by record, never whole.
+  requireRegularFile(path, {"ONI recording"});
   std::ifstream file(path, std::ios::binary);
   if (!file)
     throw InputError(path, 0, "cannot open the ONI recording");

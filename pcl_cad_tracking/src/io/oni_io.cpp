@@ -1,10 +1,12 @@
-#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/common/input_error.h>
+#include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 
 #include "openni2_openers.h"
 #include <pcl/cad_tracking/io/oni_io.h>
 
 #include "oni_file_check.h"
+
+#include "../common/file_checks.h"
 
 #include <pcl/console/print.h>
 
@@ -66,7 +68,10 @@ public:
 std::string
 iniRepository(const std::string& ini_path)
 {
-  std::ifstream file(ini_path);
+  if (!detail::somethingExistsAt(ini_path))
+    return {};
+  std::istringstream file(
+      detail::readRegularFile(ini_path, {"OpenNI2 configuration file", std::uint64_t{1} << 20, nullptr, true}));
   std::string line;
   bool in_drivers = false;
   while (std::getline(file, line)) {
@@ -102,11 +107,6 @@ focalFromFieldOfView(double size_px, double fov_rad)
 std::uint32_t
 checkOniFile(const std::string& path)
 {
-  std::error_code error;
-  if (!fs::exists(path, error))
-    throw InputError(path, 0, "missing: no such ONI file");
-  if (!fs::is_regular_file(path, error))
-    throw InputError(path, 0, "not a regular file");
   const detail::OniRecordingSummary recording = detail::checkOniRecording(path);
   for (const detail::OniNodeSummary& node : recording.nodes)
     if (node.node_type == 2 && node.frames > 0) // the first depth node with frames: the one OpenNI2 opens
@@ -233,8 +233,8 @@ public:
     registration_ = registrationModeName(device_.getImageRegistrationMode());
 
     const std::string sidecar = path_ + ".yaml";
-    std::error_code error;
-    if (fs::is_regular_file(sidecar, error)) {
+    // Taken when anything is there by that name, so that the calibration reader refuses a FIFO or a device in words.
+    if (detail::somethingExistsAt(sidecar)) {
       intrinsics_ = loadRosCameraInfoYaml(sidecar);
       intrinsics_source_ = "intrinsics from " + sidecar;
       if (intrinsics_.width != width || intrinsics_.height != height)

@@ -1,6 +1,7 @@
 #include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 
+#include "../common/file_checks.h"
 #include "../common/text_parsing.h"
 
 #include <cmath>
@@ -71,9 +72,9 @@ toIsometry(const Eigen::Matrix4d& matrix)
 Eigen::Isometry3d
 loadPoseMatrixText(const std::string& path)
 {
-  std::ifstream file(path);
-  if (!file)
-    throw InputError(path, 0, "cannot open the pose file");
+  // Empty files get this reader's own message below, which says what was expected.
+  std::istringstream file(
+      detail::readRegularFile(path, {"pose file", max_pose_file_bytes, "max_pose_file_bytes", true}));
   std::vector<double> values;
   std::string line;
   int line_number = 0;

@@ -25,6 +25,8 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <new>
+#include <stdexcept>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -157,10 +159,11 @@ detail::registerCadModelReadFunction(const char* extension, CadModelReadFunction
   registry.functions[extension] = read;
 }
 
+namespace {
+
 TriangleMesh
-loadCadModel(const std::string& path, double unit_scale_m_per_unit)
+loadCadModelUnguarded(const std::string& path, double unit_scale_m_per_unit)
 {
-  detail::requireValidUnitScale(path, unit_scale_m_per_unit);
   const std::string extension = detail::lowerCase(std::filesystem::path(path).extension().string());
   if (extension == ".cao")
     return loadCaoModel(path, unit_scale_m_per_unit);
@@ -188,6 +191,28 @@ loadCadModel(const std::string& path, double unit_scale_m_per_unit)
   const std::vector<unsigned char> bytes = detail::readIsolated(
       path, reader->reader_name, [&] { return meshBytes(read(path, unit_scale_m_per_unit, check)); }, limits);
   return meshFromBytes(path, reader->reader_name, bytes);
+}
+
+} // namespace
+
+TriangleMesh
+loadCadModel(const std::string& path, double unit_scale_m_per_unit)
+{
+  detail::requireValidUnitScale(path, unit_scale_m_per_unit);
+  // Our own readers (.cao, .stl) run in this process and size their arrays from what they have read; should one be
+  // asked for more than memory holds, the user reads why in words, with the file named, not "std::bad_alloc" or
+  // "vector::_M_default_append" (the readers in the child process say the same: common/isolated_reader.cpp).
+  try {
+    return loadCadModelUnguarded(path, unit_scale_m_per_unit);
+  } catch (const std::bad_alloc&) {
+    throw InputError(path, 0,
+                     "reading it ran out of memory: the file declares more data than it holds, or than "
+                     "memory allows");
+  } catch (const std::length_error&) {
+    throw InputError(path, 0,
+                     "reading it asked for an impossibly large array: the file declares more data than it "
+                     "holds, or than memory allows");
+  }
 }
 
 TriangleMesh

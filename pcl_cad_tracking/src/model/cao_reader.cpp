@@ -2,6 +2,7 @@
 
 #include "cao_reader.h"
 
+#include "../common/file_checks.h"
 #include "../common/text_parsing.h"
 
 #include <pcl/cad_tracking/common/input_error.h>
@@ -34,33 +35,9 @@ namespace detail {
 void
 requireReadableFile(const std::string& path)
 {
-  namespace fs = std::filesystem;
-  if (path.empty())
-    throw InputError(path, 0, "no file name given");
-  std::error_code error;
-  const fs::file_status status = fs::status(path, error);
-  if (status.type() == fs::file_type::not_found)
-    throw InputError(path, 0, "file does not exist");
-  if (error)
-    throw InputError(path, 0, "file cannot be accessed: " + error.message());
-  if (fs::is_directory(status))
-    throw InputError(path, 0, "is a directory, not a file");
-  if (!fs::is_regular_file(status))
-    throw InputError(path, 0, "is not a regular file");
-  const std::uintmax_t size_bytes = fs::file_size(path, error);
-  if (error)
-    throw InputError(path, 0, "file size cannot be read: " + error.message());
-  if (size_bytes == 0)
-    throw InputError(path, 0, "file is empty");
-  if (size_bytes > max_cad_model_file_bytes)
-    throw InputError(path, 0,
-                     "file has " + std::to_string(size_bytes) + " bytes, more than the " +
-                         std::to_string(max_cad_model_file_bytes) +
-                         " (max_cad_model_file_bytes) a model file may have");
-  // The readers below report an unopenable file in their own, vaguer words (VTK's PLY reader only warns), so ask
-  // the operating system first.
-  if (!std::ifstream(path, std::ios::binary))
-    throw InputError(path, 0, "file cannot be opened for reading (check its permissions)");
+  // The readers after this one report an unopenable file in their own, vaguer words (VTK's PLY reader only warns),
+  // and VTK's would wait for ever on a FIFO: so the operating system is asked first.
+  detail::requireRegularFile(path, {"model file", max_cad_model_file_bytes, "max_cad_model_file_bytes"});
 }
 
 void

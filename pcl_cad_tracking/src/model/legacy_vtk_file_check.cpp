@@ -55,7 +55,9 @@ public:
     if (!has_minor)
       major_version_ = 0;
     version_text_ = version.substr(0, 20);
-    nextLine(); // the title
+    requireLine("the title line");
+    nextLine();
+    requireLine("the line ASCII or BINARY");
     const std::string encoding = detail::lowerCase(detail::trimmed(nextLine()));
     if (encoding != "ascii" && encoding != "binary")
       throw InputError(path_, 3, "the third line of a legacy VTK file must be ASCII or BINARY");
@@ -74,6 +76,10 @@ public:
                        "STRUCTURED_POINTS, STRUCTURED_GRID, RECTILINEAR_GRID, UNSTRUCTURED_GRID) alone on its line");
     if (type != "polydata")
       return; // another dataset type: loadCadModel() names it through VTK's generic reader
+    if (atEnd())
+      throw InputError(path_, dataset_line,
+                       "the file ends on its DATASET line: a legacy VTK model holds POINTS and cells after it "
+                       "(truncated?)");
     std::string keyword;
     while (!(keyword = detail::lowerCase(token())).empty()) {
       if (keyword == "points") {
@@ -123,11 +129,23 @@ private:
     return at_ >= content_.size();
   }
 
+  /** Throws when the header ends before `what`: the file's last line had no line end, or there is no further line. */
+  void requireLine(const char* what) const
+  {
+    if (atEnd())
+      throw InputError(path_, line_ - 1,
+                       std::string("the file ends after line ") + std::to_string(line_ - 1) + ", before " + what +
+                           " of the legacy VTK header (lines: '# vtk DataFile Version N.M', a title, ASCII or "
+                           "BINARY, DATASET POLYDATA)");
+  }
+
+  /** The next line, without its line end; "" at the end of the file, where at_ stays (not past the end: every
+   * substr() after it must start within the content). */
   std::string nextLine()
   {
     const std::size_t end = std::min(content_.find('\n', at_), content_.size());
     std::string text = content_.substr(at_, end - at_);
-    at_ = end + 1;
+    at_ = std::min(end + 1, content_.size());
     ++line_;
     if (!text.empty() && text.back() == '\r')
       text.pop_back();

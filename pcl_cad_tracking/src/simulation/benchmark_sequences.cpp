@@ -4,6 +4,8 @@
 #include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/simulation/benchmark_sequences.h>
 
+#include "../common/file_checks.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -270,7 +272,7 @@ makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset, double 
     part.path = defaultBunnyModelPath();
     part.unit_scale_m_per_unit = 0.15 / 9.65;
     part.model_from_part = model_from_bunny;
-    if (!std::filesystem::is_regular_file(part.path))
+    if (!detail::somethingExistsAt(part.path)) // anything else there is refused by loadCadModel(), in words
       throw InputError(part.path, 0, "the Stanford bunny is missing (scripts/setup.sh fetches it from npm)");
     spec.scene.model = loadCadModel(std::vector<CadModelPart>{part});
     spec.scene.unmodelled = tableWithDistractor(placedAt(0.2, 0.08, 0.0), true);

@@ -1,14 +1,15 @@
 #pragma once
 
-#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/depth/frame_source.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/memory.h>
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -243,6 +244,13 @@ SensorDistortion vispCastelSensorDistortion();
  * \throws InputError when `root/castel` is not a folder or holds no depth_image_*.bin */
 std::unique_ptr<DepthSequence> openVispCastelSequence(const std::string& root = vispCastelDefaultRoot());
 
+/** \brief The most bytes a TUM folder's `depth.txt` or `groundtruth.txt` may have (256 MiB): both are read whole
+ * before they are parsed. A depth.txt line is about 46 bytes and a ground-truth line about 90, so the cap holds
+ * 3 million ground-truth lines, 8 hours of TUM's 100 Hz motion capture (TUM's longest sequence is 2 minutes, 1e6
+ * lines about 90 MB); a file larger than that is a wrong path, a sparse file or worse, and reading it line by line
+ * used to allocate until memory ran out (a link to /dev/zero: 16.8 GB). */
+constexpr std::uint64_t max_tum_list_file_bytes = std::uint64_t{256} << 20;
+
 /** \brief Options of openTumSequence(). */
 struct TumSequenceOptions
 {
@@ -290,7 +298,10 @@ CameraIntrinsics tumDefaultIntrinsics();
  *   intrinsics as `depth_camera.yaml` (tumCalibrationFileName(), ROS camera_info YAML), used when `options` gives
  *   no intrinsics, and the CAD model as `model.ply` (tumModelFileName()), in the ground truth's world frame, which
  *   modelParts() then returns. Without it there is no CAD model.
- * \throws InputError with path and line for a missing folder or depth.txt and for malformed lines
+ * Every one of these files must be a regular file (detail::requireRegularFile(): a FIFO, a device or a link to
+ * /dev/zero is refused in words, not opened), depth.txt and groundtruth.txt at most max_tum_list_file_bytes.
+ * \throws InputError with path and line for a missing folder or depth.txt, for one of the files above that is not a
+ * regular file or is too large, and for malformed lines
  * \throws std::invalid_argument for missing intrinsics or non-positive options */
 std::unique_ptr<DepthSequence> openTumSequence(const std::string& folder, const TumSequenceOptions& options);
 

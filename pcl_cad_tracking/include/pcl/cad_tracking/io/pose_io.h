@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cstdint>
 #include <string>
 
 namespace pcl {
@@ -16,11 +17,17 @@ constexpr double max_pose_translation_m = 1e6;
  * pi; beyond 1000 rad the angle keeps fewer than 13 correct decimals, and 1e300 rad none. */
 constexpr double max_rotation_vector_rad = 1e3;
 
+/** \brief The most bytes a pose file (loadPoseMatrixText()) may have, 1 MiB: a 4x4 matrix in text is about 300
+ * bytes, with comments a few kB. The file is read whole before it is parsed, and a larger one is a wrong path (a
+ * link to /dev/zero used to be read until 16.8 GB were allocated). */
+constexpr std::uint64_t max_pose_file_bytes = std::uint64_t{1} << 20;
+
 /** \brief Reads a rigid transform written as a 4x4 matrix, row by row, whitespace separated (ViSP's
  * `vpHomogeneousMatrix` text form, used by the mbt-depth datasets' CameraPose files). Comments after `#` are ignored.
  * \throws InputError naming the file and line if there are not 16 numbers, one is not a finite number, the last row
  * is not (0 0 0 1), the rotation part is not orthonormal within 1e-4 (which would make every later pose silently
- * wrong), or the translation is longer than max_pose_translation_m. */
+ * wrong), or the translation is longer than max_pose_translation_m; and before reading, when the file is not a
+ * regular file (a FIFO, a device) or is larger than max_pose_file_bytes. */
 Eigen::Isometry3d loadPoseMatrixText(const std::string& path);
 
 /** \brief Writes a rigid transform in the form loadPoseMatrixText() reads, with 17 significant digits. */
