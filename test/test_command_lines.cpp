@@ -8,6 +8,7 @@
 // option and value before it parsed (values and lists are read, and refused, as each option is asked for).
 
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 
@@ -16,16 +17,23 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <charconv>
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -56,6 +64,9 @@ struct ProgramRun
   int status = -1; ///< exit status; -1 when the program did not exit normally
   std::string out; ///< its stdout
   std::string err; ///< its stderr
+  double wall_s = 0.0;             ///< from its start to its end
+  std::uint64_t peak_rss_bytes = 0; ///< its peak resident memory (wait4's ru_maxrss)
+  bool killed_at_time_limit = false;
 };
 
 std::string
@@ -68,10 +79,11 @@ readFile(const std::filesystem::path& path)
 }
 
 /** Runs `program` from the build's bin/ with `arguments` (no shell), in `working_directory`, and collects what it
- * printed through files there. */
+ * printed through files there. With a `time_limit_s`, a program still running after it is killed (a hang fails the
+ * test instead of blocking it). */
 ProgramRun
 runProgram(const std::string& program, const std::vector<std::string>& arguments,
-           const std::filesystem::path& working_directory)
+           const std::filesystem::path& working_directory, double time_limit_s = 0.0)
 {
   const std::filesystem::path executable = binaryDirectory() / program;
   ProgramRun run;
@@ -96,6 +108,7 @@ runProgram(const std::string& program, const std::vector<std::string>& arguments
   const std::filesystem::path previous = std::filesystem::current_path();
   std::filesystem::current_path(working_directory);
   pid_t pid = 0;
+  const auto start = std::chrono::steady_clock::now();
   const int spawned = posix_spawn(&pid, executable.c_str(), &actions, nullptr, argv.data(), environ);
   std::filesystem::current_path(previous);
   posix_spawn_file_actions_destroy(&actions);
@@ -104,7 +117,21 @@ runProgram(const std::string& program, const std::vector<std::string>& arguments
     return run;
   }
   int wait_status = 0;
-  waitpid(pid, &wait_status, 0);
+  rusage usage{};
+  const auto seconds_since_start = [&start] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  while (wait4(pid, &wait_status, time_limit_s > 0.0 ? WNOHANG : 0, &usage) == 0) {
+    if (seconds_since_start() > time_limit_s) {
+      run.killed_at_time_limit = true;
+      kill(pid, SIGKILL);
+      wait4(pid, &wait_status, 0, &usage);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  run.wall_s = seconds_since_start();
+  run.peak_rss_bytes = static_cast<std::uint64_t>(usage.ru_maxrss) * 1024; // Linux reports kilobytes
   run.status = WIFEXITED(wait_status) ? WEXITSTATUS(wait_status) : -1;
   run.out = readFile(out_path);
   run.err = readFile(err_path);
@@ -460,6 +487,121 @@ TEST_F(TrackIntrinsics, ValuesApplyToATumFolderAsItsOwnFileDoes)
   const std::string final_a = lineStartingWith(a.out, "final camera_from_model:");
   EXPECT_FALSE(final_a.empty()) << a.out;
   EXPECT_EQ(lineStartingWith(b.out, "final camera_from_model:"), final_a);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Special files in the place of an input (issue 30): a FIFO groundtruth.txt or -pose_file blocked the programs in
+// open() for ever, a link to /dev/zero or a 3 GiB sparse file was read until about 1.1 GB were allocated. Each run
+// here is killed after 20 s (a regression fails, not hangs); a refusal must come within a second of the program's
+// own start-up (its -h run, measured here) and without 50 MB of memory beyond that run's.
+
+class SpecialInputFiles : public CommandLines
+{
+protected:
+  /** A TUM folder with one readable 8 x 6 frame and no ground truth. */
+  std::string tumFolder(const std::string& name) const
+  {
+    std::filesystem::create_directories(path(name + "/depth"));
+    pcl::cad_tracking::DepthFrame frame(8, 6);
+    std::fill(frame.depth_m.begin(), frame.depth_m.end(), 1.0f);
+    pcl::cad_tracking::saveDepthPng(path(name + "/depth/0.png"), frame, 5000.0);
+    std::ofstream(path(name + "/depth.txt")) << "1305031102.175304 depth/0.png\n";
+    return path(name);
+  }
+
+  /** A FIFO, a link to /dev/zero and a 3 GiB sparse file at `name`, one after the other, each handed to `check`. */
+  void forEachSpecialFile(const std::string& name,
+                          const std::function<void(const std::string& file, const std::string& phrase)>& check) const
+  {
+    const std::string file = path(name);
+    const std::vector<std::pair<std::function<void()>, std::string>> kinds = {
+        {[&] { ASSERT_EQ(::mkfifo(file.c_str(), 0600), 0); }, "is a FIFO, not a regular file"},
+        {[&] { std::filesystem::create_symlink("/dev/zero", file); },
+         "is a character device (a symbolic link to /dev/zero), not a regular file"},
+        {[&] {
+           std::ofstream(file, std::ios::binary).put('#');
+           std::filesystem::resize_file(file, std::uint64_t{3} << 30);
+         },
+         "the file has 3221225472 bytes, more than the"}};
+    for (const auto& [make, phrase] : kinds) {
+      std::filesystem::remove(file);
+      make();
+      check(file, phrase);
+    }
+    std::filesystem::remove(file);
+  }
+
+  /** Runs `program` on a special file and expects exit status 2 with `phrase` and the file's path on stderr, within
+   * a second of `baseline`'s time and within 50 MB of its memory. */
+  void expectRefusedQuickly(const std::string& program, const std::vector<std::string>& arguments,
+                            const std::string& file, const std::string& phrase, const ProgramRun& baseline)
+  {
+    SCOPED_TRACE(program + " on " + file);
+    const ProgramRun result = runProgram(program, arguments, dir_, 20.0);
+    EXPECT_FALSE(result.killed_at_time_limit) << "still running after 20 s";
+    EXPECT_EQ(result.status, 2) << result.err;
+    EXPECT_TRUE(contains(result.err, file + ": " + phrase)) << result.err;
+    EXPECT_LT(result.wall_s, baseline.wall_s + 1.0);
+    EXPECT_LT(result.peak_rss_bytes, baseline.peak_rss_bytes + (std::uint64_t{50} << 20));
+    std::printf("%s on %s: %.3f s, peak RSS %.1f MB (%s -h: %.3f s, %.1f MB)\n", program.c_str(),
+                std::filesystem::path(file).filename().string().c_str(), result.wall_s,
+                static_cast<double>(result.peak_rss_bytes) / 1e6, program.c_str(), baseline.wall_s,
+                static_cast<double>(baseline.peak_rss_bytes) / 1e6);
+  }
+
+  const std::string unit_cube = PCL_CAD_TRACKING_TEST_DATA_DIR "/models/unit_cube.ply";
+  const std::vector<std::string> intrinsics = {"-fx", "6", "-fy", "6", "-cx", "3.5", "-cy", "2.5"};
+};
+
+TEST_F(SpecialInputFiles, TrackRefusesThemAsGroundTruthAndDepthList)
+{
+  const ProgramRun baseline = runProgram("pcl_cad_track", {"-h"}, dir_, 20.0);
+  ASSERT_EQ(baseline.status, 0) << baseline.err;
+  const std::string folder = tumFolder("tum");
+  std::vector<std::string> arguments = {"-sequence", folder,     "-model", unit_cube, "-no_auto_init",
+                                        "-renderer", "software", "-out",   path("out")};
+  arguments.insert(arguments.end(), intrinsics.begin(), intrinsics.end());
+  forEachSpecialFile("tum/groundtruth.txt", [&](const std::string& file, const std::string& phrase) {
+    expectRefusedQuickly("pcl_cad_track", arguments, file, phrase, baseline);
+  });
+  std::filesystem::rename(path("tum/depth.txt"), path("depth.txt.kept"));
+  forEachSpecialFile("tum/depth.txt", [&](const std::string& file, const std::string& phrase) {
+    expectRefusedQuickly("pcl_cad_track", arguments, file, phrase, baseline);
+  });
+}
+
+TEST_F(SpecialInputFiles, RenderRefusesThemAsPoseFile)
+{
+  const ProgramRun baseline = runProgram("pcl_cad_render", {"-h"}, dir_, 20.0);
+  ASSERT_EQ(baseline.status, 0) << baseline.err;
+  std::vector<std::string> arguments = {"-model",  unit_cube, "-width",    "8",        "-height",
+                                        "6",       "-pose_file", path("pose.txt"), "-renderer", "software",
+                                        "-out",    path("render")};
+  arguments.insert(arguments.end(), intrinsics.begin(), intrinsics.end());
+  forEachSpecialFile("pose.txt", [&](const std::string& file, const std::string& phrase) {
+    expectRefusedQuickly("pcl_cad_render", arguments, file, phrase, baseline);
+  });
+}
+
+TEST_F(SpecialInputFiles, TrackNamesTheModelFileThatTheSearchOrTheReaderRefuses)
+{
+  const std::string folder = tumFolder("tum");
+  // A model 10 um across: GlobalPoseSearch refuses its extent, which it cannot tie to a file; the program does.
+  const std::string tiny = write("tiny.obj", "v 0 0 0\nv 0.00001 0 0\nv 0 0.00001 0\nf 1 2 3\n");
+  std::vector<std::string> arguments = {"-sequence", folder, "-model", tiny, "-renderer", "software",
+                                        "-out",      path("out")};
+  arguments.insert(arguments.end(), intrinsics.begin(), intrinsics.end());
+  const ProgramRun degenerate = runProgram("pcl_cad_track", arguments, dir_, 60.0);
+  EXPECT_EQ(degenerate.status, 2) << degenerate.err;
+  EXPECT_TRUE(contains(degenerate.err, tiny + ": this model cannot serve the global pose search")) << degenerate.err;
+  EXPECT_TRUE(contains(degenerate.err, "the model's extent is degenerate")) << degenerate.err;
+  // A legacy VTK header ending without a line end: std::out_of_range's "basic_string::substr" was all it said.
+  const std::string title_only = write("title_only.vtk", "# vtk DataFile Version 3.0\nx");
+  arguments[3] = title_only;
+  const ProgramRun header = runProgram("pcl_cad_track", arguments, dir_, 60.0);
+  EXPECT_EQ(header.status, 2) << header.err;
+  EXPECT_TRUE(contains(header.err, title_only + ":2: the file ends after line 2")) << header.err;
+  EXPECT_FALSE(contains(header.err, "substr")) << header.err;
 }
 
 // ---------------------------------------------------------------------------------------------------------------

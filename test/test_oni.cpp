@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -454,7 +456,11 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
       }
       ++poses;
     }
-    EXPECT_EQ(poses, tracked);
+    // The trajectory holds every frame taken but the lost ones (frames.csv: "failed" here when not tracked).
+    int lost = 0;
+    for (const auto& [frame, state] : state_of_frame)
+      lost += state == "lost" || state == "failed" ? 1 : 0;
+    EXPECT_EQ(poses + lost, tracked);
     std::printf("%d fps: %d poses, worst %.3f mm from the ground truth of their frames\n", fps, poses, worst_mm);
 
   }
@@ -468,6 +474,11 @@ TEST_F(OniRoundTrip, BadFilesAreInputErrorsNamingThem)
   expectInputError([&] { openOniSequence(text); }, text);
   const std::string empty = write("empty.oni", std::string());
   expectInputError([&] { openOniSequence(empty); }, empty);
+  // A FIFO is refused before it is opened (opening it would wait for a writer).
+  const std::string fifo = path("pipe.oni");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_TRUE(pcl::cad_tracking::test::contains(expectInputError([&] { openOniSequence(fifo); }, fifo),
+                                                "is a FIFO, not a regular file"));
   std::filesystem::create_directories(dir_ / "folder.oni");
   expectInputError([&] { openOniSequence(path("folder.oni")); }, path("folder.oni"));
 

@@ -298,17 +298,39 @@ TEST_F(TrackOutputsTest, TumSequenceKeepsTheTimestampOfAnUnreadableFrameAndWrite
   for (const std::filesystem::path& file : wroteFiles(run.output))
     EXPECT_TRUE(std::filesystem::is_regular_file(file)) << file << "\n" << run.output;
 
+  // The unreadable frame is lost: the trajectory leaves it out (the pose held there is the previous frame's, not an
+  // estimate of this one), as TUM and evo expect of a trajectory with a gap; the summary says so, and frames.csv
+  // keeps the frame, with its timestamp and state.
   const auto trajectory = readNumberLines(path("track") + "/trajectory_tum.txt");
-  ASSERT_EQ(trajectory.size(), 4u) << run.output;
-  for (int i = 0; i < 4; ++i)
-    EXPECT_NEAR(trajectory[static_cast<std::size_t>(i)][0], t0_s + i * period_s, 2e-6) << "frame " << i;
-  EXPECT_GT(trajectory[2][0], 1e9) << "the unreadable frame keeps its timestamp";
+  ASSERT_EQ(trajectory.size(), 3u) << run.output;
+  const std::vector<int> trajectory_frames = {0, 1, 3};
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_NEAR(trajectory[i][0], t0_s + trajectory_frames[i] * period_s, 2e-6) << "frame " << trajectory_frames[i];
+  EXPECT_NE(run.output.find("trajectory_tum.txt: 3 poses; left out: 1 lost frame(s) (their held pose is in "
+                            "frames.csv)"),
+            std::string::npos)
+      << run.output;
+  std::ifstream csv(path("track") + "/frames.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  const std::vector<std::string> names = pcl::cad_tracking::test::csvFields(header);
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(csv, line))
+    rows.push_back(pcl::cad_tracking::test::csvFields(line));
+  ASSERT_EQ(rows.size(), 4u);
+  ASSERT_GT(rows[2].size(), std::max(column("state"), column("timestamp_s")));
+  EXPECT_EQ(rows[2][column("state")], "lost");
+  EXPECT_NEAR(std::stod(rows[2][column("timestamp_s")]), t0_s + 2 * period_s, 2e-6)
+      << "the unreadable frame keeps its timestamp";
 
   const auto ground_truth = readNumberLines(path("track") + "/ground_truth_tum.txt");
   ASSERT_EQ(ground_truth.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
     ASSERT_EQ(ground_truth[i].size(), 8u);
-    EXPECT_EQ(ground_truth[i][0], trajectory[i][0]) << "same timestamps as the trajectory";
+    EXPECT_NEAR(ground_truth[i][0], t0_s + static_cast<double>(i) * period_s, 2e-6) << "the frames' timestamps";
     const Eigen::Isometry3d& pose = model_from_camera[i];
     for (int k = 0; k < 3; ++k)
       EXPECT_NEAR(ground_truth[i][1 + static_cast<std::size_t>(k)], pose.translation()[k], 1e-8) << i;
@@ -316,6 +338,9 @@ TEST_F(TrackOutputsTest, TumSequenceKeepsTheTimestampOfAnUnreadableFrameAndWrite
     const Eigen::Quaterniond written(ground_truth[i][7], ground_truth[i][4], ground_truth[i][5], ground_truth[i][6]);
     EXPECT_NEAR(std::abs(expected.dot(written)), 1.0, 1e-8) << i;
   }
+  for (std::size_t i = 0; i < 3; ++i)
+    EXPECT_EQ(ground_truth[static_cast<std::size_t>(trajectory_frames[i])][0], trajectory[i][0])
+        << "same timestamps as the trajectory";
   // Frame 0, tracked from its own ground truth on noise-free depth, in the ground truth's convention: the camera
   // positions agree to a millimetre (an inverted pose would be metres off). The later frames are not compared: on
   // 64 x 48 pixels the tracker does not follow 0.15 px of motion per frame, which is not what this test is about.
