@@ -298,8 +298,8 @@ CameraIntrinsics tumDefaultIntrinsics();
  *   intrinsics as `depth_camera.yaml` (tumCalibrationFileName(), ROS camera_info YAML), used when `options` gives
  *   no intrinsics, and the CAD model as `model.ply` (tumModelFileName()), in the ground truth's world frame, which
  *   modelParts() then returns. Without it there is no CAD model.
- * Every one of these files must be a regular file (detail::requireRegularFile(): a FIFO, a device or a link to
- * /dev/zero is refused in words, not opened), depth.txt and groundtruth.txt at most max_tum_list_file_bytes.
+ * Every one of these files must be a regular file (a FIFO, a device or a link to /dev/zero in the place of one is
+ * refused in words before it is opened, not skipped), depth.txt and groundtruth.txt at most max_tum_list_file_bytes.
  * \throws InputError with path and line for a missing folder or depth.txt, for one of the files above that is not a
  * regular file or is too large, and for malformed lines
  * \throws std::invalid_argument for missing intrinsics or non-positive options */
