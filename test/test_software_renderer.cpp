@@ -644,6 +644,30 @@ TEST_F(SoftwareRendererTest, SteadyStateRendersAllocateNothing)
   EXPECT_GT(allocated.countValid(), 50000u);
   std::printf("allocations: %zu for a render into a new frame, %zu in 10 steady-state renders\n",
               allocations_with_new_frame, steady_allocations);
+
+  // The same promise for a scene of three objects rendered with ids, the caller's pose list reused.
+  renderer.setModels({makeSphereMesh(0.1, 30, 60),
+                      makeBoxMesh(Eigen::Vector3d::Constant(-0.05), Eigen::Vector3d::Constant(0.05)),
+                      makeSphereMesh(0.05, 20, 40)});
+  std::vector<Eigen::Isometry3d> camera_from_objects(3, Eigen::Isometry3d::Identity());
+  ObjectIdImage ids;
+  renderer.render(camera_from_objects, depth, ids); // sizes the id image
+  const std::uint16_t* id_buffer = ids.id.data();
+  counting_allocations = true;
+  allocation_count = 0;
+  for (int frame = 0; frame < 10; ++frame) {
+    for (int k = 0; k < 3; ++k)
+      camera_from_objects[static_cast<std::size_t>(k)] =
+          pose(Eigen::AngleAxisd(0.05 * frame + k, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()),
+               Eigen::Vector3d(0.12 * (k - 1), 0.002 * frame, frame < 9 ? 0.5 + 0.1 * k : 0.03));
+    renderer.render(camera_from_objects, depth, ids);
+  }
+  const std::size_t steady_scene_allocations = allocation_count.load();
+  counting_allocations = false;
+  EXPECT_EQ(steady_scene_allocations, 0u);
+  EXPECT_EQ(ids.id.data(), id_buffer);
+  EXPECT_EQ(depth.depth_m.data(), buffer);
+  std::printf("allocations: %zu in 10 steady-state renders of three objects with ids\n", steady_scene_allocations);
 #endif
 }
 

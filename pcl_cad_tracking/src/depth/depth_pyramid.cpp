@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -67,6 +68,66 @@ downsampleDepth(const DepthFrame& fine, DepthFrame& coarse, float depth_band_m)
           ++count;
         }
       coarse.at(u, v) = sum_m / static_cast<float>(count);
+    }
+  }
+}
+
+void
+downsampleDepthWithIds(const DepthFrame& fine, const ObjectIdImage& fine_ids, DepthFrame& coarse,
+                       ObjectIdImage& coarse_ids, float depth_band_m)
+{
+  if (!(depth_band_m > 0.0f))
+    throw std::invalid_argument("downsampleDepthWithIds: depth_band_m must be positive");
+  if (fine.depth_m.size() != static_cast<std::size_t>(fine.width) * static_cast<std::size_t>(fine.height))
+    throw std::invalid_argument("downsampleDepthWithIds: frame holds " + std::to_string(fine.depth_m.size()) +
+                                " values for " + std::to_string(fine.width) + " x " + std::to_string(fine.height));
+  if (fine_ids.width != fine.width || fine_ids.height != fine.height || fine_ids.id.size() != fine.depth_m.size())
+    throw std::invalid_argument("downsampleDepthWithIds: the id image is " + std::to_string(fine_ids.width) + " x " +
+                                std::to_string(fine_ids.height) + " but the depth frame " + std::to_string(fine.width) +
+                                " x " + std::to_string(fine.height));
+  const int width = fine.width / 2;
+  const int height = fine.height / 2;
+  resizeFrame(coarse, width, height);
+  coarse_ids.resize(width, height);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (width * height > kParallelMinPixels)
+#endif
+  for (int v = 0; v < height; ++v) {
+    const std::size_t row0 = static_cast<std::size_t>(2 * v) * static_cast<std::size_t>(fine.width);
+    const std::size_t row1 = row0 + static_cast<std::size_t>(fine.width);
+    for (int u = 0; u < width; ++u) {
+      const std::size_t samples[4] = {
+          row0 + 2 * static_cast<std::size_t>(u), row0 + 2 * static_cast<std::size_t>(u) + 1,
+          row1 + 2 * static_cast<std::size_t>(u), row1 + 2 * static_cast<std::size_t>(u) + 1};
+      float nearest_m = std::numeric_limits<float>::infinity();
+      std::uint16_t owner = ObjectIdImage::kNone;
+      for (const std::size_t i : samples) {
+        const float depth_m = fine.depth_m[i];
+        if (!isValidDepth(depth_m))
+          continue;
+        if (depth_m < nearest_m || (depth_m == nearest_m && fine_ids.id[i] < owner)) {
+          nearest_m = depth_m;
+          owner = fine_ids.id[i];
+        }
+      }
+      if (!std::isfinite(nearest_m)) {
+        coarse.at(u, v) = nan;
+        coarse_ids.at(u, v) = ObjectIdImage::kNone;
+        continue;
+      }
+      // The same sum in the same order as downsampleDepth(), so that a block of one object gives its float exactly.
+      float sum_m = 0.0f;
+      int count = 0;
+      for (const std::size_t i : samples) {
+        const float depth_m = fine.depth_m[i];
+        if (isValidDepth(depth_m) && fine_ids.id[i] == owner && depth_m - nearest_m <= depth_band_m) {
+          sum_m += depth_m;
+          ++count;
+        }
+      }
+      coarse.at(u, v) = sum_m / static_cast<float>(count);
+      coarse_ids.at(u, v) = owner;
     }
   }
 }
@@ -244,17 +305,23 @@ smoothDepthEdgeAware(const DepthFrame& depth, int radius_px, float max_depth_jum
 void
 DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics, const DepthPyramidOptions& options)
 {
+  build(depth, intrinsics, nullptr, options);
+}
+
+void
+DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics, const ObjectIdImage* object_ids,
+                    const DepthPyramidOptions& options)
+{
   intrinsics.validate("DepthPyramid::build");
   if (depth.width != intrinsics.width || depth.height != intrinsics.height)
     throw std::invalid_argument("DepthPyramid::build: depth frame is " + std::to_string(depth.width) + " x " +
                                 std::to_string(depth.height) + " but the intrinsics are for " +
                                 std::to_string(intrinsics.width) + " x " + std::to_string(intrinsics.height));
   if (depth.depth_m.size() != static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height))
-    throw std::invalid_argument("DepthPyramid::build: the depth frame holds " + std::to_string(depth.depth_m.size()) +
-                                " values, but its size " + std::to_string(depth.width) + " x " +
-                                std::to_string(depth.height) + " needs " +
-                                std::to_string(static_cast<std::size_t>(depth.width) *
-                                               static_cast<std::size_t>(depth.height)));
+    throw std::invalid_argument(
+        "DepthPyramid::build: the depth frame holds " + std::to_string(depth.depth_m.size()) +
+        " values, but its size " + std::to_string(depth.width) + " x " + std::to_string(depth.height) + " needs " +
+        std::to_string(static_cast<std::size_t>(depth.width) * static_cast<std::size_t>(depth.height)));
   if (options.num_levels < 1 || options.num_levels > 16)
     throw std::invalid_argument("DepthPyramid::build: num_levels must be in [1, 16], got " +
                                 std::to_string(options.num_levels));
@@ -264,6 +331,12 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
                                 std::to_string(options.num_levels - 1));
   if (!(options.downsample_depth_band_m > 0.0f))
     throw std::invalid_argument("DepthPyramid::build: downsample_depth_band_m must be positive");
+  if (object_ids != nullptr && (object_ids->width != depth.width || object_ids->height != depth.height ||
+                                object_ids->id.size() != depth.depth_m.size()))
+    throw std::invalid_argument("DepthPyramid::build: the object id image is " + std::to_string(object_ids->width) +
+                                " x " + std::to_string(object_ids->height) + " (" +
+                                std::to_string(object_ids->id.size()) + " ids) but the depth frame " +
+                                std::to_string(depth.width) + " x " + std::to_string(depth.height));
   normal_estimation_.setOptions(options.normals);
 
   // Growing only: shrinking would free the buffers that a later, deeper pyramid would need again.
@@ -295,8 +368,27 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
 #endif
       for (std::ptrdiff_t i = 0; i < size; ++i)
         out[i] = isValidDepth(in[i]) ? in[i] : std::numeric_limits<float>::quiet_NaN();
+      if (object_ids != nullptr) {
+        current.object_id.resize(depth.width, depth.height);
+        const std::uint16_t* const ids_in = object_ids->id.data();
+        std::uint16_t* const ids_out = current.object_id.id.data();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) if (size > kParallelMinPixels)
+#endif
+        for (std::ptrdiff_t i = 0; i < size; ++i)
+          ids_out[i] = isValidDepth(in[i]) ? ids_in[i] : ObjectIdImage::kNone;
+      }
+    } else if (object_ids != nullptr) {
+      const DepthPyramidLevel& finer = levels_[static_cast<std::size_t>(l - 1)];
+      downsampleDepthWithIds(finer.depth, finer.object_id, current.depth, current.object_id,
+                             options.downsample_depth_band_m);
     } else {
       downsampleDepth(levels_[static_cast<std::size_t>(l - 1)].depth, current.depth, options.downsample_depth_band_m);
+    }
+    if (object_ids == nullptr) {
+      // No ids this time: an empty image (its capacity kept for the next build with ids).
+      current.object_id.width = current.object_id.height = 0;
+      current.object_id.id.clear();
     }
     backProjectDepth(current.depth, current.intrinsics, current.maps);
     if (options.normals.method == NormalEstimationMethod::CROSS_PRODUCT) {
@@ -304,8 +396,8 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
         continue; // from level 1's, below
       const int smoothing_radius_px = smoothingRadiusAtLevel(options.normals.smoothing_radius_px, l, parent_normals);
       if (smoothing_radius_px > 0) {
-        smoothDepthEdgeAware(current.depth, smoothing_radius_px, options.normals.max_depth_jump_ratio,
-                             smoothing_rows_, smoothed_depth_);
+        smoothDepthEdgeAware(current.depth, smoothing_radius_px, options.normals.max_depth_jump_ratio, smoothing_rows_,
+                             smoothed_depth_);
         backProjectDepth(smoothed_depth_, current.intrinsics, smoothed_maps_);
         computeCrossProductNormals(smoothed_maps_, options.normals.max_depth_jump_ratio,
                                    options.normals.max_crease_angle_deg);
@@ -337,11 +429,12 @@ DepthPyramid::build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
     VertexNormalMap& maps = fine.maps;
     const int width = maps.width, height = maps.height;
 #ifdef _OPENMP
-#pragma omp parallel for schedule(static) if (static_cast<std::ptrdiff_t>(width) * height > kParallelMinPixels)
+#pragma omp parallel for schedule(static) if (static_cast <std::ptrdiff_t>(width) * height > kParallelMinPixels)
 #endif
     for (int v = 0; v < height; ++v)
       for (int u = 0; u < width; ++u) {
-        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
+        const std::size_t i =
+            static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
         const int pu = u / 2, pv = v / 2;
         const bool has_parent = pu < coarse.width && pv < coarse.height && std::isfinite(maps.z_m[i]);
         const std::size_t j = has_parent ? static_cast<std::size_t>(pv) * static_cast<std::size_t>(coarse.width) +

@@ -6,6 +6,8 @@
 
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -13,19 +15,24 @@ namespace pcl {
 namespace cad_tracking {
 namespace detail {
 
-/** What DepthRenderer asks of a rasterizer. DepthRenderer validates everything before it calls in: the mesh (finite
- * vertices, indices in range), the intrinsics (CameraIntrinsics::validate), the pose (finite), and sizes `depth_m`
- * to width x height. */
+/** What DepthRenderer asks of a rasterizer. DepthRenderer validates everything before it calls in: the meshes (at
+ * least one, none empty, finite vertices, indices in range, at most ObjectIdImage::kMaxObjects), the intrinsics
+ * (CameraIntrinsics::validate), the poses (one per mesh, finite), and sizes `depth_m` (and `object_ids`) to
+ * width x height. */
 class DepthRenderBackend
 {
 public:
   virtual ~DepthRenderBackend() = default;
-  virtual void setModel(const TriangleMesh& mesh) = 0;
+  /** Replaces the scene by `num_meshes` objects; object k is meshes[k]. Uploads (copies) each mesh once. */
+  virtual void setModels(const TriangleMesh* meshes, std::size_t num_meshes) = 0;
   /** \param[in] resized whether the image size differs from the previous call's (always true on the first). */
   virtual void setIntrinsics(const CameraIntrinsics& intrinsics, bool resized) = 0;
-  /** Renders into `depth_m` (width x height floats, row-major, NaN where no surface) and fills `timing`. */
-  virtual void render(const Eigen::Isometry3d& camera_from_model, double min_near_m, float* depth_m,
-                      DepthRenderer::Timing& timing) = 0;
+  /** Renders every object k at camera_from_objects[k] (as many poses as meshes) into `depth_m` (width x height floats,
+   * row-major, NaN where no surface) and, unless `object_ids` is null, the index of the object whose surface is
+   * nearest into `object_ids` (ObjectIdImage::kNone where none), in the same pass; fills `timing`. With a null
+   * `object_ids` (DepthRenderer's single-object render) the depth is exactly what the id-less renderer always drew. */
+  virtual void render(const Eigen::Isometry3d* camera_from_objects, double min_near_m, float* depth_m,
+                      std::uint16_t* object_ids, DepthRenderer::Timing& timing) = 0;
   virtual std::string graphicsInfo() = 0;
 };
 

@@ -5,9 +5,11 @@
 #include "software_depth_rasterizer.h"
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <mutex>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #ifdef _OPENMP
@@ -49,9 +51,9 @@ public:
 #endif
   {}
 
-  void setModel(const TriangleMesh& mesh) override
+  void setModels(const TriangleMesh* meshes, std::size_t num_meshes) override
   {
-    rasterizer_.setModel(mesh);
+    rasterizer_.setModels(meshes, num_meshes);
   }
 
   void setIntrinsics(const CameraIntrinsics& intrinsics, bool /*resized*/) override
@@ -59,12 +61,12 @@ public:
     rasterizer_.setIntrinsics(intrinsics);
   }
 
-  void render(const Eigen::Isometry3d& camera_from_model, double min_near_m, float* depth_m,
-              DepthRenderer::Timing& timing) override
+  void render(const Eigen::Isometry3d* camera_from_objects, double min_near_m, float* depth_m,
+              std::uint16_t* object_ids, DepthRenderer::Timing& timing) override
   {
-    // The VTK backend's near plane is max(min_near_m, 0.999 z_min of the model's box): it only ever clips what lies
+    // The VTK backend's near plane is max(min_near_m, 0.999 z_min of the objects' boxes): it only ever clips what lies
     // nearer than min_near_m, which is what the software backend clips directly (it needs no far plane).
-    rasterizer_.render(camera_from_model, min_near_m, depth_m, timing.draw_ms, timing.convert_ms);
+    rasterizer_.render(camera_from_objects, min_near_m, depth_m, object_ids, timing.draw_ms, timing.convert_ms);
   }
 
   std::string graphicsInfo() override
@@ -140,7 +142,7 @@ struct DepthRenderer::Impl
   std::unique_ptr<detail::DepthRenderBackend> rasterizer;
   CameraIntrinsics intrinsics;
   bool has_intrinsics = false;
-  bool has_model = false;
+  std::size_t num_objects = 0; ///< 0 until setModel(s)
   double min_near_m = 0.01;
   Timing timing;
   std::size_t render_count = 0;
@@ -162,21 +164,53 @@ DepthRenderer::DepthRenderer(DepthRendererBackend backend, double min_near_m)
 
 DepthRenderer::~DepthRenderer() = default;
 
+namespace {
+
+/** Throws std::invalid_argument naming `what` (e.g. "the model" or "object 2") unless the mesh can be rendered. */
+void
+validateMesh(const TriangleMesh& mesh, const std::string& caller, const std::string& what)
+{
+  if (mesh.empty())
+    throw std::invalid_argument(caller + ": " + what + " has no triangles");
+  const int num_vertices = static_cast<int>(mesh.vertices_model_m.size());
+  for (int i = 0; i < num_vertices; ++i)
+    if (!mesh.vertices_model_m[static_cast<std::size_t>(i)].allFinite())
+      throw std::invalid_argument(caller + ": vertex " + std::to_string(i) + " of " + what + " is not finite");
+  for (const Eigen::Vector3i& triangle : mesh.triangles)
+    if ((triangle.array() < 0).any() || (triangle.array() >= num_vertices).any())
+      throw std::invalid_argument(caller + ": triangle index out of range in " + what);
+}
+
+} // namespace
+
 void
 DepthRenderer::setModel(const TriangleMesh& mesh)
 {
   // Validated in full before the backend sees it, so that a rejected mesh leaves the previous model in place.
-  if (mesh.empty())
-    throw std::invalid_argument("DepthRenderer::setModel: the model has no triangles");
-  const int num_vertices = static_cast<int>(mesh.vertices_model_m.size());
-  for (int i = 0; i < num_vertices; ++i)
-    if (!mesh.vertices_model_m[static_cast<std::size_t>(i)].allFinite())
-      throw std::invalid_argument("DepthRenderer::setModel: vertex " + std::to_string(i) + " is not finite");
-  for (const Eigen::Vector3i& triangle : mesh.triangles)
-    if ((triangle.array() < 0).any() || (triangle.array() >= num_vertices).any())
-      throw std::invalid_argument("DepthRenderer::setModel: triangle index out of range");
-  impl_->rasterizer->setModel(mesh);
-  impl_->has_model = true;
+  validateMesh(mesh, "DepthRenderer::setModel", "the model");
+  impl_->rasterizer->setModels(&mesh, 1);
+  impl_->num_objects = 1;
+}
+
+void
+DepthRenderer::setModels(const std::vector<TriangleMesh>& meshes)
+{
+  if (meshes.empty())
+    throw std::invalid_argument("DepthRenderer::setModels: the list of models is empty");
+  if (meshes.size() > ObjectIdImage::kMaxObjects)
+    throw std::invalid_argument("DepthRenderer::setModels: " + std::to_string(meshes.size()) +
+                                " models, but an ObjectIdImage names at most " +
+                                std::to_string(ObjectIdImage::kMaxObjects));
+  for (std::size_t k = 0; k < meshes.size(); ++k)
+    validateMesh(meshes[k], "DepthRenderer::setModels", "object " + std::to_string(k));
+  impl_->rasterizer->setModels(meshes.data(), meshes.size());
+  impl_->num_objects = meshes.size();
+}
+
+std::size_t
+DepthRenderer::numObjects() const
+{
+  return impl_->num_objects;
 }
 
 void
@@ -228,27 +262,67 @@ DepthRenderer::render(const Eigen::Isometry3d& camera_from_model)
   return depth;
 }
 
-void
-DepthRenderer::render(const Eigen::Isometry3d& camera_from_model, DepthFrame& depth)
-{
-  if (!impl_->has_model)
-    throw std::logic_error("DepthRenderer::render: setModel() was not called");
-  if (!impl_->has_intrinsics)
-    throw std::logic_error("DepthRenderer::render: setIntrinsics() was not called");
-  if (!camera_from_model.matrix().allFinite())
-    throw std::invalid_argument("DepthRenderer::render: camera_from_model is not finite");
+namespace {
 
-  const int width = impl_->intrinsics.width;
-  const int height = impl_->intrinsics.height;
+/** Resizes `depth` to width x height, only if its size differs. */
+void
+sizeFrame(DepthFrame& depth, int width, int height)
+{
   const std::size_t num_pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (depth.width != width || depth.height != height || depth.depth_m.size() != num_pixels) {
     depth.width = width;
     depth.height = height;
     depth.depth_m.resize(num_pixels);
   }
+}
+
+} // namespace
+
+void
+DepthRenderer::render(const Eigen::Isometry3d& camera_from_model, DepthFrame& depth)
+{
+  if (impl_->num_objects == 0)
+    throw std::logic_error("DepthRenderer::render: setModel() was not called");
+  if (impl_->num_objects != 1)
+    throw std::logic_error("DepthRenderer::render: the renderer holds " + std::to_string(impl_->num_objects) +
+                           " objects; render them with one pose each, render(camera_from_objects, depth, ids)");
+  if (!impl_->has_intrinsics)
+    throw std::logic_error("DepthRenderer::render: setIntrinsics() was not called");
+  if (!camera_from_model.matrix().allFinite())
+    throw std::invalid_argument("DepthRenderer::render: camera_from_model is not finite");
+
+  sizeFrame(depth, impl_->intrinsics.width, impl_->intrinsics.height);
   impl_->timing = Timing();
   ++impl_->render_count;
-  impl_->rasterizer->render(camera_from_model, impl_->min_near_m, depth.depth_m.data(), impl_->timing);
+  impl_->rasterizer->render(&camera_from_model, impl_->min_near_m, depth.depth_m.data(), nullptr, impl_->timing);
+}
+
+void
+DepthRenderer::render(const std::vector<Eigen::Isometry3d>& camera_from_objects, DepthFrame& depth, ObjectIdImage& ids)
+{
+  if (impl_->num_objects == 0)
+    throw std::logic_error("DepthRenderer::render: setModel() or setModels() was not called");
+  if (!impl_->has_intrinsics)
+    throw std::logic_error("DepthRenderer::render: setIntrinsics() was not called");
+  if (camera_from_objects.size() != impl_->num_objects)
+    throw std::invalid_argument("DepthRenderer::render: " + std::to_string(camera_from_objects.size()) + " poses for " +
+                                std::to_string(impl_->num_objects) +
+                                " objects (camera_from_objects needs one pose per object, in setModels() order)");
+  for (std::size_t k = 0; k < camera_from_objects.size(); ++k)
+    if (!camera_from_objects[k].matrix().allFinite())
+      throw std::invalid_argument("DepthRenderer::render: camera_from_objects[" + std::to_string(k) +
+                                  "] is not finite");
+
+  const int width = impl_->intrinsics.width;
+  const int height = impl_->intrinsics.height;
+  sizeFrame(depth, width, height);
+  if (ids.width != width || ids.height != height ||
+      ids.id.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height))
+    ids.resize(width, height);
+  impl_->timing = Timing();
+  ++impl_->render_count;
+  impl_->rasterizer->render(camera_from_objects.data(), impl_->min_near_m, depth.depth_m.data(), ids.id.data(),
+                            impl_->timing);
 }
 
 } // namespace cad_tracking

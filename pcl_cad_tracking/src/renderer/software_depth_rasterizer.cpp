@@ -1,5 +1,7 @@
 #include "software_depth_rasterizer.h"
 
+#include <pcl/cad_tracking/depth/object_id_image.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -103,22 +105,13 @@ struct ClipVertex
 
 struct SoftwareDepthRasterizer::FrameSetup
 {
-  Eigen::Matrix3d rotation;
-  Eigen::Vector3d translation_m;
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
   int width = 0, height = 0;
   double inverse_fx = 0.0, inverse_fy = 0.0, cx_over_fx = 0.0, cy_over_fy = 0.0;
   double near_m = 0.0;
   double max_inverse_depth = 0.0; ///< 1 / near_m: fragments nearer than the near plane (snapping slop) are dropped
-  /** False when the model's bounding box lies inside the near plane and the guard band at this pose (the usual case):
-   * then no vertex needs classifying, as no triangle needs clipping, and the bounding-box test culls the rest. */
-  bool clipping_possible = true;
   int num_chunks = 1;
-
-  Eigen::Vector3d cameraPoint(const Eigen::Vector3f& vertex_model_m) const
-  {
-    return rotation * vertex_model_m.cast<double>() + translation_m;
-  }
+  std::uint16_t* object_ids = nullptr; ///< the caller's id image, or null for a depth-only render
 
   /** Signed distance-like value of `p` to clip plane `plane` (kClipMask's bit order), >= 0 inside. */
   double clipDistance(int plane, const Eigen::Vector3d& p) const
@@ -183,18 +176,40 @@ SoftwareDepthRasterizer::SoftwareDepthRasterizer(int num_threads)
 }
 
 void
-SoftwareDepthRasterizer::setModel(const TriangleMesh& mesh)
+SoftwareDepthRasterizer::setModels(const TriangleMesh* meshes, std::size_t num_meshes)
 {
-  vertices_model_m_ = mesh.vertices_model_m;
-  triangles_ = mesh.triangles;
-  Eigen::Vector3f min_m, max_m;
-  mesh.bounds(min_m, max_m);
-  for (int corner = 0; corner < 8; ++corner)
-    bbox_corners_model_m_[static_cast<std::size_t>(corner)] =
-        Eigen::Vector3f((corner & 1) ? max_m.x() : min_m.x(), (corner & 2) ? max_m.y() : min_m.y(),
-                        (corner & 4) ? max_m.z() : min_m.z());
-  // Each triangle's plane n . p = d in the model frame, in double from the float vertices (their differences are exact
-  // in double): render() only rotates it. A triangle without area gets n = 0 and is never drawn.
+  std::size_t num_vertices = 0, num_triangles = 0;
+  for (std::size_t k = 0; k < num_meshes; ++k) {
+    num_vertices += meshes[k].vertices_model_m.size();
+    num_triangles += meshes[k].triangles.size();
+  }
+  vertices_model_m_.clear();
+  vertices_model_m_.reserve(num_vertices);
+  triangles_.clear();
+  triangles_.reserve(num_triangles);
+  triangle_object_.clear();
+  triangle_object_.reserve(num_triangles);
+  objects_.assign(num_meshes, ObjectRange());
+  for (std::size_t k = 0; k < num_meshes; ++k) {
+    const TriangleMesh& mesh = meshes[k];
+    ObjectRange& object = objects_[k];
+    object.vertex_begin = static_cast<int>(vertices_model_m_.size());
+    object.triangle_begin = static_cast<int>(triangles_.size());
+    vertices_model_m_.insert(vertices_model_m_.end(), mesh.vertices_model_m.begin(), mesh.vertices_model_m.end());
+    for (const Eigen::Vector3i& triangle : mesh.triangles)
+      triangles_.push_back(triangle + Eigen::Vector3i::Constant(object.vertex_begin));
+    triangle_object_.insert(triangle_object_.end(), mesh.triangles.size(), static_cast<std::uint16_t>(k));
+    object.vertex_end = static_cast<int>(vertices_model_m_.size());
+    object.triangle_end = static_cast<int>(triangles_.size());
+    Eigen::Vector3f min_m, max_m;
+    mesh.bounds(min_m, max_m);
+    for (int corner = 0; corner < 8; ++corner)
+      object.bbox_corners_model_m[static_cast<std::size_t>(corner)] =
+          Eigen::Vector3f((corner & 1) ? max_m.x() : min_m.x(), (corner & 2) ? max_m.y() : min_m.y(),
+                          (corner & 4) ? max_m.z() : min_m.z());
+  }
+  // Each triangle's plane n . p = d in its object's frame, in double from the float vertices (their differences are
+  // exact in double): render() only rotates it. A triangle without area gets n = 0 and is never drawn.
   planes_model_.resize(triangles_.size());
   for (std::size_t t = 0; t < triangles_.size(); ++t) {
     const Eigen::Vector3d v0 = vertices_model_m_[static_cast<std::size_t>(triangles_[t][0])].cast<double>();
@@ -203,6 +218,7 @@ SoftwareDepthRasterizer::setModel(const TriangleMesh& mesh)
     const Eigen::Vector3d normal_model = (v1 - v0).cross(v2 - v0);
     planes_model_[t] << normal_model, normal_model.dot(v0);
   }
+  transforms_.assign(num_meshes, ObjectTransform());
   screen_vertices_.assign(vertices_model_m_.size(), ScreenVertex());
   records_.assign(triangles_.size(), TriangleRecord());
 }
@@ -217,21 +233,28 @@ SoftwareDepthRasterizer::setIntrinsics(const CameraIntrinsics& intrinsics)
 void
 SoftwareDepthRasterizer::transformVertices(const FrameSetup& setup, int begin, int end)
 {
-  if (!setup.clipping_possible) {
-    for (int i = begin; i < end; ++i) {
-      ScreenVertex& screen = screen_vertices_[static_cast<std::size_t>(i)];
-      screen = setup.snap(setup.cameraPoint(vertices_model_m_[static_cast<std::size_t>(i)]));
-      screen.code = 0;
+  for (std::size_t k = 0; k < objects_.size(); ++k) {
+    const ObjectTransform& transform = transforms_[k];
+    const int object_begin = std::max(begin, objects_[k].vertex_begin);
+    const int object_end = std::min(end, objects_[k].vertex_end);
+    if (!transform.in_view || object_begin >= object_end)
+      continue;
+    if (!transform.clipping_possible) {
+      for (int i = object_begin; i < object_end; ++i) {
+        ScreenVertex& screen = screen_vertices_[static_cast<std::size_t>(i)];
+        screen = setup.snap(transform.cameraPoint(vertices_model_m_[static_cast<std::size_t>(i)]));
+        screen.code = 0;
+      }
+      continue;
     }
-    return;
-  }
-  for (int i = begin; i < end; ++i) {
-    const Eigen::Vector3d p = setup.cameraPoint(vertices_model_m_[static_cast<std::size_t>(i)]);
-    ScreenVertex& screen = screen_vertices_[static_cast<std::size_t>(i)];
-    const std::uint32_t code = setup.outcode(p);
-    if (!(code & kClipMask))
-      screen = setup.snap(p);
-    screen.code = code;
+    for (int i = object_begin; i < object_end; ++i) {
+      const Eigen::Vector3d p = transform.cameraPoint(vertices_model_m_[static_cast<std::size_t>(i)]);
+      ScreenVertex& screen = screen_vertices_[static_cast<std::size_t>(i)];
+      const std::uint32_t code = setup.outcode(p);
+      if (!(code & kClipMask))
+        screen = setup.snap(p);
+      screen.code = code;
+    }
   }
 }
 
@@ -299,6 +322,30 @@ coversCentre(const SoftwareDepthRasterizer::ScreenVertex& a, const SoftwareDepth
   return inside(a, b) & inside(b, c) & inside(c, a);
 }
 
+/** The depth test of one fragment of `object` at a pixel whose kept 1/z is `kept_inverse_depth`: the largest 1/z (the
+ * nearest surface) wins, and fragments nearer than the near plane are dropped. With ids, the winner's object is stored
+ * at object_ids[index], and an exact tie between two objects' surfaces goes to the lower index, so that the id does not
+ * depend on the order in which the bands' threads meet the triangles; a tie cannot change the depth. */
+template <bool kWriteIds>
+inline void
+depthTest(double inverse_depth, double max_inverse_depth, std::uint16_t object, double& kept_inverse_depth,
+          std::uint16_t* object_ids, std::size_t index)
+{
+  if constexpr (!kWriteIds) {
+    if (inverse_depth > kept_inverse_depth && inverse_depth <= max_inverse_depth)
+      kept_inverse_depth = inverse_depth;
+    return;
+  }
+  if (!(inverse_depth <= max_inverse_depth))
+    return;
+  if (inverse_depth > kept_inverse_depth) {
+    kept_inverse_depth = inverse_depth;
+    object_ids[index] = object;
+  } else if (inverse_depth == kept_inverse_depth && kept_inverse_depth > 0.0 && object < object_ids[index]) {
+    object_ids[index] = object;
+  }
+}
+
 /** First k in [0, last_k] with value + step k >= 0 (step > 0, value < 0), or last_k + 1 if none. The estimate in
  * double (inverse_step = 1 / step) is off by at most one; the integer checks make the answer exact. */
 std::int64_t
@@ -340,41 +387,48 @@ SoftwareDepthRasterizer::cullTriangles(const FrameSetup& setup, int chunk)
   int kept_end = begin, clip_begin = end;
   int row_min = setup.height, row_max = -1;
   const ScreenVertex* screen = screen_vertices_.data();
-  for (int t = begin; t < end; ++t) {
-    const Eigen::Vector3i& triangle = triangles_[static_cast<std::size_t>(t)];
-    const ScreenVertex& a = screen[triangle[0]];
-    const ScreenVertex& b = screen[triangle[1]];
-    const ScreenVertex& c = screen[triangle[2]];
-    if (a.code & b.code & c.code & kRejectMask)
+  for (std::size_t k = 0; k < objects_.size(); ++k) {
+    // The triangles of objects out of view are skipped: their vertices were not transformed.
+    const int object_begin = std::max(begin, objects_[k].triangle_begin);
+    const int object_end = std::min(end, objects_[k].triangle_end);
+    if (!transforms_[k].in_view)
       continue;
-    if ((a.code | b.code | c.code) & kClipMask) {
-      records_[static_cast<std::size_t>(--clip_begin)].triangle = t;
-      row_min = 0;
-      row_max = setup.height - 1;
-      continue;
+    for (int t = object_begin; t < object_end; ++t) {
+      const Eigen::Vector3i& triangle = triangles_[static_cast<std::size_t>(t)];
+      const ScreenVertex& a = screen[triangle[0]];
+      const ScreenVertex& b = screen[triangle[1]];
+      const ScreenVertex& c = screen[triangle[2]];
+      if (a.code & b.code & c.code & kRejectMask)
+        continue;
+      if ((a.code | b.code | c.code) & kClipMask) {
+        records_[static_cast<std::size_t>(--clip_begin)].triangle = t;
+        row_min = 0;
+        row_max = setup.height - 1;
+        continue;
+      }
+      // The pixel centres inside the snapped bounding box: most triangles of a dense mesh hold none, and most of the
+      // rest hold one, which is decided here, so that only triangles that do cover it reach the drawing phase (which
+      // then needs no edge functions for them). Measured: branching here is faster than computing the decision without
+      // branches, even though the outcome for small triangles is a coin toss.
+      const std::int32_t u_begin = std::max(0, ceilToPixel(std::min({a.x, b.x, c.x})));
+      const std::int32_t u_last = std::min(setup.width - 1, floorToPixel(std::max({a.x, b.x, c.x})));
+      if (u_begin > u_last)
+        continue;
+      const std::int32_t v_begin = std::max(0, ceilToPixel(std::min({a.y, b.y, c.y})));
+      const std::int32_t v_last = std::min(setup.height - 1, floorToPixel(std::max({a.y, b.y, c.y})));
+      if (v_begin > v_last)
+        continue;
+      if (u_begin == u_last && v_begin == v_last && !coversCentre(a, b, c, u_begin, v_begin))
+        continue;
+      TriangleRecord& record = records_[static_cast<std::size_t>(kept_end++)];
+      record.triangle = t;
+      record.u_begin = static_cast<std::int16_t>(u_begin);
+      record.u_last = static_cast<std::int16_t>(u_last);
+      record.v_begin = static_cast<std::int16_t>(v_begin);
+      record.v_last = static_cast<std::int16_t>(v_last);
+      row_min = std::min(row_min, v_begin);
+      row_max = std::max(row_max, v_last);
     }
-    // The pixel centres inside the snapped bounding box: most triangles of a dense mesh hold none, and most of the
-    // rest hold one, which is decided here, so that only triangles that do cover it reach the drawing phase (which then
-    // needs no edge functions for them). Measured: branching here is faster than computing the decision without
-    // branches, even though the outcome for small triangles is a coin toss.
-    const std::int32_t u_begin = std::max(0, ceilToPixel(std::min({a.x, b.x, c.x})));
-    const std::int32_t u_last = std::min(setup.width - 1, floorToPixel(std::max({a.x, b.x, c.x})));
-    if (u_begin > u_last)
-      continue;
-    const std::int32_t v_begin = std::max(0, ceilToPixel(std::min({a.y, b.y, c.y})));
-    const std::int32_t v_last = std::min(setup.height - 1, floorToPixel(std::max({a.y, b.y, c.y})));
-    if (v_begin > v_last)
-      continue;
-    if (u_begin == u_last && v_begin == v_last && !coversCentre(a, b, c, u_begin, v_begin))
-      continue;
-    TriangleRecord& record = records_[static_cast<std::size_t>(kept_end++)];
-    record.triangle = t;
-    record.u_begin = static_cast<std::int16_t>(u_begin);
-    record.u_last = static_cast<std::int16_t>(u_last);
-    record.v_begin = static_cast<std::int16_t>(v_begin);
-    record.v_last = static_cast<std::int16_t>(v_last);
-    row_min = std::min(row_min, v_begin);
-    row_max = std::max(row_max, v_last);
   }
   kept_count_[static_cast<std::size_t>(chunk)] = kept_end - begin;
   clip_count_[static_cast<std::size_t>(chunk)] = end - clip_begin;
@@ -383,14 +437,15 @@ SoftwareDepthRasterizer::cullTriangles(const FrameSetup& setup, int chunk)
 }
 
 bool
-SoftwareDepthRasterizer::inverseDepthPlane(const FrameSetup& setup, int triangle, InverseDepthPlane& plane) const
+SoftwareDepthRasterizer::inverseDepthPlane(const FrameSetup& setup, const ObjectTransform& transform, int triangle,
+                                           InverseDepthPlane& plane) const
 {
   // On the plane n . p = d (camera frame), the point on the ray ((u - cx) / fx, (v - cy) / fy, 1) z has
   // 1/z = (n_x (u - cx) / fx + n_y (v - cy) / fy + n_z) / d: affine in (u, v), exact for any planar triangle.
   const Eigen::Vector4d& plane_model = planes_model_[static_cast<std::size_t>(triangle)];
-  const Eigen::Vector3d normal_camera = setup.rotation * plane_model.head<3>();
+  const Eigen::Vector3d normal_camera = transform.rotation * plane_model.head<3>();
   // n_camera . (R p + t) = n_model . p + n_camera . t
-  const double offset = plane_model.w() + normal_camera.dot(setup.translation_m);
+  const double offset = plane_model.w() + normal_camera.dot(transform.translation_m);
   if (!(std::abs(offset) > 0.0) || !std::isfinite(offset))
     return false;
   const double inverse_offset = 1.0 / offset;
@@ -401,9 +456,11 @@ SoftwareDepthRasterizer::inverseDepthPlane(const FrameSetup& setup, int triangle
   return std::isfinite(plane.a) && std::isfinite(plane.b) && std::isfinite(plane.c);
 }
 
+template <bool kWriteIds>
 void
 SoftwareDepthRasterizer::rasterizeTriangle(const FrameSetup& setup, ScreenVertex a, ScreenVertex b, ScreenVertex c,
-                                           const InverseDepthPlane& plane, int band_row_begin, int band_row_end)
+                                           const InverseDepthPlane& plane, std::uint16_t object, int band_row_begin,
+                                           int band_row_end)
 {
   if (!orient(a, b, c))
     return;
@@ -427,6 +484,8 @@ SoftwareDepthRasterizer::rasterizeTriangle(const FrameSetup& setup, ScreenVertex
       inverse_steps[e] = edges[e].step_u != 0 ? 1.0 / static_cast<double>(edges[e].step_u) : 0.0;
   for (std::int32_t v = v_begin; v <= v_last; ++v) {
     double* row = inverse_depth_.data() + static_cast<std::size_t>(v) * static_cast<std::size_t>(setup.width);
+    std::uint16_t* id_row =
+        kWriteIds ? setup.object_ids + static_cast<std::size_t>(v) * static_cast<std::size_t>(setup.width) : nullptr;
     const double row_inverse_depth = plane.b * v + plane.c;
     if (solve_spans) {
       std::int64_t k_begin = 0, k_last = last_k;
@@ -445,16 +504,14 @@ SoftwareDepthRasterizer::rasterizeTriangle(const FrameSetup& setup, ScreenVertex
       const std::int32_t u_end = u_begin + static_cast<std::int32_t>(k_last) + 1;
       for (std::int32_t u = u_begin + static_cast<std::int32_t>(k_begin); u < u_end; ++u) {
         const double inverse_depth = plane.a * u + row_inverse_depth;
-        if (inverse_depth > row[u] && inverse_depth <= max_inverse_depth)
-          row[u] = inverse_depth;
+        depthTest<kWriteIds>(inverse_depth, max_inverse_depth, object, row[u], id_row, u);
       }
     } else {
       std::int64_t e_ab = edges[0].at_row_start, e_bc = edges[1].at_row_start, e_ca = edges[2].at_row_start;
       for (std::int32_t u = u_begin; u <= u_last; ++u) {
         if ((e_ab | e_bc | e_ca) >= 0) {
           const double inverse_depth = plane.a * u + row_inverse_depth;
-          if (inverse_depth > row[u] && inverse_depth <= max_inverse_depth)
-            row[u] = inverse_depth;
+          depthTest<kWriteIds>(inverse_depth, max_inverse_depth, object, row[u], id_row, u);
         }
         e_ab += edges[0].step_u;
         e_bc += edges[1].step_u;
@@ -466,16 +523,19 @@ SoftwareDepthRasterizer::rasterizeTriangle(const FrameSetup& setup, ScreenVertex
   }
 }
 
+template <bool kWriteIds>
 void
-SoftwareDepthRasterizer::clipAndRasterize(const FrameSetup& setup, int triangle, int band_row_begin, int band_row_end)
+SoftwareDepthRasterizer::clipAndRasterize(const FrameSetup& setup, int triangle, std::uint16_t object,
+                                          int band_row_begin, int band_row_end)
 {
+  const ObjectTransform& transform = transforms_[object];
   const Eigen::Vector3i& indices = triangles_[static_cast<std::size_t>(triangle)];
   std::uint32_t any_code = 0;
   ClipVertex polygons[2][kMaxClippedVertices];
   int num_vertices = 3;
   for (int k = 0; k < 3; ++k) {
     const int index = indices[k];
-    polygons[0][k].point_camera_m = setup.cameraPoint(vertices_model_m_[static_cast<std::size_t>(index)]);
+    polygons[0][k].point_camera_m = transform.cameraPoint(vertices_model_m_[static_cast<std::size_t>(index)]);
     polygons[0][k].original = index;
     any_code |= screen_vertices_[static_cast<std::size_t>(index)].code;
   }
@@ -524,10 +584,11 @@ SoftwareDepthRasterizer::clipAndRasterize(const FrameSetup& setup, int triangle,
       screen[i] = setup.snap(vertex.point_camera_m);
   }
   InverseDepthPlane plane;
-  if (!inverseDepthPlane(setup, triangle, plane))
+  if (!inverseDepthPlane(setup, transform, triangle, plane))
     return;
   for (int i = 1; i + 1 < num_vertices; ++i)
-    rasterizeTriangle(setup, screen[0], screen[i], screen[i + 1], plane, band_row_begin, band_row_end);
+    rasterizeTriangle<kWriteIds>(setup, screen[0], screen[i], screen[i + 1], plane, object, band_row_begin,
+                                 band_row_end);
 }
 
 void
@@ -551,6 +612,7 @@ SoftwareDepthRasterizer::splitIntoBands(const FrameSetup& setup)
   band_row_begin_[static_cast<std::size_t>(setup.num_chunks)] = setup.height;
 }
 
+template <bool kWriteIds>
 void
 SoftwareDepthRasterizer::drawBand(const FrameSetup& setup, int band_row_begin, int band_row_end)
 {
@@ -559,6 +621,8 @@ SoftwareDepthRasterizer::drawBand(const FrameSetup& setup, int band_row_begin, i
   const std::size_t width = static_cast<std::size_t>(setup.width);
   std::fill(inverse_depth_.begin() + static_cast<std::ptrdiff_t>(band_row_begin * width),
             inverse_depth_.begin() + static_cast<std::ptrdiff_t>(band_row_end * width), 0.0);
+  if (kWriteIds)
+    std::fill(setup.object_ids + band_row_begin * width, setup.object_ids + band_row_end * width, ObjectIdImage::kNone);
   for (int chunk = 0; chunk < setup.num_chunks; ++chunk) {
     const int begin = chunk_begin_[static_cast<std::size_t>(chunk)];
     const int kept_end = begin + kept_count_[static_cast<std::size_t>(chunk)];
@@ -566,26 +630,32 @@ SoftwareDepthRasterizer::drawBand(const FrameSetup& setup, int band_row_begin, i
       const TriangleRecord& record = records_[static_cast<std::size_t>(r)];
       if (record.v_last < band_row_begin || record.v_begin >= band_row_end)
         continue;
+      // A depth-only render holds one object; the per-triangle object is looked up only when ids are written.
+      const std::uint16_t object = kWriteIds ? triangle_object_[static_cast<std::size_t>(record.triangle)] : 0;
       // Most triangles of a dense mesh reaching here cover a pixel, so the plane is computed before any coverage test.
       InverseDepthPlane plane;
-      if (!inverseDepthPlane(setup, record.triangle, plane))
+      if (!inverseDepthPlane(setup, transforms_[object], record.triangle, plane))
         continue;
       if (record.u_begin == record.u_last && record.v_begin == record.v_last) {
         // Covered, as the culling phase checked: only the depth test is left.
         const double inverse_depth = plane.a * record.u_begin + (plane.b * record.v_begin + plane.c);
-        double& pixel = inverse_depth_[static_cast<std::size_t>(record.v_begin) * width + record.u_begin];
-        if (inverse_depth > pixel && inverse_depth <= setup.max_inverse_depth)
-          pixel = inverse_depth;
+        const std::size_t pixel = static_cast<std::size_t>(record.v_begin) * width + record.u_begin;
+        depthTest<kWriteIds>(inverse_depth, setup.max_inverse_depth, object, inverse_depth_[pixel], setup.object_ids,
+                             pixel);
         continue;
       }
       const Eigen::Vector3i& indices = triangles_[static_cast<std::size_t>(record.triangle)];
-      rasterizeTriangle(setup, screen_vertices_[static_cast<std::size_t>(indices[0])],
-                        screen_vertices_[static_cast<std::size_t>(indices[1])],
-                        screen_vertices_[static_cast<std::size_t>(indices[2])], plane, band_row_begin, band_row_end);
+      rasterizeTriangle<kWriteIds>(setup, screen_vertices_[static_cast<std::size_t>(indices[0])],
+                                   screen_vertices_[static_cast<std::size_t>(indices[1])],
+                                   screen_vertices_[static_cast<std::size_t>(indices[2])], plane, object,
+                                   band_row_begin, band_row_end);
     }
     const int end = chunk_begin_[static_cast<std::size_t>(chunk) + 1];
-    for (int r = end - clip_count_[static_cast<std::size_t>(chunk)]; r < end; ++r)
-      clipAndRasterize(setup, records_[static_cast<std::size_t>(r)].triangle, band_row_begin, band_row_end);
+    for (int r = end - clip_count_[static_cast<std::size_t>(chunk)]; r < end; ++r) {
+      const int triangle = records_[static_cast<std::size_t>(r)].triangle;
+      clipAndRasterize<kWriteIds>(setup, triangle, kWriteIds ? triangle_object_[static_cast<std::size_t>(triangle)] : 0,
+                                  band_row_begin, band_row_end);
+    }
   }
 }
 
@@ -602,12 +672,10 @@ SoftwareDepthRasterizer::convertBand(float* depth_m, int band_row_begin, int ban
 }
 
 void
-SoftwareDepthRasterizer::render(const Eigen::Isometry3d& camera_from_model, double near_m, float* depth_m,
-                                double& rasterize_ms, double& convert_ms)
+SoftwareDepthRasterizer::render(const Eigen::Isometry3d* camera_from_objects, double near_m, float* depth_m,
+                                std::uint16_t* object_ids, double& rasterize_ms, double& convert_ms)
 {
   FrameSetup setup;
-  setup.rotation = camera_from_model.linear();
-  setup.translation_m = camera_from_model.translation();
   setup.fx = intrinsics_.fx;
   setup.fy = intrinsics_.fy;
   setup.cx = intrinsics_.cx;
@@ -620,10 +688,22 @@ SoftwareDepthRasterizer::render(const Eigen::Isometry3d& camera_from_model, doub
   setup.cy_over_fy = intrinsics_.cy / intrinsics_.fy;
   setup.near_m = near_m;
   setup.max_inverse_depth = 1.0 / near_m;
-  setup.clipping_possible = false;
-  for (const Eigen::Vector3f& corner : bbox_corners_model_m_)
-    if (setup.outcode(setup.cameraPoint(corner)) & kClipMask)
-      setup.clipping_possible = true;
+  setup.object_ids = object_ids;
+  for (std::size_t k = 0; k < objects_.size(); ++k) {
+    ObjectTransform& transform = transforms_[k];
+    transform.rotation = camera_from_objects[k].linear();
+    transform.translation_m = camera_from_objects[k].translation();
+    std::uint32_t all_corners = ~0u, any_corner = 0;
+    for (const Eigen::Vector3f& corner : objects_[k].bbox_corners_model_m) {
+      const std::uint32_t code = setup.outcode(transform.cameraPoint(corner));
+      all_corners &= code;
+      any_corner |= code;
+    }
+    transform.clipping_possible = (any_corner & kClipMask) != 0;
+    // Every vertex lies in the box's convex hull, so the box beyond one half-space of kRejectMask is every triangle
+    // rejected by the culling phase: skipping the object changes no pixel.
+    transform.in_view = (all_corners & kRejectMask) == 0;
+  }
 
   const long long num_vertices = static_cast<long long>(vertices_model_m_.size());
   const int num_triangles = static_cast<int>(triangles_.size());
@@ -653,8 +733,12 @@ SoftwareDepthRasterizer::render(const Eigen::Isometry3d& camera_from_model, doub
     PCL_CAD_TRACKING_OMP(omp barrier)
     PCL_CAD_TRACKING_OMP(omp single)
     splitIntoBands(setup);
-    drawBand(setup, band_row_begin_[static_cast<std::size_t>(thread)],
-             band_row_begin_[static_cast<std::size_t>(thread) + 1]);
+    if (setup.object_ids != nullptr)
+      drawBand<true>(setup, band_row_begin_[static_cast<std::size_t>(thread)],
+                     band_row_begin_[static_cast<std::size_t>(thread) + 1]);
+    else
+      drawBand<false>(setup, band_row_begin_[static_cast<std::size_t>(thread)],
+                      band_row_begin_[static_cast<std::size_t>(thread) + 1]);
     PCL_CAD_TRACKING_OMP(omp barrier)
     PCL_CAD_TRACKING_OMP(omp master)
     rasterized = std::chrono::steady_clock::now();

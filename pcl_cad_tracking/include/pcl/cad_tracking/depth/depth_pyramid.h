@@ -3,6 +3,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/depth/normal_estimation.h>
+#include <pcl/cad_tracking/depth/object_id_image.h>
 #include <pcl/cad_tracking/depth/vertex_normal_map.h>
 
 #include <pcl/point_cloud.h>
@@ -65,6 +66,11 @@ struct DepthPyramidLevel
 {
   CameraIntrinsics intrinsics; ///< CameraIntrinsics::scaledToLevel() of the input intrinsics
   DepthFrame depth;            ///< depth along the optical axis, metres, NaN where missing
+  /** Which object each pixel's depth belongs to, when build() was given the ids of a multi-object render
+   * (DepthRenderer::render(camera_from_objects, depth, ids)); kNone exactly where `depth` is NaN. Coarser levels follow
+   * downsampleDepthWithIds(): a coarse pixel's depth averages the samples of one object only. Empty (0 x 0) when
+   * build() had no ids. */
+  ObjectIdImage object_id;
   /** Vertex and normal maps (width x height of the level) in the camera frame (x right, y down, z forward), metres;
    * the point of pixel (u, v) is the back-projection of depth(u, v) with `intrinsics`. NaN points where the depth is
    * missing, NaN normals where no normal could be estimated; normals are unit vectors with n . p < 0. Always built. */
@@ -100,6 +106,16 @@ public:
   void build(const DepthFrame& depth, const CameraIntrinsics& intrinsics,
              const DepthPyramidOptions& options = DepthPyramidOptions());
 
+  /** \brief As build(depth, intrinsics, options), and with `object_ids` (the ids of a multi-object render of `depth`,
+   * or null for none) also fills DepthPyramidLevel::object_id on every level. With ids, each level below the first is
+   * made by downsampleDepthWithIds() instead of downsampleDepth(): a 2x2 block that mixes objects averages only the
+   * samples of the object nearest the camera, so that no coarse depth lies between two objects' surfaces. Where a
+   * block holds one object (or none) the result is downsampleDepth()'s, bit for bit.
+   * \param[in] object_ids the same size as `depth`; a pixel with missing depth gets kNone whatever it held
+   * \throws std::invalid_argument as build(), and if `object_ids` differs in size from `depth` */
+  void build(const DepthFrame& depth, const CameraIntrinsics& intrinsics, const ObjectIdImage* object_ids,
+             const DepthPyramidOptions& options = DepthPyramidOptions());
+
   /** \brief Number of levels of the last build() (0 before the first). */
   int numLevels() const
   {
@@ -114,9 +130,9 @@ private:
   std::vector<DepthPyramidLevel> levels_; // may hold more than num_levels_ entries, kept for reuse
   int num_levels_ = 0;
   OrganizedNormalEstimation normal_estimation_;
-  DepthFrame smoothing_rows_;      ///< NormalEstimationOptions::smoothing_radius_px: the row pass
-  DepthFrame smoothed_depth_;      ///< and the column pass
-  VertexNormalMap smoothed_maps_;  ///< the smoothed depth's points and normals
+  DepthFrame smoothing_rows_;     ///< NormalEstimationOptions::smoothing_radius_px: the row pass
+  DepthFrame smoothed_depth_;     ///< and the column pass
+  VertexNormalMap smoothed_maps_; ///< the smoothed depth's points and normals
 };
 
 /** \brief The edge-aware box average of NormalEstimationOptions::smoothing_radius_px: `smoothed` is `depth` averaged
@@ -130,6 +146,25 @@ void smoothDepthEdgeAware(const DepthFrame& depth, int radius_px, float max_dept
  * \param[out] coarse (fine.width / 2) x (fine.height / 2); resized only if its size differs
  * \param[in] depth_band_m band behind the nearest valid depth of each block whose pixels are averaged, metres */
 void downsampleDepth(const DepthFrame& fine, DepthFrame& coarse, float depth_band_m);
+
+/** \brief downsampleDepth() for a frame whose pixels are owned by objects: the coarse pixel takes the id of the
+ * nearest valid sample of its 2x2 block (of the lowest id among equally near ones) and averages only the samples of
+ * that object within the depth band behind it.
+ *
+ * Why not the plain rule: where two objects touch or one stands in front of the other within the band, the id-less
+ * average mixes their surfaces into a depth on neither, owned by neither, and association by ownership would then pair
+ * raw points of one object with a surface partly made of the other's. Taking the nearest object's samples alone keeps
+ * the rule a z-buffer applies (the nearest surface owns the pixel) at every level, keeps silhouettes between objects as
+ * sharp as downsampleDepth() keeps them against the background, and changes nothing where a block holds one object.
+ * Making mixed blocks invalid instead would lose a pixel along every contour between objects at every level, which
+ * the coarse levels (where a thin object is only a few pixels wide) cannot spare.
+ * \param[in] fine depth in metres, NaN where missing
+ * \param[in] fine_ids the owner of each fine pixel (same size as `fine`); read only where the depth is valid
+ * \param[out] coarse as downsampleDepth()
+ * \param[out] coarse_ids the owner of each coarse pixel, kNone where `coarse` is NaN; resized only if its size differs
+ * \throws std::invalid_argument for a non-positive band or sizes that do not match */
+void downsampleDepthWithIds(const DepthFrame& fine, const ObjectIdImage& fine_ids, DepthFrame& coarse,
+                            ObjectIdImage& coarse_ids, float depth_band_m);
 
 /** \brief Back-projects a depth frame into the vertex planes of `maps` (normals untouched; NaN where the depth is
  * missing) and counts the valid points. Resizes only if the size differs. Rows run in parallel with OpenMP.

@@ -1,15 +1,17 @@
 #pragma once
 
-#include <pcl/memory.h>
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/depth/object_id_image.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
+#include <pcl/memory.h>
 
 #include <Eigen/Geometry>
 
 #include <cstddef>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace pcl {
 namespace cad_tracking {
@@ -49,6 +51,15 @@ DepthRendererBackend parseDepthRendererBackend(const std::string& name);
  * the VTK backend's fitted near plane ever clips of the model, and needs no far plane. It runs on OpenMP threads, one
  * horizontal image band each, and allocates nothing per render once the model and the intrinsics are set.
  *
+ * Several objects (setModels()) are drawn in one pass into the same depth buffer, each at its own pose, and every pixel
+ * also records which object's surface won its depth test (render(camera_from_objects, depth, ids)): the nearest
+ * surface owns the pixel, so objects hide each other exactly as one scene would. SOFTWARE: each triangle carries its
+ * object's index through the same depth test; an exact tie in 1/z between two objects goes to the lower index,
+ * whatever the thread count. VTK_OPENGL: one actor per object, drawn in an unlit flat colour that encodes its index
+ * (the colour buffer is read back beside the z-buffer and decoded exactly; multisampling, lighting and antialiasing are
+ * off, so a pixel's colour is always one triangle's, never a blend). The near and far planes are fitted to every
+ * object's bounds that can be in front of the near plane.
+ *
  * Not thread-safe; use one renderer per thread. The VTK_OPENGL backend needs an X display: one is started (Xvfb) when
  * DISPLAY is unset, see OffscreenDisplay. The SOFTWARE backend creates no window and needs no display. */
 class DepthRenderer
@@ -61,7 +72,7 @@ public:
   struct Timing
   {
     double draw_ms = 0.0;     ///< VTK Render(): pose update and rasterization; SOFTWARE: transform, cull, rasterize
-    double readback_ms = 0.0; ///< reading the z-buffer back from OpenGL; 0 for SOFTWARE
+    double readback_ms = 0.0; ///< reading the z-buffer (and the id colours) back from OpenGL; 0 for SOFTWARE
     double convert_ms = 0.0;  ///< z-buffer to metric depth, including the vertical flip; SOFTWARE: 1/z to z
   };
 
@@ -77,9 +88,21 @@ public:
   DepthRenderer(const DepthRenderer&) = delete;
   DepthRenderer& operator=(const DepthRenderer&) = delete;
 
-  /** \brief Replaces the model (vertices in the model frame, metres). Uploads the geometry once (SOFTWARE: copies it).
-   * \throws std::invalid_argument if the mesh has no triangles or an index out of range. */
+  /** \brief Replaces the model (vertices in the model frame, metres) by `mesh` alone: a scene of one object, object 0.
+   * Uploads the geometry once (SOFTWARE: copies it).
+   * \throws std::invalid_argument if the mesh has no triangles, a vertex that is not finite or an index out of range;
+   *  the previous model(s) then stay. */
   void setModel(const TriangleMesh& mesh);
+
+  /** \brief Replaces the model(s) by several objects drawn together: object k is meshes[k] (vertices in object k's
+   * own frame, metres), and k is its id in the ObjectIdImage of render(camera_from_objects, depth, ids). Each mesh is
+   * uploaded once, here; renders only move them. setModels({mesh}) is setModel(mesh).
+   * \throws std::invalid_argument if the list is empty, holds more than ObjectIdImage::kMaxObjects meshes, or a mesh
+   *  fails setModel()'s checks (the message names its index); the previous model(s) then stay. */
+  void setModels(const std::vector<TriangleMesh>& meshes);
+
+  /** \brief Number of objects of the last setModel() / setModels() (0 before). */
+  std::size_t numObjects() const;
 
   /** \brief Sets the camera; resizes the offscreen framebuffer (SOFTWARE: its depth buffer) when the image size
    * changes.
@@ -89,13 +112,28 @@ public:
   const CameraIntrinsics& getIntrinsics() const;
 
   /** \brief Renders the model seen from `camera_from_model` into `depth` (resized only if its size differs).
-   * A model entirely behind the camera or outside the view gives an all-NaN frame, not an error.
+   * A model entirely behind the camera or outside the view gives an all-NaN frame, not an error. The renderer must
+   * hold one object (setModel); a scene of several is rendered by the overload with one pose per object.
    * \param[in] camera_from_model maps model-frame points (metres) into the camera frame (x right, y down, z forward)
-   * \param[out] depth depth along the optical axis in metres, NaN where no surface */
+   * \param[out] depth depth along the optical axis in metres, NaN where no surface
+   * \throws std::invalid_argument if the pose is not finite; std::logic_error before setModel or setIntrinsics, or
+   *  when setModels() gave several objects */
   void render(const Eigen::Isometry3d& camera_from_model, DepthFrame& depth);
 
   /** \brief Convenience overload that allocates the frame. */
   DepthFrame render(const Eigen::Isometry3d& camera_from_model);
+
+  /** \brief Renders every object at its own pose in one pass: the joint depth (the nearest surface of any object) and
+   * the id of the object that surface belongs to. `depth` and `ids` are resized only if their size differs, so that a
+   * steady-state caller allocates nothing (SOFTWARE). An object out of view or behind the camera simply owns no pixel.
+   * With one object, `depth` is bit for bit what render(camera_from_objects[0], depth) gives.
+   * \param[in] camera_from_objects one pose per object, in setModels() order: maps object k's points (metres) into the
+   *  camera frame (x right, y down, z forward)
+   * \param[out] depth depth along the optical axis in metres, NaN where no surface
+   * \param[out] ids the index of the object owning each pixel, ObjectIdImage::kNone exactly where `depth` is NaN
+   * \throws std::invalid_argument if the number of poses differs from numObjects() or a pose is not finite (naming
+   *  its index); std::logic_error before setModel(s) or setIntrinsics */
+  void render(const std::vector<Eigen::Isometry3d>& camera_from_objects, DepthFrame& depth, ObjectIdImage& ids);
 
   /** \brief The OpenGL vendor, renderer and version strings of the context (e.g. Mesa llvmpipe), for benchmark
    * reports: rendering speed depends on it more than on anything else. SOFTWARE: "software rasterizer, N threads". */
