@@ -1,6 +1,7 @@
 // Renderer benchmark (a program, not a test): time per 640x480 depth render for models of about 1k to 1M triangles,
 // both backends side by side on the same poses: VTK's OpenGL pipeline (draw call and z-buffer read-back timed apart)
-// and the software rasterizer. Prints Markdown tables for docs/PERFORMANCE.md.
+// and the software rasterizer; then one and three objects rendered together with object ids. Prints Markdown tables for
+// docs/PERFORMANCE.md.
 #include "allocation_counter.h"
 #include "benchmark_support.h"
 #include "command_line.h"
@@ -77,6 +78,54 @@ run(DepthRenderer& renderer, const TriangleMesh& mesh, int num_frames)
   return result;
 }
 
+/** Object k of `num_objects` spheres side by side at 0.6 m (their centres 0.17 m apart), turning with the frame. */
+std::vector<Eigen::Isometry3d>
+scenePoses(int frame, int num_objects)
+{
+  std::vector<Eigen::Isometry3d> poses;
+  for (int k = 0; k < num_objects; ++k) {
+    Eigen::Isometry3d pose = framePose(frame + 7 * k);
+    pose.translation().x() += 0.17 * (k - (num_objects - 1) / 2.0);
+    poses.push_back(pose);
+  }
+  return poses;
+}
+
+/** Median and p90 total ms per render of a scene of `num_objects` copies of `mesh`: through the joint render with ids,
+ * or (`single_call`, one object only) through the id-less single-object render(pose, depth). */
+BackendRun
+runScene(DepthRenderer& renderer, const TriangleMesh& mesh, int num_objects, bool single_call, int num_frames)
+{
+  BackendRun result;
+  if (single_call)
+    renderer.setModel(mesh);
+  else
+    renderer.setModels(std::vector<TriangleMesh>(static_cast<std::size_t>(num_objects), mesh));
+  DepthFrame depth;
+  ObjectIdImage ids;
+  std::vector<std::vector<Eigen::Isometry3d>> poses;
+  for (int frame = -1; frame < num_frames; ++frame)
+    poses.push_back(scenePoses(frame, num_objects));
+  const auto renderFrame = [&](int frame) {
+    const std::vector<Eigen::Isometry3d>& frame_poses = poses[static_cast<std::size_t>(frame + 1)];
+    if (single_call)
+      renderer.render(frame_poses[0], depth);
+    else
+      renderer.render(frame_poses, depth, ids);
+  };
+  renderFrame(-1);
+  result.total_ms.reserve(static_cast<std::size_t>(num_frames));
+  const std::size_t allocations_before = allocation_count.load();
+  for (int frame = 0; frame < num_frames; ++frame) {
+    const auto start = std::chrono::steady_clock::now();
+    renderFrame(frame);
+    result.total_ms.push_back(millisecondsSince(start));
+  }
+  result.allocations_per_render = (allocation_count.load() - allocations_before) / static_cast<std::size_t>(num_frames);
+  result.valid_pixels = depth.countValid();
+  return result;
+}
+
 } // namespace
 
 int
@@ -84,7 +133,8 @@ main(int argc, char** argv)
 {
   examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_renderer");
   if (command_line.helpRequested()) {
-    std::printf("Time per 640x480 depth render of both backends for models of about 1k to 1M triangles.\n"
+    std::printf("Time per 640x480 depth render of both backends for models of about 1k to 1M triangles, and of\n"
+                "one and three objects rendered together with object ids.\n"
                 "Usage: %s [-frames N (frames per model and backend, default 60, at least 5)]\n"
                 "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
                 argv[0]);
@@ -146,6 +196,27 @@ main(int argc, char** argv)
                   r == &vtk_runs[i] ? "vtk" : "software", r->upload_ms, percentile(r->draw_ms, 0.5),
                   percentile(r->draw_ms, 0.9), percentile(r->readback_ms, 0.5), percentile(r->readback_ms, 0.9),
                   percentile(r->convert_ms, 0.5), percentile(r->convert_ms, 0.9), r->allocations_per_render);
+
+  // Several objects in one render (DepthRenderer::setModels): three spheres of radius 0.12 m side by side, against
+  // the middle one alone, through the id-less single-object call and through the joint call with ids.
+  const TriangleMesh scene_sphere = makeSphereMesh(0.12, 160, 320);
+  std::printf(
+      "\nJoint render with object ids: total ms per render (median / p90) of 1 and 3 spheres of %zu triangles "
+      "each (radius 0.12 m, 0.17 m apart at 0.6 m); 1 id-less = render(pose, depth), the single-object path:\n\n",
+      scene_sphere.numTriangles());
+  std::printf("| backend | 1 id-less ms | 1 with ids ms | 3 with ids ms | 3 / 1 id-less | allocations / render | "
+              "pixels 1 / 3 |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|---:|\n");
+  for (DepthRenderer* renderer : {&vtk, &software}) {
+    const BackendRun one = runScene(*renderer, scene_sphere, 1, true, num_frames);
+    const BackendRun one_ids = runScene(*renderer, scene_sphere, 1, false, num_frames);
+    const BackendRun three = runScene(*renderer, scene_sphere, 3, false, num_frames);
+    std::printf("| %s | %.2f / %.2f | %.2f / %.2f | %.2f / %.2f | %.2f | %zu | %zu / %zu |\n",
+                toString(renderer->backend()).c_str(), percentile(one.total_ms, 0.5), percentile(one.total_ms, 0.9),
+                percentile(one_ids.total_ms, 0.5), percentile(one_ids.total_ms, 0.9), percentile(three.total_ms, 0.5),
+                percentile(three.total_ms, 0.9), percentile(three.total_ms, 0.5) / percentile(one.total_ms, 0.5),
+                three.allocations_per_render, one.valid_pixels, three.valid_pixels);
+  }
   std::fflush(stdout);
   return 0;
 }
