@@ -17,6 +17,12 @@ foreach(source ${PCL_CAD_TRACKING_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The multi-object render test compares ids rendered on one thread and on several (omp_set_num_threads).
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(test_multi_object_render PRIVATE OpenMP::OpenMP_CXX)
+endif()
+
 # The reproducers of bad input beside the repository (those too large for test/data/reliability among them); the
 # test skips them when a clone has no such folder.
 target_compile_definitions(test_reliability PRIVATE

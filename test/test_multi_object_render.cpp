@@ -21,6 +21,10 @@
 #include <string>
 #include <vector>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 using namespace pcl::cad_tracking;
 using namespace pcl::cad_tracking::test;
 
@@ -322,6 +326,40 @@ TEST_P(MultiObjectRender, BadInputIsRefusedWithAReason)
   EXPECT_EQ(renderer.numObjects(), 3u);
   renderer.render(scene.camera_from_objects, depth, ids);
   EXPECT_GT(ids.count(2), 1000u);
+}
+
+TEST_P(MultiObjectRender, ExactTiesGoToTheLowerIndexWhateverTheThreadCount)
+{
+  // Objects 1 and 2 are the same box at the same pose, so every one of their pixels is an exact depth tie; object 0, a
+  // sphere in front of part of them, must still win where it is nearer.
+  const DepthRendererBackend backend = GetParam();
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d(-0.08, -0.06, -0.05), Eigen::Vector3d(0.08, 0.06, 0.05));
+  const Eigen::Isometry3d box_pose =
+      pose(Eigen::AngleAxisd(0.5, Eigen::Vector3d(1.0, 2.0, 0.5).normalized()), Eigen::Vector3d(0.0, 0.0, 0.7));
+  DepthRenderer renderer(backend);
+  renderer.setIntrinsics(testIntrinsics());
+  renderer.setModels({makeSphereMesh(0.05, 20, 40), box, box});
+  const std::vector<Eigen::Isometry3d> poses = {pose(Eigen::AngleAxisd::Identity(), Eigen::Vector3d(0.06, 0.0, 0.5)),
+                                                box_pose, box_pose};
+  DepthFrame depth;
+  ObjectIdImage ids;
+  renderer.render(poses, depth, ids);
+  EXPECT_GT(ids.count(0), 3000u);
+  EXPECT_GT(ids.count(1), 8000u);
+  EXPECT_EQ(ids.count(2), 0u);
+#ifdef _OPENMP
+  if (backend == DepthRendererBackend::SOFTWARE) {
+    // One thread walks the triangles in another order than several (other bands, other chunks): same ids.
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    DepthFrame one_thread_depth;
+    ObjectIdImage one_thread_ids;
+    renderer.render(poses, one_thread_depth, one_thread_ids);
+    omp_set_num_threads(threads);
+    EXPECT_EQ(one_thread_ids.id, ids.id);
+    EXPECT_TRUE(bitIdentical(one_thread_depth, depth));
+  }
+#endif
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, MultiObjectRender,

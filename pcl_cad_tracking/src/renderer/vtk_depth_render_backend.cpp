@@ -207,7 +207,6 @@ VtkDepthRenderBackend::setModels(const TriangleMesh* meshes, std::size_t num_mes
     property->SetOpacity(1.0);
     object.view_from_model = vtkSmartPointer<vtkMatrix4x4>::New();
     object.actor->SetUserMatrix(object.view_from_model);
-    renderer_->AddActor(object.actor);
 
     Eigen::Vector3f min_m, max_m;
     mesh.bounds(min_m, max_m);
@@ -217,6 +216,10 @@ VtkDepthRenderBackend::setModels(const TriangleMesh* meshes, std::size_t num_mes
                           (corner & 4) ? max_m.z() : min_m.z());
     objects_.push_back(object);
   }
+  // VTK draws opaque actors in the order they were added, with the depth test GL_LEQUAL: at an exact depth tie the
+  // actor drawn last wins. Adding them last object first makes that the lower index, the software backend's tie rule.
+  for (auto object = objects_.rbegin(); object != objects_.rend(); ++object)
+    renderer_->AddActor(object->actor);
 }
 
 void
