@@ -57,7 +57,9 @@ DepthRendererBackend parseDepthRendererBackend(const std::string& name);
  * object's index through the same depth test; an exact tie in 1/z between two objects goes to the lower index,
  * whatever the thread count. VTK_OPENGL: one actor per object, drawn in an unlit flat colour that encodes its index
  * (the colour buffer is read back beside the z-buffer and decoded exactly; multisampling, lighting and antialiasing are
- * off, so a pixel's colour is always one triangle's, never a blend). The near and far planes are fitted to every
+ * off, so a pixel's colour is always one triangle's, never a blend), the last object first, so that OpenGL's LEQUAL
+ * depth test also gives exact ties to the lower index. On Mesa llvmpipe both backends give the same ids pixel for
+ * pixel (test_multi_object_render). The near and far planes are fitted to every
  * object's bounds that can be in front of the near plane.
  *
  * Not thread-safe; use one renderer per thread. The VTK_OPENGL backend needs an X display: one is started (Xvfb) when
