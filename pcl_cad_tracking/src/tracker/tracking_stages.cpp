@@ -152,10 +152,58 @@ TrackingStages::align(const DepthPyramid& source, const DepthPyramid& target, Tr
   return target_camera_from_source_camera;
 }
 
+Eigen::Isometry3d
+TrackingStages::align(const DepthPyramid& source, const DepthPyramid& target, const PixelOwnership& ownership,
+                      TrackingReport& report)
+{
+  Eigen::Isometry3d target_camera_from_source_camera = Eigen::Isometry3d::Identity();
+  if (!in_place_ || !icp_.alignPyramidsInPlace(source, target, ownership)) {
+    report.icp = ProjectiveIcpResult();
+    report.icp.failure_reason = "several objects need the fused ICP path (TrackerOptions::use_fused_path)";
+    return target_camera_from_source_camera;
+  }
+  report.icp = icp_.getResult();
+  target_camera_from_source_camera.matrix() = icp_.getFinalTransformation().cast<double>();
+  return target_camera_from_source_camera;
+}
+
+namespace {
+
+/** The free-space test's count on `level`; every rendered pixel when `ids` is null, else only those of `object_id`. */
+double
+freeSpaceRatio(const DepthPyramid& source, const DepthPyramid& target,
+               const Eigen::Isometry3d& target_camera_from_source_camera, int level, double tolerance_m,
+               const std::uint16_t* ids, std::uint16_t object_id);
+
+} // namespace
+
 double
 TrackingStages::freeSpaceViolationRatio(const DepthPyramid& source, const DepthPyramid& target,
                                         const Eigen::Isometry3d& target_camera_from_source_camera, int level,
                                         double tolerance_m)
+{
+  return freeSpaceRatio(source, target, target_camera_from_source_camera, level, tolerance_m, nullptr, 0);
+}
+
+double
+TrackingStages::freeSpaceViolationRatio(const DepthPyramid& source, const DepthPyramid& target,
+                                        const Eigen::Isometry3d& target_camera_from_source_camera, int level,
+                                        double tolerance_m, std::uint16_t object_id)
+{
+  level = std::min(level, std::min(source.numLevels(), target.numLevels()) - 1);
+  const ObjectIdImage& ids = target.level(level).object_id;
+  if (ids.id.size() != target.level(level).maps.size())
+    throw std::invalid_argument("TrackingStages::freeSpaceViolationRatio: the target pyramid has no object ids");
+  return freeSpaceRatio(source, target, target_camera_from_source_camera, level, tolerance_m, ids.id.data(),
+                        object_id);
+}
+
+namespace {
+
+double
+freeSpaceRatio(const DepthPyramid& source, const DepthPyramid& target,
+               const Eigen::Isometry3d& target_camera_from_source_camera, int level, double tolerance_m,
+               const std::uint16_t* ids, std::uint16_t object_id)
 {
   level = std::min(level, std::min(source.numLevels(), target.numLevels()) - 1);
   const DepthPyramidLevel& raw = source.level(level);
@@ -184,8 +232,8 @@ TrackingStages::freeSpaceViolationRatio(const DepthPyramid& source, const DepthP
     if (u < 0 || v < 0 || u >= width || v >= height)
       continue;
     const std::size_t j = static_cast<std::size_t>(v) * static_cast<std::size_t>(width) + static_cast<std::size_t>(u);
-    if (!std::isfinite(model.normal_z[j]))
-      continue; // background, or a depth edge of the model
+    if (!std::isfinite(model.normal_z[j]) || (ids != nullptr && ids[j] != object_id))
+      continue; // background, a depth edge of the model, or another object
     // Along the ray: the rendered point's depth scaled to this ray is close enough at these tolerances.
     const float tolerance = static_cast<float>(tolerance_m) + 0.01f * model.z_m[j];
     const float difference_m = q.z() - model.z_m[j];
@@ -196,6 +244,8 @@ TrackingStages::freeSpaceViolationRatio(const DepthPyramid& source, const DepthP
   }
   return agreeing + behind > 0 ? static_cast<double>(behind) / static_cast<double>(agreeing + behind) : 0.0;
 }
+
+} // namespace
 
 double
 TrackingStages::finestTargetInlierRatio(const ProjectiveIcpResult& icp)

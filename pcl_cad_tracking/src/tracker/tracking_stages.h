@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include <chrono>
+#include <cstdint>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -105,6 +106,11 @@ public:
    * when report.icp.valid. */
   Eigen::Isometry3d align(const DepthPyramid& source, const DepthPyramid& target, TrackingReport& report);
 
+  /** The same for one object of a target rendered with several (PixelOwnership); the fused path only: with
+   * use_fused_path off, report.icp fails with the reason. */
+  Eigen::Isometry3d align(const DepthPyramid& source, const DepthPyramid& target, const PixelOwnership& ownership,
+                          TrackingReport& report);
+
   /** The free-space test of a converged pose. Every raw point of pyramid level `level`, moved by
    * `target_camera_from_source_camera`, is projected into the rendered level; where it lands on the model (a
    * rendered pixel with a normal, which excludes the pixels along depth edges) it either agrees with the rendered
@@ -116,6 +122,12 @@ public:
   static double freeSpaceViolationRatio(const DepthPyramid& source, const DepthPyramid& target,
                                         const Eigen::Isometry3d& target_camera_from_source_camera, int level,
                                         double tolerance_m);
+
+  /** The same on the pixels of one object of a target rendered with several (its DepthPyramidLevel::object_id
+   * `object_id`): raw points landing on another object say nothing about this one. */
+  static double freeSpaceViolationRatio(const DepthPyramid& source, const DepthPyramid& target,
+                                        const Eigen::Isometry3d& target_camera_from_source_camera, int level,
+                                        double tolerance_m, std::uint16_t object_id);
 
   /** The finest level's inliers as a fraction of the target's valid points (0 without levels). */
   static double finestTargetInlierRatio(const ProjectiveIcpResult& icp);

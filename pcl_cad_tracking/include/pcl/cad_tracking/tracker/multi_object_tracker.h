@@ -1,0 +1,96 @@
+#pragma once
+
+#include <pcl/memory.h>
+#include <pcl/cad_tracking/camera/camera_intrinsics.h>
+#include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/depth/object_id_image.h>
+#include <pcl/cad_tracking/model/triangle_mesh.h>
+#include <pcl/cad_tracking/tracker/depth_tracker.h>
+
+#include <Eigen/Geometry>
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pcl {
+namespace cad_tracking {
+
+/** \brief Tracks several objects in one depth stream, each with its own model, pose and state: CadModelTracker's
+ * loop with the frame explained by all of them at once.
+ *
+ * Per raw frame: the raw depth is preprocessed once (filters, pyramid, normals) for every object; all objects that
+ * have a pose are rendered in one pass into one depth buffer with a per-pixel object id (the nearest surface wins, so
+ * objects hide each other as they do in the scene), and the rendered pyramid carries the ids down its levels; then
+ * each object's ICP runs on its own pixels only (PixelOwnership): it pairs with its own rendered surface, and no raw
+ * pixel another object owns is its source, so an object partly hidden by another is not pulled onto the one in front,
+ * and two objects that touch do not slide onto each other. Each object's frame is then checked as CadModelTracker
+ * checks it (coverage of its own visible surface, free space on its own pixels, held directions) and gets its own
+ * TrackingReport and TrackingState.
+ *
+ * An object without a pose (before reset(), or after clearPose()) is not rendered and reports `lost` with the reason
+ * "no pose"; it owns no pixel, so it cannot hide the others. An object whose frame fails keeps its pose and stays in
+ * the render: its pixels are still its own (a hand in front of it, a frame without its depth), and giving them to its
+ * neighbours is what would make them slide. One object tracks exactly as it would alone (ownership then changes
+ * nothing; test_object_ownership).
+ *
+ * Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb when no DISPLAY is set. */
+class MultiObjectTracker
+{
+public:
+  using Ptr = pcl::shared_ptr<MultiObjectTracker>;
+  using ConstPtr = pcl::shared_ptr<const MultiObjectTracker>;
+
+  /** \brief One object of the scene: a name for reports and file names, and its model (metres, its own frame). */
+  struct Object
+  {
+    std::string name;
+    TriangleMesh model;
+  };
+
+  /** \throws std::invalid_argument for no objects, an empty model, two objects of one name, a name that is empty or
+   *  holds a character outside [A-Za-z0-9_.-] (names become file names), or intrinsics that fail
+   *  CameraIntrinsics::validate() */
+  MultiObjectTracker(const std::vector<Object>& objects, const CameraIntrinsics& intrinsics,
+                     const TrackerOptions& options = TrackerOptions());
+  ~MultiObjectTracker();
+  MultiObjectTracker(const MultiObjectTracker&) = delete;
+  MultiObjectTracker& operator=(const MultiObjectTracker&) = delete;
+
+  std::size_t numObjects() const;
+  const std::string& name(std::size_t object) const;
+  /** \brief The index of the object called `name`; numObjects() when there is none. */
+  std::size_t find(const std::string& name) const;
+
+  /** \brief Sets the pose object `object` starts from at the next frame (initialization, relocalization, a reset to
+   * ground truth): it is rendered there.
+   * \throws std::out_of_range for an index beyond numObjects(); std::invalid_argument for a non-finite pose */
+  void reset(std::size_t object, const Eigen::Isometry3d& camera_from_object);
+  /** \brief Takes the object's pose away: it is not rendered and reports lost until reset().
+   * \throws std::out_of_range for an index beyond numObjects() */
+  void clearPose(std::size_t object);
+  bool hasPose(std::size_t object) const;
+  /** \brief camera_from_object after the last frame or reset() (the identity while it has no pose). */
+  const Eigen::Isometry3d& pose(std::size_t object) const;
+
+  /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size): reports[k] is object k's, resized to
+   * numObjects(). A frame that cannot be used at all (wrong size, no valid depth) is a failed frame for every object,
+   * with the same reason. Reports reused from frame to frame keep their capacity. */
+  void track(const DepthFrame& raw_depth, std::vector<TrackingReport>& reports);
+
+  /** \brief The joint render of the last track() (at the poses the frame started from) and its object ids: what an
+   * overlay or a relocalization of one object on the pixels the others do not explain needs. */
+  const DepthFrame& lastRenderedDepth() const;
+  const ObjectIdImage& lastRenderedIds() const;
+
+  const CameraIntrinsics& intrinsics() const;
+  const TrackerOptions& options() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace cad_tracking
+} // namespace pcl

@@ -1,0 +1,270 @@
+// MultiObjectTracker on scenes whose frames are rendered jointly by the library's software renderer at known poses
+// (exact depth, exact per-object ground truth): mutual occlusion, touching objects, an object that never appears,
+// two objects of one model, one object lost and restarted while the other keeps tracking, and bad arguments.
+#include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/tracker/cad_model_tracker.h>
+#include <pcl/cad_tracking/tracker/multi_object_tracker.h>
+
+#include "registration_test_support.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <vector>
+
+using namespace pcl::cad_tracking;
+using pcl::cad_tracking::test::rotationErrorDeg;
+
+namespace {
+
+CameraIntrinsics
+camera()
+{
+  CameraIntrinsics k;
+  k.fx = k.fy = 525.0;
+  k.cx = 319.5;
+  k.cy = 239.5;
+  k.width = 640;
+  k.height = 480;
+  return k;
+}
+
+TrackerOptions
+softwareOptions()
+{
+  TrackerOptions options;
+  options.renderer_backend = DepthRendererBackend::SOFTWARE;
+  return options;
+}
+
+Eigen::Isometry3d
+poseAt(const Eigen::Vector3d& translation_m, double yaw_rad, double pitch_rad)
+{
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  pose.translation() = translation_m;
+  return pose;
+}
+
+double
+translationErrorMm(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth)
+{
+  return (estimate.translation() - truth.translation()).norm() * 1e3;
+}
+
+/** A scene's objects and their true poses per frame; frames rendered jointly by a renderer of its own. */
+struct Scene
+{
+  std::vector<MultiObjectTracker::Object> objects;
+  std::vector<std::vector<Eigen::Isometry3d>> truth; // [frame][object]
+
+  DepthFrame render(std::size_t frame) const
+  {
+    DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+    renderer.setIntrinsics(camera());
+    std::vector<TriangleMesh> meshes;
+    for (const auto& object : objects)
+      meshes.push_back(object.model);
+    renderer.setModels(meshes);
+    DepthFrame depth;
+    ObjectIdImage ids;
+    renderer.render(truth[frame], depth, ids);
+    return depth;
+  }
+};
+
+/** A 30 x 30 x 10 cm box seen obliquely 0.8 m away, and a 12 x 12 x 2 cm plate 1 cm in front of its face towards
+ * the camera that slides across it, left to right, over 20 frames (the box moves a little too). */
+Scene
+occlusionScene()
+{
+  Scene scene;
+  scene.objects.push_back({"box", makeBoxMesh(Eigen::Vector3d(-0.15, -0.15, -0.05), Eigen::Vector3d(0.15, 0.15, 0.05))});
+  scene.objects.push_back({"plate", makeBoxMesh(Eigen::Vector3d(-0.06, -0.06, -0.01), Eigen::Vector3d(0.06, 0.06, 0.01))});
+  for (int f = 0; f < 20; ++f) {
+    const Eigen::Isometry3d box = poseAt(Eigen::Vector3d(0.001 * f, 0.0, 0.8), 0.5 + 0.002 * f, -0.4);
+    const Eigen::Isometry3d plate = box * Eigen::Translation3d(-0.12 + 0.012 * f, -0.02, -0.07);
+    scene.truth.push_back({box, plate});
+  }
+  return scene;
+}
+
+} // namespace
+
+TEST(MultiObjectTracker, TheObjectBehindIsNotPulledOntoTheOneInFront)
+{
+  const Scene scene = occlusionScene();
+  MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
+  CadModelTracker box_alone(scene.objects[0].model, camera(), softwareOptions());
+  for (std::size_t k = 0; k < 2; ++k)
+    tracker.reset(k, scene.truth[0][k]);
+  box_alone.reset(scene.truth[0][0]);
+  std::vector<TrackingReport> reports;
+  double worst_mm[2] = {0.0, 0.0}, worst_deg[2] = {0.0, 0.0}, alone_worst_mm = 0.0;
+  int alone_tracked_while_off = 0;
+  for (std::size_t f = 1; f < scene.truth.size(); ++f) {
+    const DepthFrame raw = scene.render(f);
+    tracker.track(raw, reports);
+    ASSERT_EQ(reports.size(), 2u);
+    for (std::size_t k = 0; k < 2; ++k) {
+      ASSERT_TRUE(reports[k].tracked) << scene.objects[k].name << " frame " << f << ": " << reports[k].failure_reason;
+      worst_mm[k] = std::max(worst_mm[k], translationErrorMm(tracker.pose(k), scene.truth[f][k]));
+      worst_deg[k] = std::max(worst_deg[k], rotationErrorDeg(tracker.pose(k).linear(), scene.truth[f][k].linear()));
+    }
+    const TrackingReport alone = box_alone.track(raw);
+    const double alone_mm = translationErrorMm(box_alone.pose(), scene.truth[f][0]);
+    alone_worst_mm = std::max(alone_worst_mm, alone_mm);
+    alone_tracked_while_off += alone.tracked && alone_mm > 1.0 ? 1 : 0;
+  }
+  std::printf("box behind a sliding plate, worst of 19 frames: together %.4f mm / %.4f deg (plate %.4f mm / %.4f "
+              "deg); the box alone %.2f mm, %d frames reported tracked more than 1 mm off\n",
+              worst_mm[0], worst_deg[0], worst_mm[1], worst_deg[1], alone_worst_mm, alone_tracked_while_off);
+  EXPECT_LT(worst_mm[0], 0.1);
+  EXPECT_LT(worst_deg[0], 0.02);
+  EXPECT_LT(worst_mm[1], 0.1);
+  EXPECT_LT(worst_deg[1], 0.02);
+  // What the scene does to a tracker that knows one object: pulled towards the plate.
+  EXPECT_GT(alone_worst_mm, 1.0);
+}
+
+TEST(MultiObjectTracker, TouchingObjectsDoNotSlideOntoEachOther)
+{
+  // Two boxes side by side on one line of contact, their faces towards the camera flush, moving together.
+  Scene scene;
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05));
+  scene.objects.push_back({"left", box});
+  scene.objects.push_back({"right", makeBoxMesh(Eigen::Vector3d(-0.08, -0.04, -0.05), Eigen::Vector3d(0.08, 0.04, 0.05))});
+  for (int f = 0; f < 15; ++f) {
+    const Eigen::Isometry3d left = poseAt(Eigen::Vector3d(-0.06 + 0.002 * f, 0.01, 0.7), 0.4, -0.35);
+    const Eigen::Isometry3d right = left * Eigen::Translation3d(0.05 + 0.08, 0.0, 0.0); // touching at x = 0.05
+    scene.truth.push_back({left, right});
+  }
+  MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
+  for (std::size_t k = 0; k < 2; ++k)
+    tracker.reset(k, scene.truth[0][k]);
+  std::vector<TrackingReport> reports;
+  double worst_mm = 0.0;
+  for (std::size_t f = 1; f < scene.truth.size(); ++f) {
+    tracker.track(scene.render(f), reports);
+    for (std::size_t k = 0; k < 2; ++k) {
+      ASSERT_TRUE(reports[k].tracked) << scene.objects[k].name << " frame " << f << ": " << reports[k].failure_reason;
+      worst_mm = std::max(worst_mm, translationErrorMm(tracker.pose(k), scene.truth[f][k]));
+    }
+    // Each object's coverage is of its own visible surface.
+    EXPECT_GT(reports[0].model_inlier_ratio, 0.8);
+    EXPECT_GT(reports[1].model_inlier_ratio, 0.8);
+  }
+  std::printf("touching boxes, worst of 14 frames: %.4f mm\n", worst_mm);
+  EXPECT_LT(worst_mm, 0.1);
+}
+
+TEST(MultiObjectTracker, AModelThatNeverAppearsIsLostAndNeverGivesAPose)
+{
+  Scene scene = occlusionScene();
+  scene.truth.resize(6);
+  std::vector<MultiObjectTracker::Object> objects = scene.objects;
+  objects.push_back({"missing", makeSphereMesh(0.05, 12, 24)});
+  MultiObjectTracker tracker(objects, camera(), softwareOptions());
+  for (std::size_t k = 0; k < 2; ++k)
+    tracker.reset(k, scene.truth[0][k]);
+  // Started where the scene has nothing: beside the view, and (second half) behind the camera.
+  const Eigen::Isometry3d beside = poseAt(Eigen::Vector3d(2.0, 0.0, 0.8), 0.0, 0.0);
+  tracker.reset(2, beside);
+  std::vector<TrackingReport> reports;
+  for (std::size_t f = 1; f < scene.truth.size(); ++f) {
+    if (f == 3)
+      tracker.reset(2, poseAt(Eigen::Vector3d(0.0, 0.0, -0.5), 0.0, 0.0));
+    tracker.track(scene.render(f), reports);
+    ASSERT_EQ(reports.size(), 3u);
+    EXPECT_TRUE(reports[0].tracked) << reports[0].failure_reason;
+    EXPECT_TRUE(reports[1].tracked) << reports[1].failure_reason;
+    EXPECT_FALSE(reports[2].tracked);
+    EXPECT_EQ(reports[2].state, TrackingState::lost);
+    EXPECT_FALSE(reports[2].failure_reason.empty());
+  }
+  EXPECT_TRUE(tracker.pose(2).isApprox(poseAt(Eigen::Vector3d(0.0, 0.0, -0.5), 0.0, 0.0)));
+  // An object without a pose reports why, and is not rendered.
+  tracker.clearPose(2);
+  tracker.track(scene.render(5), reports);
+  EXPECT_FALSE(reports[2].tracked);
+  EXPECT_NE(reports[2].failure_reason.find("no pose"), std::string::npos) << reports[2].failure_reason;
+  EXPECT_EQ(tracker.lastRenderedIds().count(2), 0u);
+  EXPECT_GT(tracker.lastRenderedIds().count(0), 1000u);
+}
+
+TEST(MultiObjectTracker, TwoObjectsOfOneModelAndOneLostAndRestartedWhileTheOtherTracks)
+{
+  Scene scene;
+  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05));
+  scene.objects.push_back({"cube_a", cube});
+  scene.objects.push_back({"cube_b", cube});
+  for (int f = 0; f < 16; ++f) {
+    scene.truth.push_back({poseAt(Eigen::Vector3d(-0.12 + 0.002 * f, 0.0, 0.75), 0.5 + 0.01 * f, -0.4),
+                           poseAt(Eigen::Vector3d(0.12, 0.03 - 0.002 * f, 0.7), -0.3, 0.45 + 0.01 * f)});
+  }
+  MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
+  for (std::size_t k = 0; k < 2; ++k)
+    tracker.reset(k, scene.truth[0][k]);
+  std::vector<TrackingReport> reports;
+  double worst_a_mm = 0.0, worst_b_mm = 0.0;
+  bool a_was_lost = false;
+  for (std::size_t f = 1; f < scene.truth.size(); ++f) {
+    if (f == 5) // cube_a thrown 30 cm away, onto empty space: lost on the next frames
+      tracker.reset(0, scene.truth[f - 1][0] * Eigen::Translation3d(0.0, 0.3, 0.0));
+    if (f == 9) // and restarted where it is (what relocalization gives), while cube_b kept tracking
+      tracker.reset(0, scene.truth[f - 1][0]);
+    tracker.track(scene.render(f), reports);
+    ASSERT_TRUE(reports[1].tracked) << "frame " << f << ": " << reports[1].failure_reason;
+    worst_b_mm = std::max(worst_b_mm, translationErrorMm(tracker.pose(1), scene.truth[f][1]));
+    if (f >= 5 && f < 9) {
+      a_was_lost = a_was_lost || !reports[0].tracked;
+      // Never a wrong pose reported as tracked.
+      if (reports[0].tracked)
+        EXPECT_LT(translationErrorMm(tracker.pose(0), scene.truth[f][0]), 1.0) << "frame " << f;
+    } else {
+      ASSERT_TRUE(reports[0].tracked) << "frame " << f << ": " << reports[0].failure_reason;
+      worst_a_mm = std::max(worst_a_mm, translationErrorMm(tracker.pose(0), scene.truth[f][0]));
+    }
+  }
+  std::printf("two cubes of one model, worst: a %.4f mm (outside its lost frames), b %.4f mm\n", worst_a_mm,
+              worst_b_mm);
+  EXPECT_TRUE(a_was_lost);
+  EXPECT_LT(worst_a_mm, 0.1);
+  EXPECT_LT(worst_b_mm, 0.1);
+}
+
+TEST(MultiObjectTracker, RefusesBadObjectsAndPoses)
+{
+  const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05));
+  EXPECT_THROW(MultiObjectTracker({}, camera(), softwareOptions()), std::invalid_argument);
+  EXPECT_THROW(MultiObjectTracker({{"a", cube}, {"a", cube}}, camera(), softwareOptions()), std::invalid_argument);
+  EXPECT_THROW(MultiObjectTracker({{"a/b", cube}}, camera(), softwareOptions()), std::invalid_argument);
+  EXPECT_THROW(MultiObjectTracker({{"", cube}}, camera(), softwareOptions()), std::invalid_argument);
+  EXPECT_THROW(MultiObjectTracker({{"a", TriangleMesh()}}, camera(), softwareOptions()), std::invalid_argument);
+  MultiObjectTracker tracker({{"a", cube}, {"b", cube}}, camera(), softwareOptions());
+  EXPECT_EQ(tracker.find("b"), 1u);
+  EXPECT_EQ(tracker.find("c"), 2u);
+  EXPECT_THROW(tracker.reset(2, Eigen::Isometry3d::Identity()), std::out_of_range);
+  Eigen::Isometry3d nan_pose = Eigen::Isometry3d::Identity();
+  nan_pose(0, 3) = std::nan("");
+  EXPECT_THROW(tracker.reset(0, nan_pose), std::invalid_argument);
+  // A frame of another size fails every object with the reason.
+  DepthFrame small;
+  small.resize(320, 240);
+  std::vector<TrackingReport> reports;
+  tracker.reset(0, poseAt(Eigen::Vector3d(0, 0, 0.7), 0.3, 0.3));
+  tracker.track(small, reports);
+  ASSERT_EQ(reports.size(), 2u);
+  for (const TrackingReport& report : reports) {
+    EXPECT_FALSE(report.tracked);
+    EXPECT_NE(report.failure_reason.find("320 x 240"), std::string::npos) << report.failure_reason;
+  }
+}
