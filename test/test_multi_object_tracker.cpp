@@ -257,8 +257,7 @@ TEST(MultiObjectTracker, RefusesBadObjectsAndPoses)
   nan_pose(0, 3) = std::nan("");
   EXPECT_THROW(tracker.reset(0, nan_pose), std::invalid_argument);
   // A frame of another size fails every object with the reason.
-  DepthFrame small;
-  small.resize(320, 240);
+  const DepthFrame small(320, 240);
   std::vector<TrackingReport> reports;
   tracker.reset(0, poseAt(Eigen::Vector3d(0, 0, 0.7), 0.3, 0.3));
   tracker.track(small, reports);

@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -224,9 +223,7 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
     if (!s.has_pose[k])
       reports[k].failure_reason = "no pose (not started, or its pose was cleared)";
   if (s.rendered_objects.empty()) {
-    s.rendered_depth.resize(raw_depth.width, raw_depth.height);
-    std::fill(s.rendered_depth.depth_m.begin(), s.rendered_depth.depth_m.end(),
-              std::numeric_limits<float>::quiet_NaN());
+    s.rendered_depth = DepthFrame(raw_depth.width, raw_depth.height); // all NaN: nothing to render
     s.object_ids = ObjectIdImage(raw_depth.width, raw_depth.height);
     return;
   }
