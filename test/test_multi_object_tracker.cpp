@@ -81,18 +81,20 @@ struct Scene
   }
 };
 
-/** A 30 x 30 x 10 cm box seen obliquely 0.8 m away, and a 12 x 12 x 2 cm plate 1 cm in front of its face towards
- * the camera that slides across it, left to right, over 20 frames (the box moves a little too). */
+/** A 30 x 30 x 10 cm box seen obliquely 0.8 m away, and a 12 x 12 x 3 cm block 5 mm in front of its face towards
+ * the camera (its front face 3.5 cm from the box's) that slides across it, 6 mm a frame, over 20 frames (the box
+ * moves a little too). */
 Scene
 occlusionScene()
 {
   Scene scene;
   scene.objects.push_back({"box", makeBoxMesh(Eigen::Vector3d(-0.15, -0.15, -0.05), Eigen::Vector3d(0.15, 0.15, 0.05))});
-  scene.objects.push_back({"plate", makeBoxMesh(Eigen::Vector3d(-0.06, -0.06, -0.01), Eigen::Vector3d(0.06, 0.06, 0.01))});
+  scene.objects.push_back(
+      {"block", makeBoxMesh(Eigen::Vector3d(-0.06, -0.06, -0.015), Eigen::Vector3d(0.06, 0.06, 0.015))});
   for (int f = 0; f < 20; ++f) {
     const Eigen::Isometry3d box = poseAt(Eigen::Vector3d(0.001 * f, 0.0, 0.8), 0.5 + 0.002 * f, -0.4);
-    const Eigen::Isometry3d plate = box * Eigen::Translation3d(-0.12 + 0.012 * f, -0.02, -0.07);
-    scene.truth.push_back({box, plate});
+    const Eigen::Isometry3d block = box * Eigen::Translation3d(-0.06 + 0.006 * f, -0.02, -0.07);
+    scene.truth.push_back({box, block});
   }
   return scene;
 }
@@ -102,8 +104,12 @@ occlusionScene()
 TEST(MultiObjectTracker, TheObjectBehindIsNotPulledOntoTheOneInFront)
 {
   const Scene scene = occlusionScene();
-  MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
-  CadModelTracker box_alone(scene.objects[0].model, camera(), softwareOptions());
+  // The paper's least squares, whose pull by wrong pairs Tukey's weighting would only damp: what ownership prevents
+  // must show in the tracker alone.
+  TrackerOptions least_squares = softwareOptions();
+  least_squares.icp.tukey_weighting = false;
+  MultiObjectTracker tracker(scene.objects, camera(), least_squares);
+  CadModelTracker box_alone(scene.objects[0].model, camera(), least_squares);
   for (std::size_t k = 0; k < 2; ++k)
     tracker.reset(k, scene.truth[0][k]);
   box_alone.reset(scene.truth[0][0]);
@@ -124,15 +130,16 @@ TEST(MultiObjectTracker, TheObjectBehindIsNotPulledOntoTheOneInFront)
     alone_worst_mm = std::max(alone_worst_mm, alone_mm);
     alone_tracked_while_off += alone.tracked && alone_mm > 1.0 ? 1 : 0;
   }
-  std::printf("box behind a sliding plate, worst of 19 frames: together %.4f mm / %.4f deg (plate %.4f mm / %.4f "
+  std::printf("box behind a sliding block, worst of 19 frames: together %.4f mm / %.4f deg (block %.4f mm / %.4f "
               "deg); the box alone %.2f mm, %d frames reported tracked more than 1 mm off\n",
               worst_mm[0], worst_deg[0], worst_mm[1], worst_deg[1], alone_worst_mm, alone_tracked_while_off);
   EXPECT_LT(worst_mm[0], 0.1);
   EXPECT_LT(worst_deg[0], 0.02);
   EXPECT_LT(worst_mm[1], 0.1);
   EXPECT_LT(worst_deg[1], 0.02);
-  // What the scene does to a tracker that knows one object: pulled towards the plate.
-  EXPECT_GT(alone_worst_mm, 1.0);
+  // What the scene does to a tracker that knows one object: pulled towards the block, and reported tracked.
+  EXPECT_GT(alone_worst_mm, 3.0);           // measured 6.96 mm
+  EXPECT_GT(alone_tracked_while_off, 10); // measured 19 of 19
 }
 
 TEST(MultiObjectTracker, TouchingObjectsDoNotSlideOntoEachOther)
@@ -151,19 +158,30 @@ TEST(MultiObjectTracker, TouchingObjectsDoNotSlideOntoEachOther)
   for (std::size_t k = 0; k < 2; ++k)
     tracker.reset(k, scene.truth[0][k]);
   std::vector<TrackingReport> reports;
-  double worst_mm = 0.0;
+  // The neighbour hides the face each box touches it with, so a box can show two faces only and hold the direction
+  // along their edge (state uncertain, its pose there the motion prior); a frame reported `tracking` is exact.
+  double worst_tracking_mm = 0.0, worst_mm = 0.0;
+  int uncertain_frames = 0;
   for (std::size_t f = 1; f < scene.truth.size(); ++f) {
     tracker.track(scene.render(f), reports);
     for (std::size_t k = 0; k < 2; ++k) {
       ASSERT_TRUE(reports[k].tracked) << scene.objects[k].name << " frame " << f << ": " << reports[k].failure_reason;
-      worst_mm = std::max(worst_mm, translationErrorMm(tracker.pose(k), scene.truth[f][k]));
+      const double error_mm = translationErrorMm(tracker.pose(k), scene.truth[f][k]);
+      worst_mm = std::max(worst_mm, error_mm);
+      if (reports[k].state == TrackingState::tracking)
+        worst_tracking_mm = std::max(worst_tracking_mm, error_mm);
+      else
+        ++uncertain_frames;
+      // Each object's coverage is of its own visible surface.
+      EXPECT_GT(reports[k].model_inlier_ratio, 0.8) << scene.objects[k].name << " frame " << f;
     }
-    // Each object's coverage is of its own visible surface.
-    EXPECT_GT(reports[0].model_inlier_ratio, 0.8);
-    EXPECT_GT(reports[1].model_inlier_ratio, 0.8);
   }
-  std::printf("touching boxes, worst of 14 frames: %.4f mm\n", worst_mm);
-  EXPECT_LT(worst_mm, 0.1);
+  std::printf("touching boxes, 14 frames: worst %.4f mm on tracking frames, %.4f mm on all (%d uncertain)\n",
+              worst_tracking_mm, worst_mm, uncertain_frames);
+  EXPECT_LT(worst_tracking_mm, 0.1);
+  EXPECT_LT(worst_mm, 2.5); // within about a frame's motion (2 mm) where a direction was held
+  for (std::size_t k = 0; k < 2; ++k)
+    EXPECT_LT(translationErrorMm(tracker.pose(k), scene.truth.back()[k]), 0.1) << scene.objects[k].name;
 }
 
 TEST(MultiObjectTracker, AModelThatNeverAppearsIsLostAndNeverGivesAPose)
@@ -227,8 +245,9 @@ TEST(MultiObjectTracker, TwoObjectsOfOneModelAndOneLostAndRestartedWhileTheOther
     if (f >= 5 && f < 9) {
       a_was_lost = a_was_lost || !reports[0].tracked;
       // Never a wrong pose reported as tracked.
-      if (reports[0].tracked)
+      if (reports[0].tracked) {
         EXPECT_LT(translationErrorMm(tracker.pose(0), scene.truth[f][0]), 1.0) << "frame " << f;
+      }
     } else {
       ASSERT_TRUE(reports[0].tracked) << "frame " << f << ": " << reports[0].failure_reason;
       worst_a_mm = std::max(worst_a_mm, translationErrorMm(tracker.pose(0), scene.truth[f][0]));

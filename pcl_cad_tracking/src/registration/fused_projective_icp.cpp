@@ -511,8 +511,11 @@ FusedProjectiveIcp::restrictTargetToObject(const Level& target, const std::uint1
 
 void
 FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& compact, const std::uint16_t* ids,
-                                       std::uint16_t object_id)
+                                       const float* owner_depth_m)
 {
+  const std::uint16_t object_id = ownership_.object_id;
+  const float margin_m = static_cast<float>(ownership_.other_object_margin_m);
+  const float margin_ratio = static_cast<float>(ownership_.other_object_margin_ratio);
   for (std::vector<float>* plane :
        {&compact.x_m, &compact.y_m, &compact.z_m, &compact.normal_x, &compact.normal_y, &compact.normal_z})
     plane->reserve(level.size); // see reserveForPoints()
@@ -522,9 +525,13 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
   constexpr std::size_t kBlock = 8192;
   const std::size_t num_blocks = (level.size + kBlock - 1) / kBlock;
   block_offsets_.resize(num_blocks + 1); // capacity kept
-  const auto isValid = [&level, ids, object_id](std::size_t i) {
-    return std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i]) &&
-           (ids == nullptr || ids[i] == object_id || ids[i] == PixelOwnership::kUnowned);
+  const auto isValid = [&](std::size_t i) {
+    if (!(std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i])))
+      return false;
+    if (ids == nullptr || ids[i] == object_id || ids[i] == PixelOwnership::kUnowned)
+      return true;
+    // Another object's pixel: this object's only where the raw depth is not that object's surface.
+    return std::abs(level.z[i] - owner_depth_m[i]) > margin_m + margin_ratio * owner_depth_m[i];
   };
   std::size_t* offsets = block_offsets_.data();
   const std::ptrdiff_t num_blocks_signed = static_cast<std::ptrdiff_t>(num_blocks);
@@ -860,7 +867,7 @@ FusedProjectiveIcp::alignLevel(int level, int iterations, Eigen::Matrix4f& estim
 
   // Only the valid source points, in their order, once per level rather than once per iteration: most pixels of a
   // frame are usually background without depth (80 % on Castle-simu), and they would cost every iteration a visit.
-  compactValidPoints(source, compact_source_storage_, ids, ownership_.object_id);
+  compactValidPoints(source, compact_source_storage_, ids, whole_target.z);
   reserveForPoints(source.size);
   report.source_stride = static_cast<int>(last_source_stride_);
   report.valid_source = compact_source_storage_.num_valid_points;

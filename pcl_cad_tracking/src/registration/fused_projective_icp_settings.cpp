@@ -3,6 +3,7 @@
 
 #include <pcl/cad_tracking/registration/fused_projective_icp.h>
 
+#include <cmath>
 #include <cstddef>
 #include <stdexcept>
 #include <string>
@@ -26,6 +27,12 @@ FusedProjectiveIcp::setOwnership(const PixelOwnership& ownership)
   if (ownership.object_id == PixelOwnership::kUnowned)
     throw std::invalid_argument("pcl::cad_tracking::FusedProjectiveIcp::setOwnership: object_id " +
                                 std::to_string(ownership.object_id) + " is PixelOwnership::kUnowned, no object's id");
+  if (!(ownership.other_object_margin_m >= 0.0 && std::isfinite(ownership.other_object_margin_m)) ||
+      !(ownership.other_object_margin_ratio >= 0.0 && std::isfinite(ownership.other_object_margin_ratio)))
+    throw std::invalid_argument("pcl::cad_tracking::FusedProjectiveIcp::setOwnership: other_object_margin_m and "
+                                "other_object_margin_ratio must be finite and >= 0, got " +
+                                std::to_string(ownership.other_object_margin_m) + " and " +
+                                std::to_string(ownership.other_object_margin_ratio));
   ownership_ = ownership;
 }
 

@@ -256,10 +256,10 @@ private:
   static void viewLevels(const DepthPyramid& pyramid, std::vector<Level>& levels);
   /** Reserves the per-pair buffers for a level of `points` source points. */
   void reserveForPoints(std::size_t points);
-  /** The finite points of `level` and their normals, in order, as one row; with `ids`, only the points whose pixel
-   * is `object_id`'s or nobody's (PixelOwnership). */
+  /** The finite points of `level` and their normals, in order, as one row; with `ids` (and `owner_depth_m`, the
+   * target's depth of each pixel), only the points PixelOwnership gives `ownership_.object_id`. */
   void compactValidPoints(const Level& level, VertexNormalMap& compact, const std::uint16_t* ids = nullptr,
-                          std::uint16_t object_id = 0);
+                          const float* owner_depth_m = nullptr);
   /** `target` with the normals of every pixel not `object_id`'s NaN (so that no gate passes there, windows included)
    * and its valid count the object's, into `owned` (its normal plane in owned_target_nz_). */
   void restrictTargetToObject(const Level& target, const std::uint16_t* ids, std::uint16_t object_id, Level& owned);
