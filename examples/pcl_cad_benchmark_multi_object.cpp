@@ -1,0 +1,258 @@
+// Time per frame of MultiObjectTracker against CadModelTracker, side by side in one run (runs alternating), and each
+// object's error: one object (Castle-simu's real frames and model) through both trackers, and a synthetic scene of
+// three objects (a 30 cm box, a sphere in front of it, the Stanford bunny beside them, moving) tracked together and
+// each alone. Prints tables; asserts nothing.
+//   pcl_cad_benchmark_multi_object [-runs N (default 5)] [-threads N] [-renderer software|vtk]
+
+#include "benchmark_support.h"
+#include "command_line.h"
+
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/io/visp_castle_simu.h>
+#include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
+#include <pcl/cad_tracking/simulation/benchmark_sequences.h>
+#include <pcl/cad_tracking/tracker/cad_model_tracker.h>
+#include <pcl/cad_tracking/tracker/multi_object_tracker.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+using namespace pcl::cad_tracking;
+using pcl::cad_tracking::benchmark::percentile;
+
+namespace {
+
+/** Frames with per-object ground truth, in memory. */
+struct Scene
+{
+  std::string name;
+  CameraIntrinsics intrinsics;
+  std::vector<MultiObjectTracker::Object> objects;
+  std::vector<DepthFrame> frames;
+  std::vector<std::vector<Eigen::Isometry3d>> truth; // [frame][object]
+};
+
+Scene
+castleSimu()
+{
+  const std::unique_ptr<DepthSequence> sequence = openCastleSimuSequence();
+  Scene scene;
+  scene.name = "Castle-simu";
+  scene.intrinsics = sequence->intrinsics();
+  scene.objects.push_back({"castle", loadCadModel(sequence->modelParts())});
+  for (int i = 0; i < sequence->size(); ++i) {
+    SequenceFrame frame = sequence->frame(i);
+    scene.frames.push_back(std::move(frame.depth));
+    scene.truth.push_back({*frame.ground_truth_camera_from_model});
+  }
+  return scene;
+}
+
+Eigen::Isometry3d
+poseAt(const Eigen::Vector3d& translation_m, double yaw_rad, double pitch_rad)
+{
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  pose.translation() = translation_m;
+  return pose;
+}
+
+/** The box, a 6 cm sphere passing in front of it and the bunny (scaled to about 15 cm) beside them, 40 frames, exact
+ * depth from the software renderer. */
+Scene
+threeObjects()
+{
+  Scene scene;
+  scene.name = "box, sphere, bunny";
+  scene.intrinsics = benchmark::vgaIntrinsics();
+  scene.objects.push_back({"box", makeBoxMesh(Eigen::Vector3d(-0.15, -0.15, -0.05), Eigen::Vector3d(0.15, 0.15, 0.05))});
+  scene.objects.push_back({"sphere", makeSphereMesh(0.06, 24, 48)});
+  // The npm bunny is y-up and about 9.65 units tall: scaled to 15 cm, standing on its base.
+  CadModelPart bunny_part;
+  bunny_part.path = defaultBunnyModelPath();
+  bunny_part.unit_scale_m_per_unit = 0.15 / 9.65;
+  bunny_part.model_from_part.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  scene.objects.push_back({"bunny", loadCadModel(std::vector<CadModelPart>{bunny_part})});
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setIntrinsics(scene.intrinsics);
+  std::vector<TriangleMesh> meshes;
+  for (const auto& object : scene.objects)
+    meshes.push_back(object.model);
+  renderer.setModels(meshes);
+  ObjectIdImage ids;
+  for (int f = 0; f < 40; ++f) {
+    const Eigen::Isometry3d box = poseAt(Eigen::Vector3d(-0.05 + 0.001 * f, 0.0, 0.9), 0.5 + 0.003 * f, -0.4);
+    const Eigen::Isometry3d sphere = box * Eigen::Translation3d(-0.1 + 0.005 * f, 0.0, -0.05 - 0.07);
+    const Eigen::Isometry3d bunny = poseAt(Eigen::Vector3d(0.25, 0.05 - 0.001 * f, 0.8), 0.2 + 0.01 * f, 0.1);
+    scene.truth.push_back({box, sphere, bunny});
+    DepthFrame depth;
+    renderer.render(scene.truth.back(), depth, ids);
+    scene.frames.push_back(std::move(depth));
+  }
+  return scene;
+}
+
+struct Run
+{
+  std::vector<double> frame_ms;           // per frame: the track() call(s)
+  std::vector<double> mean_error_mm;      // per object
+  std::vector<int> tracking_frames;       // per object
+};
+
+double
+translationErrorMm(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth)
+{
+  return (estimate.translation() - truth.translation()).norm() * 1e3;
+}
+
+/** MultiObjectTracker over `objects` (indices into the scene), from the first frame's truth. */
+Run
+runTogether(const Scene& scene, const std::vector<std::size_t>& objects, const TrackerOptions& options)
+{
+  std::vector<MultiObjectTracker::Object> chosen;
+  for (const std::size_t k : objects)
+    chosen.push_back(scene.objects[k]);
+  MultiObjectTracker tracker(chosen, scene.intrinsics, options);
+  for (std::size_t i = 0; i < objects.size(); ++i)
+    tracker.reset(i, scene.truth[0][objects[i]]);
+  Run run;
+  run.mean_error_mm.assign(objects.size(), 0.0);
+  run.tracking_frames.assign(objects.size(), 0);
+  std::vector<TrackingReport> reports;
+  for (std::size_t f = 1; f < scene.frames.size(); ++f) {
+    const auto start = std::chrono::steady_clock::now();
+    tracker.track(scene.frames[f], reports);
+    run.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      run.mean_error_mm[i] += translationErrorMm(tracker.pose(i), scene.truth[f][objects[i]]);
+      run.tracking_frames[i] += reports[i].state == TrackingState::tracking ? 1 : 0;
+    }
+  }
+  for (double& error : run.mean_error_mm)
+    error /= static_cast<double>(scene.frames.size() - 1);
+  return run;
+}
+
+/** CadModelTracker on object `object` alone (the frames hold the others too). */
+Run
+runAlone(const Scene& scene, std::size_t object, const TrackerOptions& options)
+{
+  CadModelTracker tracker(scene.objects[object].model, scene.intrinsics, options);
+  tracker.reset(scene.truth[0][object]);
+  Run run;
+  run.mean_error_mm.assign(1, 0.0);
+  run.tracking_frames.assign(1, 0);
+  TrackingReport report;
+  for (std::size_t f = 1; f < scene.frames.size(); ++f) {
+    const auto start = std::chrono::steady_clock::now();
+    tracker.track(scene.frames[f], report);
+    run.frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    run.mean_error_mm[0] += translationErrorMm(tracker.pose(), scene.truth[f][object]);
+    run.tracking_frames[0] += report.state == TrackingState::tracking ? 1 : 0;
+  }
+  run.mean_error_mm[0] /= static_cast<double>(scene.frames.size() - 1);
+  return run;
+}
+
+double
+median(const std::vector<double>& values)
+{
+  return percentile(values, 0.5);
+}
+
+/** The median over runs of each run's median frame time. */
+double
+medianOfMedians(const std::vector<Run>& runs)
+{
+  std::vector<double> medians;
+  for (const Run& run : runs)
+    medians.push_back(median(run.frame_ms));
+  return median(medians);
+}
+
+} // namespace
+
+int
+main(int argc, char** argv)
+{
+  examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_multi_object");
+  if (command_line.helpRequested()) {
+    std::printf("Time per frame of MultiObjectTracker against CadModelTracker (Castle-simu, one object) and of three\n"
+                "objects tracked together against one and each alone (a synthetic scene), with each object's error.\n"
+                "Usage: %s [-runs N (default 5)] [-threads N] [-renderer software|vtk (default software)]\n"
+                "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
+                argv[0]);
+    return 0;
+  }
+  int runs = 5, threads = 0;
+  std::string renderer_name = "software";
+  try {
+    command_line.value("-runs", runs, examples::Quantity{"the number of runs", "5"}.atLeast(1));
+    command_line.value("-threads", threads, examples::Quantity{"the number of threads", "2"}.atLeast(1));
+    command_line.choice("-renderer", renderer_name, {"software", "vtk"});
+    command_line.finish();
+  } catch (const examples::UsageError& error) {
+    return command_line.reportUsageError(error);
+  }
+  TrackerOptions options;
+  options.renderer_backend = parseDepthRendererBackend(renderer_name);
+  options.num_threads = threads;
+  std::printf("machine: %s; renderer %s; %d runs each, alternating\n", benchmark::cpuModel().c_str(),
+              renderer_name.c_str(), runs);
+
+  const Scene castle = castleSimu();
+  std::vector<Run> alone_runs, together_runs;
+  for (int r = 0; r < runs; ++r) {
+    alone_runs.push_back(runAlone(castle, 0, options));
+    together_runs.push_back(runTogether(castle, {0}, options));
+  }
+  std::printf("\n| %s, one object | median ms/frame | mean error mm | tracking frames |\n|---|---:|---:|---:|\n",
+              castle.name.c_str());
+  std::printf("| CadModelTracker | %.2f | %.4f | %d |\n", medianOfMedians(alone_runs),
+              alone_runs[0].mean_error_mm[0], alone_runs[0].tracking_frames[0]);
+  std::printf("| MultiObjectTracker | %.2f | %.4f | %d |\n", medianOfMedians(together_runs),
+              together_runs[0].mean_error_mm[0], together_runs[0].tracking_frames[0]);
+  std::printf("ratio MultiObjectTracker / CadModelTracker: %.3f\n",
+              medianOfMedians(together_runs) / medianOfMedians(alone_runs));
+
+  const Scene three = threeObjects();
+  std::vector<Run> one_runs, three_runs;
+  std::vector<std::vector<Run>> alone(3);
+  for (int r = 0; r < runs; ++r) {
+    one_runs.push_back(runTogether(three, {0}, options));
+    three_runs.push_back(runTogether(three, {0, 1, 2}, options));
+    for (std::size_t k = 0; k < 3; ++k)
+      alone[k].push_back(runAlone(three, k, options));
+  }
+  std::printf("\n| %s, %zu frames | median ms/frame | box error mm | sphere error mm | bunny error mm | tracking "
+              "frames (box, sphere, bunny) |\n|---|---:|---:|---:|---:|---|\n",
+              three.name.c_str(), three.frames.size() - 1);
+  const Run& t = three_runs[0];
+  std::printf("| MultiObjectTracker, all three | %.2f | %.4f | %.4f | %.4f | %d, %d, %d |\n",
+              medianOfMedians(three_runs), t.mean_error_mm[0], t.mean_error_mm[1], t.mean_error_mm[2],
+              t.tracking_frames[0], t.tracking_frames[1], t.tracking_frames[2]);
+  std::printf("| MultiObjectTracker, the box only | %.2f | %.4f | - | - | %d |\n", medianOfMedians(one_runs),
+              one_runs[0].mean_error_mm[0], one_runs[0].tracking_frames[0]);
+  const char* names[3] = {"box", "sphere", "bunny"};
+  double alone_sum_ms = 0.0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    alone_sum_ms += medianOfMedians(alone[k]);
+    std::printf("| CadModelTracker, the %s alone | %.2f | %s%.4f%s | %d |\n", names[k], medianOfMedians(alone[k]),
+                k == 0 ? "" : (k == 1 ? "- | " : "- | - | "), alone[k][0].mean_error_mm[0],
+                k == 0 ? " | - | -" : (k == 1 ? " | -" : ""), alone[k][0].tracking_frames[0]);
+  }
+  std::printf("three objects / one (MultiObjectTracker): %.3f; three CadModelTrackers, one per object: %.2f ms\n",
+              medianOfMedians(three_runs) / medianOfMedians(one_runs), alone_sum_ms);
+  return 0;
+}
