@@ -1,6 +1,9 @@
 // MultiObjectTracker on scenes whose frames are rendered jointly by the library's software renderer at known poses
 // (exact depth, exact per-object ground truth): mutual occlusion, touching objects, an object that never appears,
 // two objects of one model, one object lost and restarted while the other keeps tracking, and bad arguments.
+#include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/io/visp_castle_simu.h>
+#include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/cad_model_tracker.h>
@@ -285,4 +288,25 @@ TEST(MultiObjectTracker, RefusesBadObjectsAndPoses)
     EXPECT_FALSE(report.tracked);
     EXPECT_NE(report.failure_reason.find("320 x 240"), std::string::npos) << report.failure_reason;
   }
+}
+
+TEST(MultiObjectTracker, OneObjectTracksExactlyAsCadModelTrackerOnCastleSimu)
+{
+  const std::unique_ptr<DepthSequence> sequence = openCastleSimuSequence();
+  const TriangleMesh model = loadCadModel(sequence->modelParts());
+  MultiObjectTracker together({{"castle", model}}, sequence->intrinsics(), softwareOptions());
+  CadModelTracker alone(model, sequence->intrinsics(), softwareOptions());
+  const Eigen::Isometry3d start = *sequence->frame(0).ground_truth_camera_from_model;
+  together.reset(0, start);
+  alone.reset(start);
+  std::vector<TrackingReport> reports;
+  for (int f = 1; f < 12; ++f) {
+    const SequenceFrame frame = sequence->frame(f);
+    together.track(frame.depth, reports);
+    const TrackingReport report = alone.track(frame.depth);
+    ASSERT_TRUE(report.tracked) << report.failure_reason;
+    EXPECT_EQ(reports[0].state, report.state) << "frame " << f;
+    EXPECT_TRUE(together.pose(0).matrix() == alone.pose().matrix()) << "frame " << f;
+  }
+  EXPECT_LT(translationErrorMm(together.pose(0), *sequence->frame(11).ground_truth_camera_from_model), 0.1);
 }

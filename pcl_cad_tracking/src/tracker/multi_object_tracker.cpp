@@ -6,6 +6,7 @@
 #include "tracking_stages.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -68,6 +69,7 @@ struct MultiObjectTracker::Impl
   DepthFrame rendered_depth;
   ObjectIdImage rendered_ids;  // render ids
   ObjectIdImage object_ids;    // the same as object indices, for lastRenderedIds()
+  bool object_ids_current = false;
   DepthPyramid raw_pyramid;
   DepthPyramid rendered_pyramid;
   PixelOwnership ownership;
@@ -174,7 +176,21 @@ MultiObjectTracker::lastRenderedDepth() const
 const ObjectIdImage&
 MultiObjectTracker::lastRenderedIds() const
 {
-  return impl_->object_ids;
+  Impl& s = *impl_;
+  if (s.object_ids_current)
+    return s.object_ids;
+  // Object indices: render ids differ from them while some object has no pose; one object's render has no ids.
+  const DepthFrame& depth = s.rendered_depth;
+  s.object_ids.resize(depth.width, depth.height);
+  const bool one_object = s.rendered_objects.size() == 1;
+  for (std::size_t i = 0; i < depth.depth_m.size(); ++i) {
+    if (!std::isfinite(depth.depth_m[i]))
+      s.object_ids.id[i] = ObjectIdImage::kNone;
+    else
+      s.object_ids.id[i] = static_cast<std::uint16_t>(s.rendered_objects[one_object ? 0 : s.rendered_ids.id[i]]);
+  }
+  s.object_ids_current = true;
+  return s.object_ids;
 }
 
 const CameraIntrinsics&
@@ -224,23 +240,27 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
       reports[k].failure_reason = "no pose (not started, or its pose was cleared)";
   if (s.rendered_objects.empty()) {
     s.rendered_depth = DepthFrame(raw_depth.width, raw_depth.height); // all NaN: nothing to render
-    s.object_ids = ObjectIdImage(raw_depth.width, raw_depth.height);
+    s.object_ids_current = false;
     return;
   }
   stage = detail::TrackingClock::now();
   for (std::size_t r = 0; r < s.rendered_objects.size(); ++r)
     s.render_poses[r] = s.camera_from_object[s.rendered_objects[r]];
-  s.renderer.render(s.render_poses, s.rendered_depth, s.rendered_ids);
+  // One object rendered: every pixel is its own or nobody's, so ownership would change nothing (bit for bit,
+  // test_object_ownership) and cost the id passes; CadModelTracker's stages then, at its speed.
+  const bool one_object = s.rendered_objects.size() == 1;
+  if (one_object)
+    s.renderer.render(s.render_poses[0], s.rendered_depth);
+  else
+    s.renderer.render(s.render_poses, s.rendered_depth, s.rendered_ids);
   const double render_ms = detail::millisecondsSince(stage);
   stage = detail::TrackingClock::now();
-  s.rendered_pyramid.build(s.rendered_depth, stages.intrinsics(), &s.rendered_ids, stages.renderedPyramidOptions());
+  if (one_object)
+    s.rendered_pyramid.build(s.rendered_depth, stages.intrinsics(), stages.renderedPyramidOptions());
+  else
+    s.rendered_pyramid.build(s.rendered_depth, stages.intrinsics(), &s.rendered_ids, stages.renderedPyramidOptions());
   const double rendered_ms = detail::millisecondsSince(stage);
-  // The public ids are object indices; render ids differ only while some object has no pose.
-  s.object_ids = s.rendered_ids;
-  if (s.rendered_objects.size() != n)
-    for (std::uint16_t& id : s.object_ids.id)
-      if (id != ObjectIdImage::kNone)
-        id = static_cast<std::uint16_t>(s.rendered_objects[id]);
+  s.object_ids_current = false; // lastRenderedIds() makes them when asked
 
   s.ownership.target_ids_per_level.resize(static_cast<std::size_t>(s.rendered_pyramid.numLevels()));
   for (int l = 0; l < s.rendered_pyramid.numLevels(); ++l)
@@ -259,7 +279,8 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
     };
     s.ownership.object_id = static_cast<std::uint16_t>(r);
     const Eigen::Isometry3d previous_camera_from_current =
-        stages.align(s.raw_pyramid, s.rendered_pyramid, s.ownership, report);
+        one_object ? stages.align(s.raw_pyramid, s.rendered_pyramid, report)
+                   : stages.align(s.raw_pyramid, s.rendered_pyramid, s.ownership, report);
     if (!report.icp.valid) {
       fail(report.icp.failure_reason);
       continue;
@@ -271,9 +292,14 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
       continue;
     }
     if (stages.options().max_free_space_violation_ratio < 1.0 && report.icp.last_constraints.held_directions == 0) {
-      report.free_space_violation_ratio = detail::TrackingStages::freeSpaceViolationRatio(
-          s.raw_pyramid, s.rendered_pyramid, previous_camera_from_current, stages.options().free_space_check_level,
-          stages.options().free_space_tolerance_m, static_cast<std::uint16_t>(r));
+      report.free_space_violation_ratio =
+          one_object ? detail::TrackingStages::freeSpaceViolationRatio(
+                           s.raw_pyramid, s.rendered_pyramid, previous_camera_from_current,
+                           stages.options().free_space_check_level, stages.options().free_space_tolerance_m)
+                     : detail::TrackingStages::freeSpaceViolationRatio(
+                           s.raw_pyramid, s.rendered_pyramid, previous_camera_from_current,
+                           stages.options().free_space_check_level, stages.options().free_space_tolerance_m,
+                           static_cast<std::uint16_t>(r));
       if (report.free_space_violation_ratio > stages.options().max_free_space_violation_ratio) {
         fail("converged, but " + std::to_string(static_cast<int>(100.0 * report.free_space_violation_ratio)) +
              " % of the raw points on the object lie behind its surface (maximum " +

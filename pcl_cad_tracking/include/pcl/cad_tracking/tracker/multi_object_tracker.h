@@ -32,8 +32,8 @@ namespace cad_tracking {
  * An object without a pose (before reset(), or after clearPose()) is not rendered and reports `lost` with the reason
  * "no pose"; it owns no pixel, so it cannot hide the others. An object whose frame fails keeps its pose and stays in
  * the render: its pixels are still its own (a hand in front of it, a frame without its depth), and giving them to its
- * neighbours is what would make them slide. One object tracks exactly as it would alone (ownership then changes
- * nothing; test_object_ownership).
+ * neighbours is what would make them slide. While one object has a pose it runs CadModelTracker's stages exactly
+ * (ownership would change nothing, test_object_ownership, and the id passes would only cost time).
  *
  * Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb when no DISPLAY is set. */
 class MultiObjectTracker
