@@ -9,14 +9,23 @@
 #include <cstdio>
 #include <functional>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 
 #include <chrono>
 #include <csignal>
 #include <fstream>
 #include <thread>
+#include <vector>
 
+#include <cerrno>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pthread.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -220,6 +229,91 @@ TEST(OffscreenDisplay, AServerThatResetsWhenItsLastClientLeavesServesEveryRender
   EXPECT_EQ(first.message, "rendered 484 pixels");
   EXPECT_EQ(second.how, "exit 0") << second.message;
   EXPECT_EQ(second.message, "rendered 484 pixels");
+}
+
+TEST(OffscreenDisplay, AServerThatClosesAConnectionItJustAcceptedIsAnErrorNotASigpipe)
+{
+  // The race behind a CI failure (a child of the test above ended by signal 13): a resetting server accepts our
+  // socket and closes it between xcb's poll() and its write of the connection setup; that write raised SIGPIPE,
+  // which ends the process. Made deterministic here: a socket of our own stands for the server and shuts its reading
+  // side, and XAUTHORITY names a FIFO, which xcb reads between connect() and that first write, released only after.
+  const std::string name = unusedDisplayName();
+  const std::string socket_path = "/tmp/.X11-unix/X" + name.substr(1);
+  const std::string fifo_path = ::testing::TempDir() + "xauthority_fifo_" + std::to_string(getpid());
+  mkdir("/tmp/.X11-unix", 01777);
+  std::remove(fifo_path.c_str());
+  ASSERT_EQ(mkfifo(fifo_path.c_str(), 0600), 0) << fifo_path << ": " << std::strerror(errno);
+  const int listener = socket(AF_UNIX, SOCK_STREAM, 0);
+  ASSERT_GE(listener, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof(address.sun_path), "%s", socket_path.c_str());
+  ASSERT_EQ(bind(listener, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0)
+      << socket_path << ": " << std::strerror(errno);
+  ASSERT_EQ(listen(listener, 8), 0);
+
+  const Child child = startWithDisplay(name, [fifo_path] {
+    setenv("XAUTHORITY", fifo_path.c_str(), 1);
+    std::string result;
+    try {
+      result = "connected to " + OffscreenDisplay::acquire()->name();
+    } catch (const std::exception& error) {
+      result = std::string("exception: ") + error.what();
+    }
+    // The thread's signal mask is as it was, and no SIGPIPE is left pending for the program to receive later.
+    sigset_t blocked;
+    sigset_t pending;
+    pthread_sigmask(SIG_BLOCK, nullptr, &blocked);
+    sigpending(&pending);
+    if (sigismember(&blocked, SIGPIPE) == 1)
+      result += "; SIGPIPE left blocked";
+    if (sigismember(&pending, SIGPIPE) == 1)
+      result += "; SIGPIPE left pending";
+    return result;
+  });
+  std::vector<int> accepted;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  bool child_done = false;
+  while (!child_done && std::chrono::steady_clock::now() < deadline) {
+    pollfd watched[2] = {{listener, POLLIN, 0}, {child.read_fd, POLLIN, 0}};
+    if (poll(watched, 2, 100) <= 0)
+      continue;
+    if (watched[1].revents != 0) {
+      child_done = true; // it wrote its result or ended
+      continue;
+    }
+    const int connection = accept(listener, nullptr, nullptr);
+    if (connection < 0)
+      continue;
+    // Refuse to read from it: the client's next write fails (EPIPE, and SIGPIPE) while its poll() still reports the
+    // socket writable and nothing to read, which is what a close just after xcb's poll() looks like to xcb.
+    shutdown(connection, SHUT_RD);
+    accepted.push_back(connection);
+    // Let xcb's read of the authority file finish (EOF: no cookie), so that it goes on to write to the closed socket.
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      const int writer = open(fifo_path.c_str(), O_WRONLY | O_NONBLOCK);
+      if (writer >= 0) {
+        close(writer);
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5)); // ENXIO: the reader has not opened it yet
+    }
+  }
+  if (!child_done)
+    kill(child.pid, SIGKILL);
+  const ChildOutcome outcome = finish(child);
+  for (const int connection : accepted)
+    close(connection);
+  close(listener);
+  std::remove(socket_path.c_str());
+  std::remove(fifo_path.c_str());
+
+  ASSERT_TRUE(child_done) << "the child hung";
+  EXPECT_GE(accepted.size(), 2u) << "retried";
+  EXPECT_EQ(outcome.how, "exit 0") << outcome.message; // before: signal 13 (SIGPIPE)
+  EXPECT_NE(outcome.message.find("cannot connect to the X display '" + name + "'"), std::string::npos)
+      << outcome.message;
+  EXPECT_EQ(outcome.message.find("SIGPIPE"), std::string::npos) << outcome.message;
 }
 
 TEST(OffscreenDisplay, StartsXvfbWithoutADisplayAndStopsItAfterTheLastHolder)

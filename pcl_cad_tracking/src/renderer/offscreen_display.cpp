@@ -4,12 +4,14 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 
 #include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
 #include <sys/prctl.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -26,12 +28,56 @@ namespace {
 constexpr int kConnectRetryMs = 3000;
 constexpr int kConnectRetryStepMs = 50;
 
-/** XOpenDisplay, retried: a server without -noreset refuses connections for a moment while it resets. */
+/** SIGPIPE blocked for the calling thread while it lives; one raised meanwhile is taken, not delivered.
+ *
+ * A server without -noreset that resets just after accepting our socket closes it before xcb writes the connection
+ * setup; that write then raised SIGPIPE, whose default action ends the whole process (seen once in CI: a test's child
+ * gone with signal 13). Blocked, the write fails with EPIPE, XOpenDisplay returns null and is retried. A SIGPIPE
+ * already pending when this starts is someone else's and is left pending. */
+class SigpipeBlockedInThisThread
+{
+public:
+  SigpipeBlockedInThisThread()
+  {
+    sigemptyset(&sigpipe_);
+    sigaddset(&sigpipe_, SIGPIPE);
+    sigset_t pending;
+    sigpending(&pending);
+    was_pending_ = sigismember(&pending, SIGPIPE) == 1;
+    pthread_sigmask(SIG_BLOCK, &sigpipe_, &previous_mask_);
+  }
+  ~SigpipeBlockedInThisThread()
+  {
+    sigset_t pending;
+    sigpending(&pending);
+    if (!was_pending_ && sigismember(&pending, SIGPIPE) == 1) {
+      const timespec no_wait{0, 0};
+      while (sigtimedwait(&sigpipe_, nullptr, &no_wait) == -1 && errno == EINTR) {
+      }
+    }
+    pthread_sigmask(SIG_SETMASK, &previous_mask_, nullptr);
+  }
+  SigpipeBlockedInThisThread(const SigpipeBlockedInThisThread&) = delete;
+  SigpipeBlockedInThisThread& operator=(const SigpipeBlockedInThisThread&) = delete;
+
+private:
+  sigset_t sigpipe_;
+  sigset_t previous_mask_;
+  bool was_pending_ = false;
+};
+
+/** XOpenDisplay, retried: a server without -noreset refuses connections for a moment while it resets, and may close
+ * one it has just accepted. */
 Display*
 connectWithRetries(const std::string& name)
 {
   for (int waited_ms = 0;; waited_ms += kConnectRetryStepMs) {
-    if (Display* display = XOpenDisplay(name.c_str()))
+    Display* display = nullptr;
+    {
+      const SigpipeBlockedInThisThread quiet;
+      display = XOpenDisplay(name.c_str());
+    }
+    if (display != nullptr)
       return display;
     if (waited_ms >= kConnectRetryMs)
       return nullptr;
