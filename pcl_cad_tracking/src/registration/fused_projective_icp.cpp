@@ -525,61 +525,73 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
   constexpr std::size_t kBlock = 8192;
   const std::size_t num_blocks = (level.size + kBlock - 1) / kBlock;
   block_offsets_.resize(num_blocks + 1); // capacity kept
-  const auto isValid = [&](std::size_t i) {
-    if (!(std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i])))
-      return false;
-    if (ids == nullptr || ids[i] == object_id || ids[i] == PixelOwnership::kUnowned)
-      return true;
-    // Another object's pixel: this object's only where the raw depth is not that object's surface.
-    return std::abs(level.z[i] - owner_depth_m[i]) > margin_m + margin_ratio * owner_depth_m[i];
-  };
-  std::size_t* offsets = block_offsets_.data();
-  const std::ptrdiff_t num_blocks_signed = static_cast<std::ptrdiff_t>(num_blocks);
+  // The sweeps, instantiated once per predicate, so that a frame without ownership (every single-object frame) keeps
+  // the finiteness test alone in its inner loop.
+  std::size_t total = 0;
+  const auto sweep = [&](const auto& isValid) {
+    std::size_t* offsets = block_offsets_.data();
+    const std::ptrdiff_t num_blocks_signed = static_cast<std::ptrdiff_t>(num_blocks);
 #ifdef _OPENMP
 #pragma omp parallel for schedule(static)
 #endif
-  for (std::ptrdiff_t b = 0; b < num_blocks_signed; ++b) {
-    const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
-    const std::size_t end = std::min(level.size, begin + kBlock);
-    std::size_t count = 0;
-    for (std::size_t i = begin; i < end; ++i)
-      count += isValid(i) ? 1 : 0;
-    offsets[b + 1] = count;
-  }
-  offsets[0] = 0;
-  for (std::size_t b = 0; b < num_blocks; ++b)
-    offsets[b + 1] += offsets[b];
-  // Equal unless level.valid is stale, or smaller with ownership (other objects' pixels left out).
-  const std::size_t total = std::min(offsets[num_blocks], level.valid);
-  // Every stride-th valid point when the level has more than setMaxSourcePoints(): evenly spread over the image.
-  const std::size_t max_points = run_settings_->max_source_points;
-  const std::size_t stride = max_points > 0 && total > max_points ? (total + max_points - 1) / max_points : 1;
-  last_source_stride_ = stride;
-  float *x = compact.x_m.data(), *y = compact.y_m.data(), *z = compact.z_m.data();
-  float *nx = compact.normal_x.data(), *ny = compact.normal_y.data(), *nz = compact.normal_z.data();
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static)
-#endif
-  for (std::ptrdiff_t b = 0; b < num_blocks_signed; ++b) {
-    const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
-    const std::size_t end = std::min(level.size, begin + kBlock);
-    std::size_t k = offsets[b];
-    for (std::size_t i = begin; i < end && k < total; ++i) {
-      if (!isValid(i))
-        continue;
-      if (k % stride == 0) {
-        const std::size_t out = k / stride;
-        x[out] = level.x[i];
-        y[out] = level.y[i];
-        z[out] = level.z[i];
-        nx[out] = level.nx[i];
-        ny[out] = level.ny[i];
-        nz[out] = level.nz[i];
-      }
-      ++k;
+    for (std::ptrdiff_t b = 0; b < num_blocks_signed; ++b) {
+      const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
+      const std::size_t end = std::min(level.size, begin + kBlock);
+      std::size_t count = 0;
+      for (std::size_t i = begin; i < end; ++i)
+        count += isValid(i) ? 1 : 0;
+      offsets[b + 1] = count;
     }
+    offsets[0] = 0;
+    for (std::size_t b = 0; b < num_blocks; ++b)
+      offsets[b + 1] += offsets[b];
+    // Equal unless level.valid is stale, or smaller with ownership (other objects' pixels left out).
+    total = std::min(offsets[num_blocks], level.valid);
+    // Every stride-th valid point when the level has more than setMaxSourcePoints(): evenly spread over the image.
+    const std::size_t max_points = run_settings_->max_source_points;
+    const std::size_t stride = max_points > 0 && total > max_points ? (total + max_points - 1) / max_points : 1;
+    last_source_stride_ = stride;
+    float *x = compact.x_m.data(), *y = compact.y_m.data(), *z = compact.z_m.data();
+    float *nx = compact.normal_x.data(), *ny = compact.normal_y.data(), *nz = compact.normal_z.data();
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+    for (std::ptrdiff_t b = 0; b < num_blocks_signed; ++b) {
+      const std::size_t begin = static_cast<std::size_t>(b) * kBlock;
+      const std::size_t end = std::min(level.size, begin + kBlock);
+      std::size_t k = offsets[b];
+      for (std::size_t i = begin; i < end && k < total; ++i) {
+        if (!isValid(i))
+          continue;
+        if (k % stride == 0) {
+          const std::size_t out = k / stride;
+          x[out] = level.x[i];
+          y[out] = level.y[i];
+          z[out] = level.z[i];
+          nx[out] = level.nx[i];
+          ny[out] = level.ny[i];
+          nz[out] = level.nz[i];
+        }
+        ++k;
+      }
+    }
+  };
+  const auto finite = [&](std::size_t i) {
+    return std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i]);
+  };
+  if (ids == nullptr) {
+    sweep(finite);
+  } else {
+    sweep([&](std::size_t i) {
+      if (!finite(i))
+        return false;
+      if (ids[i] == object_id || ids[i] == PixelOwnership::kUnowned)
+        return true;
+      // Another object's pixel: this object's only where the raw depth is not that object's surface.
+      return std::abs(level.z[i] - owner_depth_m[i]) > margin_m + margin_ratio * owner_depth_m[i];
+    });
   }
-  const std::size_t kept = (total + stride - 1) / stride;
+  const std::size_t kept = (total + last_source_stride_ - 1) / last_source_stride_;
   compact.resize(static_cast<int>(kept), 1);
   compact.num_valid_points = kept;
 }
