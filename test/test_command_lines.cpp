@@ -392,6 +392,127 @@ TEST_F(CommandLines, TrackRefusesWhatTheSequenceCannotHonour)
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+// pcl_cad_track with several objects: -object NAME=PART, -initial_pose NAME=NUMBERS
+
+TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
+{
+  const std::string cube = std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) + "/models/unit_cube.obj";
+  const std::string pose = "0,0,1,0,0,0";
+  expectUsageError("pcl_cad_track", {"-object", cube}, {"-object '" + cube + "': expected NAME=PART"});
+  expectUsageError("pcl_cad_track", {"-object", "=" + cube}, {"-object '=" + cube + "': expected NAME=PART"});
+  expectUsageError("pcl_cad_track", {"-object", "my mug=" + cube},
+                   {"-object 'my mug=" + cube + "'", "the name 'my mug' may hold only letters, digits"});
+  expectUsageError("pcl_cad_track", {"-object", "../up=" + cube}, {"the name '../up' may hold only"});
+  expectUsageError("pcl_cad_track", {"-object", "mug="}, {"-object 'mug=': no model part after '='"});
+  expectUsageError("pcl_cad_track", {"-object", "mug=" + cube + "@1,2,3"}, {"-object 'mug=" + cube + "@1,2,3': "});
+  expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", pose},
+                   {"-initial_pose '" + pose + "': with -object, name the object: -initial_pose NAME=NUMBERS"});
+  expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", "cup=" + pose},
+                   {"-initial_pose 'cup=" + pose + "': no -object is called 'cup' (the objects: mug)"});
+  expectUsageError("pcl_cad_track",
+                   {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose, "-initial_pose", "mug=" + pose},
+                   {"-initial_pose mug=... is given twice"});
+  expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", "mug=0,0,nan,0,0,0"},
+                   {"-initial_pose mug"});
+  expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", "mug=0,0,1"},
+                   {"-initial_pose mug"});
+  expectUsageError("pcl_cad_track",
+                   {"-object", "mug=" + cube, "-object", "box=" + cube, "-initial_pose", "mug=" + pose},
+                   {"-object box has no -initial_pose box=NUMBERS"});
+  expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose, "-model", cube},
+                   {"-model and -object"});
+  expectUsageError("pcl_cad_track",
+                   {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose, "-method", "frame_to_frame"},
+                   {"-object needs -method model"});
+  for (const std::vector<std::string>& alone :
+       std::vector<std::vector<std::string>>{{"-overlay", "dir"}, {"-view"}, {"-corrected_gt"}}) {
+    std::vector<std::string> arguments = {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose};
+    arguments.insert(arguments.end(), alone.begin(), alone.end());
+    expectUsageError("pcl_cad_track", arguments, {alone.front() + " is not available with -object"});
+  }
+  // Without -object, -initial_pose stays one unnamed pose, given once.
+  expectUsageError("pcl_cad_track", {"-initial_pose", pose, "-initial_pose", pose}, {"-initial_pose"});
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "out")) << "a refused command line did work";
+}
+
+TEST_F(CommandLines, TrackFollowsSeveralObjectsAndWritesEachOnesTrajectory)
+{
+  if (!std::filesystem::exists(castle_simu_root))
+    GTEST_SKIP() << "visp-images-data is not installed";
+  // Castle-simu's model as two -object parts of one object "castle" (its own parts: the castle and the cube on it),
+  // and a second object that never comes into view (5 m to the side). The castle must be tracked as the one-object
+  // run tracks it, and the other object must be lost on every frame and never given a pose in its trajectory.
+  const CastleSimuDataset dataset(castle_simu_root);
+  const std::vector<pcl::cad_tracking::CadModelPart> parts = dataset.modelParts();
+  ASSERT_EQ(parts.size(), 2u);
+  std::string cube_part = parts[1].path + "@";
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      cube_part += (r + c > 0 ? "," : "") + shortest(parts[1].model_from_part.matrix()(r, c));
+  const Eigen::Matrix4d start = dataset.depthCameraFromModel(0).matrix();
+  std::string start_text;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      start_text += (r + c > 0 ? "," : "") + shortest(start(r, c));
+  const std::string cube = std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) + "/models/unit_cube.obj";
+
+  const ProgramRun alone = run("pcl_cad_track", {"-sequence", "castle-simu", "-renderer", "software", "-no_auto_init",
+                                                 "-out", path("alone")});
+  ASSERT_EQ(alone.status, 0) << alone.err;
+  const ProgramRun together =
+      run("pcl_cad_track", {"-sequence", "castle-simu", "-renderer", "software", "-object", "castle=" + parts[0].path,
+                            "-object", "castle=" + cube_part, "-initial_pose", "castle=" + start_text, "-object",
+                            "far_box=" + cube, "-initial_pose", "far_box=5,0,1,0,0,0", "-out", path("together")});
+  ASSERT_EQ(together.status, 0) << together.err;
+  EXPECT_TRUE(contains(together.out, "object castle (20 triangles, 2 part(s))")) << together.out;
+  EXPECT_TRUE(contains(together.out, "states: tracking 40, uncertain 0, lost 0")) << together.out;
+  EXPECT_TRUE(contains(together.out, "states: tracking 0, uncertain 0, lost 40")) << together.out;
+  EXPECT_TRUE(contains(together.out, "trajectory_far_box_tum.txt: 0 poses")) << together.out;
+
+  const auto poses = [](const std::string& file) {
+    std::vector<std::vector<double>> rows;
+    std::istringstream lines(readFile(file));
+    std::string line;
+    while (std::getline(lines, line)) {
+      if (line.empty() || line[0] == '#')
+        continue;
+      std::istringstream fields(line);
+      std::vector<double> row(8);
+      for (double& value : row)
+        fields >> value;
+      rows.push_back(row);
+    }
+    return rows;
+  };
+  const auto reference = poses(path("alone") + "/trajectory_tum.txt");
+  const auto castle = poses(path("together") + "/trajectory_castle_tum.txt");
+  ASSERT_EQ(reference.size(), 40u);
+  ASSERT_EQ(castle.size(), reference.size());
+  double largest_difference_m = 0.0;
+  for (std::size_t i = 0; i < castle.size(); ++i) {
+    EXPECT_EQ(castle[i][0], reference[i][0]) << "frame " << i << "'s timestamp";
+    for (int j = 1; j < 4; ++j)
+      largest_difference_m = std::max(largest_difference_m, std::abs(castle[i][j] - reference[i][j]));
+  }
+  // The far object owns no pixel, so the castle's frame is the one-object frame (up to the order of float sums).
+  EXPECT_LT(largest_difference_m, 1e-5);
+  EXPECT_TRUE(poses(path("together") + "/trajectory_far_box_tum.txt").empty());
+
+  std::istringstream csv(readFile(path("together") + "/frames.csv"));
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_TRUE(contains(header, "castle_state,castle_model_inlier_ratio")) << header;
+  EXPECT_TRUE(contains(header, "far_box_state")) << header;
+  int rows = 0, far_lost = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    far_lost += contains(line, ",lost,") ? 1 : 0;
+  }
+  EXPECT_EQ(rows, 40);
+  EXPECT_EQ(far_lost, 40);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
 // pcl_cad_track: intrinsics given on the command line are applied, to the ViSP datasets too
 
 class TrackIntrinsics : public CommandLines

@@ -5,6 +5,7 @@
 
 #include <pcl/console/print.h>
 
+#include <algorithm>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -56,6 +57,13 @@ printTrackHelp(const char* program)
       "  -device URI          the OpenNI2 camera with this URI, live (as openni2; see OpenNI2's device list)\n"
       "  -model PART          CAD model part (PATH[@16 numbers][@scale=S]); repeat to combine; default: the\n"
       "                       sequence's own model (ViSP datasets)\n"
+      "  -object NAME=PART    an object of a scene of several, tracked together in one render (MultiObjectTracker:\n"
+      "                       each object pairs only with the raw pixels its own rendered surface owns, so objects\n"
+      "                       that touch or hide each other do not slide onto each other); PART as for -model;\n"
+      "                       repeat a NAME to combine parts, repeat -object for more objects; NAME ([A-Za-z0-9_.-])\n"
+      "                       names its outputs: trajectory_NAME_tum.txt, NAME_* columns in frames.csv. Each object\n"
+      "                       starts from -initial_pose NAME=NUMBERS (there is no per-object pose search yet, nor\n"
+      "                       -overlay, -view or ground-truth metrics for several objects)\n"
       "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
       "                       folders and TUM folders without a depth_camera.yaml, which pcl_cad_simulate writes);\n"
       "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
@@ -65,7 +73,7 @@ printTrackHelp(const char* program)
       "                       in m, rx,ry,rz axis-angle in rad), all finite, the translation at most 1e6 m;\n"
       "                       default: found in the first frames without a prior (GlobalPoseSearch: views of the\n"
       "                       model placed on the frame, refined and verified by the tracker), ignoring any\n"
-      "                       initial pose the sequence knows\n"
+      "                       initial pose the sequence knows; with -object, NAME=NUMBERS, once per object\n"
       "  -no_auto_init        no search at all: the first pose from -initial_pose or the sequence's known initial\n"
       "                       pose, and no relocalization\n"
       "  -no_relocalize       do not run the search on the frames the tracker is lost on (by default it does:\n"
@@ -165,6 +173,96 @@ readOutputOptions(CommandLine& command_line, OutputOptions& output)
                      " needs -view (the viewer window)");
 }
 
+/** Splits "NAME=VALUE" at its first '='; false when there is none or the name is empty. */
+bool
+splitNamed(const std::string& text, std::string& name, std::string& value)
+{
+  const std::size_t equals = text.find('=');
+  if (equals == std::string::npos || equals == 0)
+    return false;
+  name = text.substr(0, equals);
+  value = text.substr(equals + 1);
+  return true;
+}
+
+bool
+isFileNameSafe(const std::string& name)
+{
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+                  c == '.' || c == '-';
+         });
+}
+
+/** -object NAME=PART and -initial_pose NAME=NUMBERS into options.objects, with everything several objects do not
+ * have yet refused by name rather than ignored. */
+void
+readSceneObjects(CommandLine& command_line, const std::vector<std::string>& object_specs,
+                 const std::vector<std::string>& initial_pose_texts, TrackOptions& options)
+{
+  if (!options.model_parts.empty() || command_line.given("-model"))
+    command_line.fail("-model and -object: with -object, give each part of an object as -object NAME=PART");
+  if (options.tracker.method != "model")
+    command_line.fail("-object needs -method model (several objects are tracked against their models)");
+  for (const char* alone : {"-overlay", "-view", "-corrected_gt", "-relocalize", "-relocalize_uncertain",
+                            "-paper_histograms"})
+    if (command_line.given(alone))
+      command_line.fail(std::string(alone) + " is not available with -object (several objects) yet");
+
+  for (const std::string& spec : object_specs) {
+    std::string name, part_spec;
+    if (!splitNamed(spec, name, part_spec))
+      command_line.fail("-object '" + spec + "': expected NAME=PART, e.g. -object mug=mug.ply");
+    if (!isFileNameSafe(name))
+      command_line.fail("-object '" + spec + "': the name '" + name +
+                        "' may hold only letters, digits, '_', '.' and '-' (it names the object's output files)");
+    if (part_spec.empty())
+      command_line.fail("-object '" + spec + "': no model part after '='");
+    const CadModelPart part = command_line.usage([&] {
+      try {
+        return parseCadModelPart(part_spec);
+      } catch (const std::exception& error) {
+        throw UsageError("-object '" + spec + "': " + error.what());
+      }
+    });
+    auto object = std::find_if(options.objects.begin(), options.objects.end(),
+                               [&](const SceneObjectOptions& known) { return known.name == name; });
+    if (object == options.objects.end()) {
+      options.objects.push_back(SceneObjectOptions());
+      options.objects.back().name = name;
+      object = options.objects.end() - 1;
+    }
+    object->parts.push_back(part);
+  }
+
+  std::string names;
+  for (const SceneObjectOptions& object : options.objects)
+    names += (names.empty() ? "" : ", ") + object.name;
+  std::vector<bool> posed(options.objects.size(), false);
+  for (const std::string& text : initial_pose_texts) {
+    std::string name, numbers;
+    if (!splitNamed(text, name, numbers))
+      command_line.fail("-initial_pose '" + text + "': with -object, name the object: -initial_pose NAME=NUMBERS");
+    const auto object = std::find_if(options.objects.begin(), options.objects.end(),
+                                     [&](const SceneObjectOptions& known) { return known.name == name; });
+    if (object == options.objects.end())
+      command_line.fail("-initial_pose '" + text + "': no -object is called '" + name + "' (the objects: " + names +
+                        ")");
+    const std::size_t index = static_cast<std::size_t>(object - options.objects.begin());
+    if (posed[index])
+      command_line.fail("-initial_pose " + name + "=... is given twice");
+    posed[index] = true;
+    object->initial_camera_from_object =
+        command_line.usage([&] { return parsePoseText(numbers, "-initial_pose " + name); });
+  }
+  for (std::size_t k = 0; k < options.objects.size(); ++k)
+    if (!posed[k])
+      command_line.fail("-object " + options.objects[k].name + " has no -initial_pose " + options.objects[k].name +
+                        "=NUMBERS: several objects start from given poses (there is no per-object pose search yet)");
+  options.initialization.auto_init = false;
+  options.initialization.relocalize = false;
+}
+
 } // namespace
 
 TrackOptions
@@ -181,10 +279,20 @@ parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defau
     source.spec = "openni2:" + device_uri;
   }
   const std::vector<std::string> part_specs = command_line.texts("-model", "a CAD model part (see -h)");
+  const std::vector<std::string> object_specs =
+      command_line.texts("-object", "NAME=PART: an object's name and a part of its model (see -h)");
   source.intrinsics = readIntrinsicsArguments(command_line, false);
-  std::string initial_pose_text;
-  const bool initial_pose_given =
-      command_line.text("-initial_pose", initial_pose_text, "camera_from_model, 16 or 6 comma-separated numbers");
+  // One -initial_pose for one object; with -object, one NAME=NUMBERS per object.
+  std::vector<std::string> initial_pose_texts;
+  if (object_specs.empty()) {
+    std::string initial_pose_text;
+    if (command_line.text("-initial_pose", initial_pose_text, "camera_from_model, 16 or 6 comma-separated numbers"))
+      initial_pose_texts.push_back(initial_pose_text);
+  } else {
+    initial_pose_texts =
+        command_line.texts("-initial_pose", "NAME=NUMBERS: an object's camera_from_object, 16 or 6 numbers");
+  }
+  const bool initial_pose_given = !initial_pose_texts.empty();
   options.tracker.options = tracker_defaults;
   readTrackerOptions(command_line, options.tracker.options);
   options.evaluation.resets = !command_line.flag("-no_reset");
@@ -225,9 +333,14 @@ parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defau
   if (command_line.given("-free_space") && !search_possible)
     command_line.fail("-free_space applies to -method model only (the free-space test compares the raw points "
                       "with the rendered model)");
+  if (!object_specs.empty()) {
+    readSceneObjects(command_line, object_specs, initial_pose_texts, options);
+    return options;
+  }
   initialization.auto_init = search_possible && !no_auto_init && !initial_pose_given;
   if (initial_pose_given)
-    initialization.initial_pose = command_line.usage([&] { return parsePoseText(initial_pose_text, "-initial_pose"); });
+    initialization.initial_pose =
+        command_line.usage([&] { return parsePoseText(initial_pose_texts.front(), "-initial_pose"); });
   for (const std::string& part_spec : part_specs)
     options.model_parts.push_back(command_line.usage([&] { return parseCadModelPart(part_spec); }));
   return options;

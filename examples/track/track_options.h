@@ -63,11 +63,21 @@ struct OutputOptions
   std::string view_screenshot_dir;
 };
 
+/** \brief One object of a scene of several (-object NAME=PART, repeated for its parts; -initial_pose NAME=NUMBERS). */
+struct SceneObjectOptions
+{
+  std::string name;                ///< its outputs' file names: trajectory_NAME_tum.txt
+  std::vector<CadModelPart> parts; ///< in command-line order, combined as -model combines them
+  Eigen::Isometry3d initial_camera_from_object = Eigen::Isometry3d::Identity();
+};
+
 /** \brief The whole command line of pcl_cad_track. */
 struct TrackOptions
 {
   SourceOptions source;
   std::vector<CadModelPart> model_parts; ///< -model, in order; empty: the source's own model
+  /** -object, in the order the names first appear; empty: one object, the -model parts or the source's model. */
+  std::vector<SceneObjectOptions> objects;
   TrackerChoice tracker;
   InitializationOptions initialization;
   EvaluationChoices evaluation;

@@ -85,17 +85,6 @@ median(std::vector<double> values)
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-/** TUM trajectory line: timestamp, the camera's position and orientation in the model frame (model_from_camera). */
-void
-writeTumPose(std::ofstream& file, double timestamp_s, const Eigen::Isometry3d& camera_from_model)
-{
-  const Eigen::Isometry3d model_from_camera = camera_from_model.inverse();
-  const Eigen::Quaterniond q(model_from_camera.linear());
-  const Eigen::Vector3d t = model_from_camera.translation();
-  file << std::fixed << std::setprecision(6) << timestamp_s << std::setprecision(9) << ' ' << t.x() << ' ' << t.y()
-       << ' ' << t.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
-}
-
 /** frames.csv's first line. */
 void
 writeFramesCsvHeader(std::ostream& csv)
@@ -226,6 +215,17 @@ printObjectPoseAndTrajectoryErrors(const TrackingEvaluation& evaluation, const M
 }
 
 } // namespace
+
+void
+writeTumPose(std::ofstream& file, double timestamp_s, const Eigen::Isometry3d& camera_from_model)
+{
+  const Eigen::Isometry3d model_from_camera = camera_from_model.inverse();
+  const Eigen::Quaterniond q(model_from_camera.linear());
+  const Eigen::Vector3d t = model_from_camera.translation();
+  file << std::fixed << std::setprecision(6) << timestamp_s << std::setprecision(9) << ' ' << t.x() << ' ' << t.y()
+       << ' ' << t.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+}
+
 
 SummaryRows::SummaryRows()
     : file_(std::tmpfile(), &std::fclose)

@@ -143,6 +143,10 @@ private:
   std::vector<Eigen::Isometry3d> tracked_estimates_, tracked_ground_truths_;
 };
 
+/** \brief One TUM trajectory line: the timestamp, then the camera's position and orientation in the model's frame
+ * (model_from_camera: tx ty tz qx qy qz qw). */
+void writeTumPose(std::ofstream& file, double timestamp_s, const Eigen::Isometry3d& camera_from_model);
+
 /** \brief Writes ground_truth_tum.txt: the ground truth of the sequence's first `num_frames` frames in the
  * trajectory's convention, so that evo_ape compares the two files directly. */
 void writeGroundTruthTum(const std::string& path, const DepthSequence& sequence, int num_frames);

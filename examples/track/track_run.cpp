@@ -39,44 +39,6 @@ namespace {
  * 0.4 mm on a 20 cm cube's 0.24 m^2, and 2000 kd-tree queries per frame cost about a millisecond. */
 constexpr std::size_t kModelPointCount = 2000;
 
-/** The source the options name: a dataset (random access: its length, model, ground-truth file) or a live camera (a
- * stream only). */
-struct OpenedSource
-{
-  std::unique_ptr<DepthSequence> dataset;
-  std::unique_ptr<FrameSource> camera;
-
-  FrameSource& source() const
-  {
-    return dataset ? static_cast<FrameSource&>(*dataset) : *camera;
-  }
-};
-
-OpenedSource
-openSource(const TrackOptions& options, CommandLine& command_line)
-{
-  OpenedSource opened;
-  const SourceOptions& source = options.source;
-  DepthSequenceOptions sequence_options;
-  sequence_options.intrinsics.path = source.intrinsics.path;
-  sequence_options.intrinsics.intrinsics = source.intrinsics.values;
-  if (isLiveCameraSpec(source.spec))
-    opened.camera = openFrameSource(source.spec, sequence_options);
-  else
-    opened.dataset = openDepthSequence(source.spec, sequence_options);
-  const FrameSource& frames = opened.source();
-  if (options.evaluation.corrected_ground_truth && !frames.hasGroundTruth())
-    command_line.fail("-corrected_gt needs ground truth, and " + frames.name() + " has none");
-  if (source.frames && opened.dataset && *source.frames > opened.dataset->size())
-    command_line.fail("-frames " + std::to_string(*source.frames) + ": " + frames.name() + " has " +
-                      std::to_string(opened.dataset->size()) + " frames");
-  if (options.tracker.options.raw_filter.undistort && frames.intrinsics().distortion.isZero())
-    command_line.fail("-undistort: the intrinsics of " + frames.name() +
-                      (source.intrinsics.given() ? " (" + source.intrinsics.source() + ")" : "") +
-                      " have no lens distortion to remove");
-  return opened;
-}
-
 /** The progress bar over a known number of frames; for a live camera without -frames, a status line once a second. */
 class ProgressObserver : public TrackingObserver
 {
@@ -126,9 +88,36 @@ modelFileNames(const std::vector<CadModelPart>& parts)
 
 } // namespace
 
+OpenedSource
+openSource(const TrackOptions& options, CommandLine& command_line)
+{
+  OpenedSource opened;
+  const SourceOptions& source = options.source;
+  DepthSequenceOptions sequence_options;
+  sequence_options.intrinsics.path = source.intrinsics.path;
+  sequence_options.intrinsics.intrinsics = source.intrinsics.values;
+  if (isLiveCameraSpec(source.spec))
+    opened.camera = openFrameSource(source.spec, sequence_options);
+  else
+    opened.dataset = openDepthSequence(source.spec, sequence_options);
+  const FrameSource& frames = opened.source();
+  if (options.evaluation.corrected_ground_truth && !frames.hasGroundTruth())
+    command_line.fail("-corrected_gt needs ground truth, and " + frames.name() + " has none");
+  if (source.frames && opened.dataset && *source.frames > opened.dataset->size())
+    command_line.fail("-frames " + std::to_string(*source.frames) + ": " + frames.name() + " has " +
+                      std::to_string(opened.dataset->size()) + " frames");
+  if (options.tracker.options.raw_filter.undistort && frames.intrinsics().distortion.isZero())
+    command_line.fail("-undistort: the intrinsics of " + frames.name() +
+                      (source.intrinsics.given() ? " (" + source.intrinsics.source() + ")" : "") +
+                      " have no lens distortion to remove");
+  return opened;
+}
+
 int
 runTrack(const TrackOptions& options, CommandLine& command_line)
 {
+  if (!options.objects.empty())
+    return runTrackObjects(options, command_line);
   const OpenedSource opened = openSource(options, command_line);
   FrameSource& source = opened.source();
   const std::string& method = options.tracker.method;

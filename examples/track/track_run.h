@@ -7,15 +7,41 @@
 #include "../command_line.h"
 #include "track_options.h"
 
+#include <pcl/cad_tracking/depth/frame_source.h>
+#include <pcl/cad_tracking/io/depth_sequence.h>
+
+#include <memory>
+
 namespace pcl {
 namespace cad_tracking {
 namespace examples {
+
+/** \brief The source the options name: a dataset (random access: its length, model, ground-truth file) or a live
+ * camera (a stream only). */
+struct OpenedSource
+{
+  std::unique_ptr<DepthSequence> dataset;
+  std::unique_ptr<FrameSource> camera;
+
+  FrameSource& source() const
+  {
+    return dataset ? static_cast<FrameSource&>(*dataset) : *camera;
+  }
+};
+
+/** \brief Opens the source and checks what only it can show wrong (-frames beyond its length, -corrected_gt without
+ * ground truth, -undistort without distortion). \throws UsageError for those */
+OpenedSource openSource(const TrackOptions& options, CommandLine& command_line);
 
 /** \brief Runs pcl_cad_track as `options` say; returns the program's exit status.
  * \throws UsageError for what only the opened source shows to be wrong (-frames beyond its length, -corrected_gt
  *         without ground truth, no model, no initial pose, -undistort without distortion)
  * \throws whatever opening the source, the model or the tracker throws */
 int runTrack(const TrackOptions& options, CommandLine& command_line);
+
+/** \brief runTrack() for a scene of several objects (options.objects): MultiObjectTracker frame after frame, each
+ * object's trajectory, per-object columns in frames.csv and a summary block per object (track_objects_run.cpp). */
+int runTrackObjects(const TrackOptions& options, CommandLine& command_line);
 
 } // namespace examples
 } // namespace cad_tracking
