@@ -786,6 +786,51 @@ TEST_F(TumSequenceTest, AFrameWithoutValidDepthIsReturnedAsIs)
                           [](float depth) { return std::isnan(depth); }));
 }
 
+TEST_F(TumSequenceTest, ObjectsTxtNamesEachObjectWithItsModelAndFixedPose)
+{
+  writeSequence();
+  const auto plain = pcl::cad_tracking::openTumSequence(dir_.string(), options());
+  EXPECT_TRUE(plain->sceneObjects().empty()) << "a folder without objects.txt is one object's";
+  write("objects.txt", "# scene objects\n"
+                       "castle models/castle.ply 1 0 0 0.1  0 1 0 -0.02  0 0 1 0.3  0 0 0 1\n"
+                       "\n"
+                       "small-cube.2 /abs/cube.ply 0 -1 0 0  1 0 0 0.05  0 0 1 0  0 0 0 1 symmetric\n");
+  const auto sequence = pcl::cad_tracking::openTumSequence(dir_.string(), options());
+  const std::vector<pcl::cad_tracking::SceneObjectEntry> objects = sequence->sceneObjects();
+  ASSERT_EQ(objects.size(), 2u);
+  EXPECT_EQ(objects[0].name, "castle");
+  EXPECT_EQ(objects[0].model.path, dir_.string() + "/models/castle.ply");
+  EXPECT_FALSE(objects[0].symmetric);
+  EXPECT_TRUE(objects[0].world_from_object.translation().isApprox(Eigen::Vector3d(0.1, -0.02, 0.3), 1e-15));
+  EXPECT_TRUE(objects[0].world_from_object.linear().isIdentity(0.0));
+  EXPECT_EQ(objects[1].name, "small-cube.2");
+  EXPECT_EQ(objects[1].model.path, "/abs/cube.ply");
+  EXPECT_TRUE(objects[1].symmetric);
+  EXPECT_NEAR((objects[1].world_from_object * Eigen::Vector3d::UnitX() - Eigen::Vector3d(0.0, 1.05, 0.0)).norm(), 0.0,
+              1e-15);
+}
+
+TEST_F(TumSequenceTest, AMalformedObjectsTxtIsAnInputErrorNamingItsLine)
+{
+  writeSequence();
+  const std::string identity = " 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1";
+  const auto expectRefused = [&](const std::string& content, const std::string& message) {
+    SCOPED_TRACE(content);
+    write("objects.txt", content);
+    const InputError error = expectInputError(
+        [&] { pcl::cad_tracking::openTumSequence(dir_.string(), options()); }, path("objects.txt"));
+    EXPECT_TRUE(contains(error, message)) << error.what();
+  };
+  expectRefused("# header\nmug mug.ply 1 0 0\n", "objects.txt:2: expected 'NAME MODEL_FILE' and 16 numbers");
+  expectRefused("mug mug.ply" + identity + " mirrored\n", "the last is 'mirrored', not 'symmetric'");
+  expectRefused("my/mug mug.ply" + identity + "\n", "objects.txt:1: the name 'my/mug' may hold only letters");
+  expectRefused("mug a.ply" + identity + "\nmug b.ply" + identity + "\n", "objects.txt:2: a second object called 'mug'");
+  expectRefused("mug mug.ply 1 0 0 0 0 1 0 0 0 0 2 0 0 0 0 1\n", "objects.txt:1: world_from_object of 'mug'");
+  expectRefused("mug mug.ply 1 0 0 x 0 1 0 0 0 0 1 0 0 0 0 1\n", "objects.txt:1: world_from_object of 'mug'");
+  expectRefused("mug mug.ply 1 0 0 nan 0 1 0 0 0 0 1 0 0 0 0 1\n", "objects.txt:1: world_from_object of 'mug'");
+  expectRefused("# nothing but comments\n", "names no object");
+}
+
 TEST(TumDefaults, RecommendedIntrinsics)
 {
   const CameraIntrinsics tum = pcl::cad_tracking::tumDefaultIntrinsics();

@@ -4,7 +4,10 @@
 #include "track_report.h"
 #include "track_run.h"
 
+#include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
+#include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
+#include <pcl/cad_tracking/evaluation/pose_errors.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
@@ -21,6 +24,7 @@
 #include <iomanip>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -40,7 +44,25 @@ struct ObjectTally
   int first_lost_frame = -1;
   double inlier_ratio_sum = 0.0; // over the frames it was tracked on
   std::map<std::string, int> failures; // reason -> frames
+  // Against ground truth, on the frames it was not lost on:
+  std::vector<double> adds_mm, add_mm, translation_mm, rotation_deg;
+  /** Frames reported `tracking` while beyond 10 mm / 5 deg of the truth (ADD-S beyond 10 mm for a symmetric object,
+   * whose pose error a symmetry would inflate): the wrong pose reported as tracked. */
+  int tracking_while_wrong = 0;
 };
+
+/** The ground truth of one object, where the sequence knows it: its fixed pose in the sequence's world. */
+struct ObjectTruth
+{
+  bool known = false;
+  Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
+  bool symmetric = false;
+};
+
+/** Points sampled on each model for ADD / ADD-S, as the one-object run samples its model. */
+constexpr std::size_t kModelPointCount = 2000;
+constexpr double kWrongTranslationMm = 10.0;
+constexpr double kWrongRotationDeg = 5.0;
 
 std::string
 csvText(std::string text)
@@ -67,14 +89,32 @@ writeFramesCsvHeader(std::ofstream& csv, const MultiObjectTracker& tracker)
   for (std::size_t k = 0; k < tracker.numObjects(); ++k) {
     const std::string& n = tracker.name(k);
     csv << ',' << n << "_state," << n << "_model_inlier_ratio," << n << "_held_directions," << n << "_tx_m," << n
-        << "_ty_m," << n << "_tz_m," << n << "_qx," << n << "_qy," << n << "_qz," << n << "_qw," << n << "_failure";
+        << "_ty_m," << n << "_tz_m," << n << "_qx," << n << "_qy," << n << "_qz," << n << "_qw," << n
+        << "_translation_error_mm," << n << "_rotation_error_deg," << n << "_adds_mm," << n << "_failure";
   }
   csv << '\n';
 }
 
+/** One object's errors on one frame; NaN where there is no ground truth. */
+struct ObjectErrors
+{
+  double translation_mm = std::nan(""), rotation_deg = std::nan(""), adds_mm = std::nan(""), add_mm = std::nan("");
+};
+
+std::string
+optionalNumber(double value, int precision)
+{
+  if (!std::isfinite(value))
+    return "";
+  std::ostringstream text;
+  text << std::fixed << std::setprecision(precision) << value;
+  return text.str();
+}
+
 void
 writeFramesCsvLine(std::ofstream& csv, const SequenceFrame& frame, double track_ms,
-                   const std::vector<TrackingReport>& reports, const MultiObjectTracker& tracker)
+                   const std::vector<TrackingReport>& reports, const MultiObjectTracker& tracker,
+                   const std::vector<ObjectErrors>& errors)
 {
   csv << frame.index << ',' << std::fixed << std::setprecision(6) << frame.timestamp_s << ',' << std::setprecision(3)
       << track_ms;
@@ -86,7 +126,9 @@ writeFramesCsvLine(std::ofstream& csv, const SequenceFrame& frame, double track_
     csv << ',' << trackingStateName(report.state) << ',' << std::setprecision(4) << report.model_inlier_ratio << ','
         << held << ',' << std::setprecision(6) << pose.translation().x() << ',' << pose.translation().y() << ','
         << pose.translation().z() << ',' << std::setprecision(7) << q.x() << ',' << q.y() << ',' << q.z() << ','
-        << q.w() << ',' << csvText(report.tracked ? std::string() : report.failure_reason);
+        << q.w() << ',' << optionalNumber(errors[k].translation_mm, 4) << ',' << optionalNumber(errors[k].rotation_deg, 5)
+        << ',' << optionalNumber(errors[k].adds_mm, 4) << ','
+        << csvText(report.tracked ? std::string() : report.failure_reason);
   }
   csv << '\n';
 }
@@ -94,30 +136,72 @@ writeFramesCsvLine(std::ofstream& csv, const SequenceFrame& frame, double track_
 } // namespace
 
 int
-runTrackObjects(const TrackOptions& options, CommandLine& command_line)
+runTrackObjects(const TrackOptions& options, CommandLine& command_line, const OpenedSource& opened)
 {
-  const OpenedSource opened = openSource(options, command_line);
   FrameSource& source = opened.source();
+  const std::vector<SceneObjectEntry> scene_file =
+      opened.dataset ? opened.dataset->sceneObjects() : std::vector<SceneObjectEntry>();
+  // The objects: as -object names them, or as the sequence's scene file does, started from frame 0's ground truth.
+  std::vector<SceneObjectOptions> scene = options.objects;
+  if (scene.empty()) {
+    refuseOptionsSeveralObjectsLack(command_line);
+    if (options.initialization.initial_pose)
+      command_line.fail("-initial_pose: " + source.name() + " names " + std::to_string(scene_file.size()) +
+                        " objects (" + tumSceneObjectsFileName() +
+                        "); start them with -object NAME=PART -initial_pose NAME=NUMBERS, or track one model with "
+                        "-model");
+    const std::optional<Eigen::Isometry3d> camera_from_world = source.initialCameraFromModel();
+    if (!camera_from_world)
+      command_line.fail(source.name() + " names several objects (" + tumSceneObjectsFileName() +
+                        ") but has no ground truth at frame 0 to start them from: give -object NAME=PART and "
+                        "-initial_pose NAME=NUMBERS");
+    for (const SceneObjectEntry& entry : scene_file) {
+      SceneObjectOptions object;
+      object.name = entry.name;
+      object.parts = {entry.model};
+      object.initial_camera_from_object = *camera_from_world * entry.world_from_object;
+      scene.push_back(object);
+    }
+  }
   const std::string out_dir =
       options.output.out_dir.empty() ? "out/track_" + source.name() + "_objects" : options.output.out_dir;
   if (!boost::filesystem::is_directory(out_dir))
     boost::filesystem::create_directories(out_dir);
 
   std::vector<MultiObjectTracker::Object> objects;
-  for (const SceneObjectOptions& object : options.objects)
+  for (const SceneObjectOptions& object : scene)
     objects.push_back({object.name, loadCadModel(object.parts)});
   const CameraIntrinsics intrinsics = source.intrinsics();
   const TrackerOptions& tracker_options = options.tracker.options;
   MultiObjectTracker tracker(objects, intrinsics, tracker_options);
-  for (std::size_t k = 0; k < options.objects.size(); ++k)
-    tracker.reset(k, options.objects[k].initial_camera_from_object);
+  for (std::size_t k = 0; k < scene.size(); ++k)
+    tracker.reset(k, scene[k].initial_camera_from_object);
+
+  // Ground truth for the objects the sequence knows by name: the frame's camera_from_world times the object's pose.
+  std::vector<ObjectTruth> truths(tracker.numObjects());
+  std::vector<std::optional<ModelPoints>> model_points(tracker.numObjects());
+  for (std::size_t k = 0; k < tracker.numObjects(); ++k)
+    for (const SceneObjectEntry& entry : scene_file)
+      if (entry.name == tracker.name(k) && source.hasGroundTruth()) {
+        truths[k] = {true, entry.world_from_object, entry.symmetric};
+        model_points[k].emplace(objects[k].model, kModelPointCount, 0);
+      }
 
   const std::string run_title = "pcl_cad_track on " + source.name();
-  std::vector<std::ofstream> trajectories;
+  std::vector<std::ofstream> trajectories, ground_truths;
   for (std::size_t k = 0; k < tracker.numObjects(); ++k) {
-    trajectories.emplace_back(out_dir + "/trajectory_" + tracker.name(k) + "_tum.txt");
-    trajectories.back() << "# timestamp tx ty tz qx qy qz qw (" << tracker.name(k)
-                        << "_from_camera, metres), object " << tracker.name(k) << ", " << run_title << '\n';
+    const std::string& name = tracker.name(k);
+    trajectories.emplace_back(out_dir + "/trajectory_" + name + "_tum.txt");
+    trajectories.back() << "# timestamp tx ty tz qx qy qz qw (" << name << "_from_camera, metres), object " << name
+                        << ", " << run_title << '\n';
+    if (truths[k].known) {
+      ground_truths.emplace_back(out_dir + "/ground_truth_" + name + "_tum.txt");
+      ground_truths.back() << "# timestamp tx ty tz qx qy qz qw (" << name
+                           << "_from_camera, metres), ground truth of object " << name << ", " << source.name()
+                           << '\n';
+    } else {
+      ground_truths.emplace_back();
+    }
   }
   std::ofstream frames_csv(out_dir + "/frames.csv");
   writeFramesCsvHeader(frames_csv, tracker);
@@ -133,6 +217,7 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line)
     progress.emplace("tracking " + std::to_string(tracker.numObjects()) + " objects in " + source.name(), *length);
   std::vector<ObjectTally> tallies(tracker.numObjects());
   std::vector<TrackingReport> reports(tracker.numObjects());
+  std::vector<ObjectErrors> errors(tracker.numObjects());
   std::vector<double> track_ms;
   SequenceFrame frame;
   int num_frames = 0;
@@ -154,6 +239,14 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line)
     for (std::size_t k = 0; k < reports.size(); ++k) {
       const TrackingReport& report = reports[k];
       ObjectTally& tally = tallies[k];
+      errors[k] = ObjectErrors();
+      if (truths[k].known && frame.ground_truth_camera_from_model) {
+        const Eigen::Isometry3d truth = *frame.ground_truth_camera_from_model * truths[k].world_from_object;
+        writeTumPose(ground_truths[k], frame.timestamp_s, truth);
+        const PoseError error = computePoseError(truth, tracker.pose(k));
+        errors[k] = {1e3 * error.translation_m, error.rotation_deg, 1e3 * model_points[k]->addS(truth, tracker.pose(k)),
+                     1e3 * model_points[k]->add(truth, tracker.pose(k))};
+      }
       switch (report.state) {
       case TrackingState::tracking: ++tally.tracking; break;
       case TrackingState::uncertain: ++tally.uncertain; break;
@@ -164,15 +257,26 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line)
         if (tally.first_lost_frame < 0)
           tally.first_lost_frame = frame.index;
         ++tally.failures[report.failure_reason.empty() ? "lost" : report.failure_reason];
-      } else {
-        tally.current_lost_run = 0;
-        tally.inlier_ratio_sum += report.model_inlier_ratio;
-        // As for one object: the trajectory holds the poses estimated from their frame, not a lost frame's held one.
-        writeTumPose(trajectories[k], frame.timestamp_s, tracker.pose(k));
-        ++tally.trajectory_poses;
+        continue;
+      }
+      tally.current_lost_run = 0;
+      tally.inlier_ratio_sum += report.model_inlier_ratio;
+      // As for one object: the trajectory holds the poses estimated from their frame, not a lost frame's held one.
+      writeTumPose(trajectories[k], frame.timestamp_s, tracker.pose(k));
+      ++tally.trajectory_poses;
+      if (std::isfinite(errors[k].adds_mm)) {
+        tally.adds_mm.push_back(errors[k].adds_mm);
+        tally.add_mm.push_back(errors[k].add_mm);
+        tally.translation_mm.push_back(errors[k].translation_mm);
+        tally.rotation_deg.push_back(errors[k].rotation_deg);
+        const bool wrong = truths[k].symmetric ? errors[k].adds_mm > kWrongTranslationMm
+                                               : errors[k].translation_mm > kWrongTranslationMm ||
+                                                     errors[k].rotation_deg > kWrongRotationDeg;
+        if (wrong && report.state == TrackingState::tracking)
+          ++tally.tracking_while_wrong;
       }
     }
-    writeFramesCsvLine(frames_csv, frame, frame_ms, reports, tracker);
+    writeFramesCsvLine(frames_csv, frame, frame_ms, reports, tracker, errors);
     ++num_frames;
     if (progress)
       progress->update(num_frames);
@@ -181,29 +285,50 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line)
     progress->finish();
   for (std::ofstream& file : trajectories)
     file.close();
+  for (std::ofstream& file : ground_truths)
+    if (file.is_open())
+      file.close();
   frames_csv.close();
 
-  std::printf("\npcl_cad_track: %s, %zu objects tracked together (MultiObjectTracker), %d frames, %s renderer, "
+  std::printf("\npcl_cad_track: %s, %zu objects tracked together (MultiObjectTracker%s), %d frames, %s renderer, "
               "iterations %d %d %d\n",
-              source.name().c_str(), tracker.numObjects(), num_frames,
-              toString(tracker_options.renderer_backend).c_str(), tracker_options.icp.iterations_per_level[0],
+              source.name().c_str(), tracker.numObjects(),
+              options.objects.empty() ? std::string(", from " + std::string(tumSceneObjectsFileName())).c_str() : "",
+              num_frames, toString(tracker_options.renderer_backend).c_str(),
+              tracker_options.icp.iterations_per_level[0],
               tracker_options.icp.iterations_per_level.size() > 1 ? tracker_options.icp.iterations_per_level[1] : 0,
               tracker_options.icp.iterations_per_level.size() > 2 ? tracker_options.icp.iterations_per_level[2] : 0);
   if (const std::optional<LiveCameraCounts> counts = liveCameraCounts(source))
     std::printf("live camera: %d frames taken, %d dropped\n", counts->taken_frames, counts->dropped_frames);
+  std::vector<std::string> written;
   for (std::size_t k = 0; k < tracker.numObjects(); ++k) {
     const ObjectTally& tally = tallies[k];
+    const std::string& name = tracker.name(k);
     const int tracked = tally.tracking + tally.uncertain;
-    std::printf("object %s (%zu triangles, %zu part(s)):\n", tracker.name(k).c_str(), objects[k].model.numTriangles(),
-                options.objects[k].parts.size());
+    std::printf("object %s (%zu triangles, %zu part(s)%s):\n", name.c_str(), objects[k].model.numTriangles(),
+                scene[k].parts.size(), truths[k].symmetric ? ", symmetric" : "");
     std::printf("  states: tracking %d, uncertain %d, lost %d", tally.tracking, tally.uncertain, tally.lost);
     if (tally.lost > 0)
       std::printf(" (first lost on frame %d, longest lost run %d frames)", tally.first_lost_frame,
                   tally.longest_lost_run);
-    std::printf("\n  trajectory_%s_tum.txt: %d poses\n", tracker.name(k).c_str(), tally.trajectory_poses);
+    std::printf("\n  trajectory_%s_tum.txt: %d poses\n", name.c_str(), tally.trajectory_poses);
+    written.push_back("trajectory_" + name + "_tum.txt");
     if (tracked > 0)
-      std::printf("  mean coverage of its visible surface on tracked frames: %.3f\n",
-                  tally.inlier_ratio_sum / tracked);
+      std::printf("  mean coverage of its visible surface on tracked frames: %.3f\n", tally.inlier_ratio_sum / tracked);
+    if (truths[k].known) {
+      written.push_back("ground_truth_" + name + "_tum.txt");
+      if (!tally.adds_mm.empty()) {
+        const ErrorStatistics adds = summarize(tally.adds_mm), add = summarize(tally.add_mm);
+        const ErrorStatistics translation = summarize(tally.translation_mm), rotation = summarize(tally.rotation_deg);
+        std::printf("  against ground truth on its %zu tracked frames: ADD-S mean %.3f mm, median %.3f, max %.3f; "
+                    "ADD mean %.3f mm\n",
+                    tally.adds_mm.size(), adds.mean_abs, adds.median_abs, adds.max_abs, add.mean_abs);
+        std::printf("  translation error mean %.3f mm, max %.3f; rotation error mean %.4f deg, max %.4f\n",
+                    translation.mean_abs, translation.max_abs, rotation.mean_abs, rotation.max_abs);
+      }
+      std::printf("  reported tracking while beyond %g mm / %g deg of the truth%s: %d frame(s)\n", kWrongTranslationMm,
+                  kWrongRotationDeg, truths[k].symmetric ? " (ADD-S, symmetric)" : "", tally.tracking_while_wrong);
+    }
     // The most frequent reasons, so that a user sees why without reading frames.csv.
     std::vector<std::pair<int, std::string>> reasons;
     for (const auto& [reason, count] : tally.failures)
@@ -215,19 +340,20 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line)
     const Eigen::AngleAxisd rotation(pose.linear());
     const Eigen::Vector3d axis_angle = rotation.axis() * rotation.angle();
     std::printf("  final camera_from_%s: translation (%.5f, %.5f, %.5f) m, axis-angle (%.5f, %.5f, %.5f) rad\n",
-                tracker.name(k).c_str(), pose.translation().x(), pose.translation().y(), pose.translation().z(),
-                axis_angle.x(), axis_angle.y(), axis_angle.z());
+                name.c_str(), pose.translation().x(), pose.translation().y(), pose.translation().z(), axis_angle.x(),
+                axis_angle.y(), axis_angle.z());
   }
   if (!track_ms.empty())
     std::printf("time per frame (all objects), median ms over %zu frames: %.2f\n", track_ms.size(), median(track_ms));
-  if (source.hasGroundTruth())
-    std::printf("ground truth: %s's is one camera pose for its own model; with -object it is not compared per "
-                "object\n",
-                source.name().c_str());
-  std::string written;
-  for (std::size_t k = 0; k < tracker.numObjects(); ++k)
-    written += "trajectory_" + tracker.name(k) + "_tum.txt, ";
-  std::printf("wrote %s/{%sframes.csv}\n", out_dir.c_str(), written.c_str());
+  const bool any_truth = std::any_of(truths.begin(), truths.end(), [](const ObjectTruth& t) { return t.known; });
+  if (source.hasGroundTruth() && !any_truth)
+    std::printf("ground truth: %s's is one camera pose for its own model, and it names no objects (%s); not "
+                "compared per object\n",
+                source.name().c_str(), tumSceneObjectsFileName());
+  std::string written_list;
+  for (const std::string& name : written)
+    written_list += name + ", ";
+  std::printf("wrote %s/{%sframes.csv}\n", out_dir.c_str(), written_list.c_str());
   return 0;
 }
 

@@ -1,5 +1,7 @@
 #include "track_options.h"
 
+#include "track_run.h"
+
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 
@@ -173,6 +175,19 @@ readOutputOptions(CommandLine& command_line, OutputOptions& output)
                      " needs -view (the viewer window)");
 }
 
+} // namespace
+
+void
+refuseOptionsSeveralObjectsLack(const CommandLine& command_line)
+{
+  for (const char* alone : {"-overlay", "-view", "-corrected_gt", "-relocalize", "-relocalize_uncertain",
+                            "-paper_histograms"})
+    if (command_line.given(alone))
+      command_line.fail(std::string(alone) + " is not available with -object (several objects) yet");
+}
+
+namespace {
+
 /** Splits "NAME=VALUE" at its first '='; false when there is none or the name is empty. */
 bool
 splitNamed(const std::string& text, std::string& name, std::string& value)
@@ -204,10 +219,7 @@ readSceneObjects(CommandLine& command_line, const std::vector<std::string>& obje
     command_line.fail("-model and -object: with -object, give each part of an object as -object NAME=PART");
   if (options.tracker.method != "model")
     command_line.fail("-object needs -method model (several objects are tracked against their models)");
-  for (const char* alone : {"-overlay", "-view", "-corrected_gt", "-relocalize", "-relocalize_uncertain",
-                            "-paper_histograms"})
-    if (command_line.given(alone))
-      command_line.fail(std::string(alone) + " is not available with -object (several objects) yet");
+  refuseOptionsSeveralObjectsLack(command_line);
 
   for (const std::string& spec : object_specs) {
     std::string name, part_spec;

@@ -116,9 +116,13 @@ openSource(const TrackOptions& options, CommandLine& command_line)
 int
 runTrack(const TrackOptions& options, CommandLine& command_line)
 {
-  if (!options.objects.empty())
-    return runTrackObjects(options, command_line);
   const OpenedSource opened = openSource(options, command_line);
+  // Several objects: named with -object, or by the sequence's scene file when no model is chosen on the command line.
+  const bool scene_file_objects = options.objects.empty() && options.model_parts.empty() &&
+                                  options.tracker.method == "model" && opened.dataset &&
+                                  !opened.dataset->sceneObjects().empty();
+  if (!options.objects.empty() || scene_file_objects)
+    return runTrackObjects(options, command_line, opened);
   FrameSource& source = opened.source();
   const std::string& method = options.tracker.method;
   const TrackerOptions& tracker_options = options.tracker.options;

@@ -39,9 +39,14 @@ OpenedSource openSource(const TrackOptions& options, CommandLine& command_line);
  * \throws whatever opening the source, the model or the tracker throws */
 int runTrack(const TrackOptions& options, CommandLine& command_line);
 
-/** \brief runTrack() for a scene of several objects (options.objects): MultiObjectTracker frame after frame, each
- * object's trajectory, per-object columns in frames.csv and a summary block per object (track_objects_run.cpp). */
-int runTrackObjects(const TrackOptions& options, CommandLine& command_line);
+/** \brief runTrack() for a scene of several objects: options.objects, or else the objects the sequence's scene file
+ * names (DepthSequence::sceneObjects(), started from their ground truth at frame 0). MultiObjectTracker frame after
+ * frame; each object's trajectory (and ground truth where the sequence knows the object by name), per-object columns
+ * in frames.csv and a summary block per object (track_objects_run.cpp). */
+int runTrackObjects(const TrackOptions& options, CommandLine& command_line, const OpenedSource& opened);
+
+/** \brief Refuses, as a usage error, the options that several objects do not have yet. */
+void refuseOptionsSeveralObjectsLack(const CommandLine& command_line);
 
 } // namespace examples
 } // namespace cad_tracking

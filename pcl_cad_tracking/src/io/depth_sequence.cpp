@@ -412,6 +412,10 @@ public:
   {
     return sequence_->modelParts();
   }
+  std::vector<SceneObjectEntry> sceneObjects() const override
+  {
+    return sequence_->sceneObjects();
+  }
 
 protected:
   SequenceFrame loadFrame(int index) const override

@@ -3,6 +3,7 @@
 #include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/io/pose_io.h>
 
 #include "../common/file_checks.h"
 #include "../common/text_parsing.h"
@@ -143,6 +144,58 @@ readGroundTruth(const std::string& folder)
   return poses;
 }
 
+bool
+isSceneObjectName(const std::string& name)
+{
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+                  c == '.' || c == '-';
+         });
+}
+
+/** objects.txt, or nothing when the folder has none (openTumSequence() documents the format). */
+std::vector<SceneObjectEntry>
+readSceneObjects(const std::string& folder)
+{
+  const std::string path = folder + "/" + tumSceneObjectsFileName();
+  std::vector<SceneObjectEntry> objects;
+  if (!detail::somethingExistsAt(path))
+    return objects;
+  const std::string text = detail::readRegularFile(
+      path, {"scene objects file", max_scene_objects_file_bytes, "max_scene_objects_file_bytes", true});
+  forEachRow(text, [&](const std::vector<std::string>& fields, int line_number) {
+    const bool symmetric = fields.size() == 19 && fields[18] == "symmetric";
+    if (fields.size() != 18 && !symmetric)
+      throw InputError(path, line_number,
+                       "expected 'NAME MODEL_FILE' and 16 numbers (world_from_object), optionally 'symmetric'; got " +
+                           std::to_string(fields.size()) + " fields" +
+                           (fields.size() == 19 ? " (the last is '" + fields[18] + "', not 'symmetric')" : ""));
+    SceneObjectEntry object;
+    object.name = fields[0];
+    if (!isSceneObjectName(object.name))
+      throw InputError(path, line_number,
+                       "the name '" + object.name + "' may hold only letters, digits, '_', '.' and '-'");
+    for (const SceneObjectEntry& known : objects)
+      if (known.name == object.name)
+        throw InputError(path, line_number, "a second object called '" + object.name + "'");
+    const std::filesystem::path model_path(fields[1]);
+    object.model.path = model_path.is_absolute() ? fields[1] : folder + "/" + fields[1];
+    std::string matrix_text;
+    for (std::size_t i = 2; i < 18; ++i)
+      matrix_text += fields[i] + " ";
+    try {
+      object.world_from_object = parsePoseText(matrix_text, "world_from_object of '" + object.name + "'");
+    } catch (const std::invalid_argument& error) {
+      throw InputError(path, line_number, error.what());
+    }
+    object.symmetric = symmetric;
+    objects.push_back(object);
+  });
+  if (objects.empty())
+    throw InputError(path, 0, "names no object (a one-object sequence has no objects.txt)");
+  return objects;
+}
+
 /** Index of the pose nearest in time to `timestamp_s` (the earlier one on a tie), or -1 when none is closer than
  * `max_difference_s`. */
 int
@@ -206,6 +259,7 @@ public:
     intrinsics_ = intrinsics_source.resolve(paths, "TUM sequence " + folder);
     if (detail::somethingExistsAt((folder_path / tumModelFileName()).string()))
       model_path_ = (folder_path / tumModelFileName()).string();
+    scene_objects_ = readSceneObjects(folder);
     // The PNGs' unit is a property of the files, so it overrides whatever scale the calibration carried.
     intrinsics_.depth_scale_m_per_unit = 1.0 / depth_units_per_metre_;
   }
@@ -239,6 +293,11 @@ public:
     return {part};
   }
 
+  std::vector<SceneObjectEntry> sceneObjects() const override
+  {
+    return scene_objects_;
+  }
+
 protected:
   SequenceFrame loadFrame(int index) const override
   {
@@ -263,6 +322,7 @@ private:
   std::vector<TumFrame> frames_;
   CameraIntrinsics intrinsics_;
   std::string model_path_;
+  std::vector<SceneObjectEntry> scene_objects_;
   bool has_ground_truth_ = false;
 };
 

@@ -96,6 +96,18 @@ ForwardDistortionFit fitForwardBrownConrady(const SensorDistortion& sensor, cons
  * that reports the failure and moves on processes the rest of the sequence. frame() keeps no state and may be called
  * from several threads at once; next() and seek() move the one stream position the sequence keeps, so a thread that
  * streams needs the sequence to itself. */
+/** \brief One object of a scene of several that a sequence names (a TUM folder's objects.txt): each object's pose is
+ * fixed in the sequence's world, so its ground truth is camera_from_object = camera_from_world * world_from_object. */
+struct SceneObjectEntry
+{
+  std::string name;  ///< [A-Za-z0-9_.-]+, unique within the scene: it names the object's outputs
+  CadModelPart model; ///< the object's model, in its own frame
+  Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity();
+  /** The object looks the same under some rotations (a cube, a cylinder): it is judged by ADD-S rather than by the
+   * pose error, which a symmetric pose would inflate. */
+  bool symmetric = false;
+};
+
 class DepthSequence : public FrameSource
 {
 public:
@@ -131,6 +143,13 @@ public:
 
   /** \brief The CAD model parts to track, placed in the model frame; empty when the sequence does not say. */
   virtual std::vector<CadModelPart> modelParts() const
+  {
+    return {};
+  }
+
+  /** \brief The objects of a scene of several, each with its own model and fixed world pose; empty for a
+   * one-object sequence (the usual case: then modelParts() is the object). */
+  virtual std::vector<SceneObjectEntry> sceneObjects() const
   {
     return {};
   }
@@ -277,6 +296,17 @@ tumModelFileName()
   return "model.ply";
 }
 
+/** \brief "objects.txt": the scene file a TUM-layout folder may hold when it shows several objects (see
+ * openTumSequence()). */
+inline const char*
+tumSceneObjectsFileName()
+{
+  return "objects.txt";
+}
+
+/** \brief The most bytes objects.txt may have (1 MiB: a line per object, about 300 bytes each). */
+constexpr std::uint64_t max_scene_objects_file_bytes = std::uint64_t{1} << 20;
+
 /** \brief fx = fy = 525, cx = 319.5, cy = 239.5, 640x480, 0.0002 m per unit: what TUM recommends for its depth
  * images, which the Kinect's driver registered to the colour camera (so the colour camera's ground truth applies). */
 CameraIntrinsics tumDefaultIntrinsics();
@@ -298,6 +328,10 @@ CameraIntrinsics tumDefaultIntrinsics();
  *   intrinsics as `depth_camera.yaml` (tumCalibrationFileName(), ROS camera_info YAML), used when `options` gives
  *   no intrinsics, and the CAD model as `model.ply` (tumModelFileName()), in the ground truth's world frame, which
  *   modelParts() then returns. Without it there is no CAD model.
+ * - A third such file for scenes of several objects: `objects.txt` (tumSceneObjectsFileName()), one object per line,
+ *   `NAME MODEL_FILE` and world_from_object as 16 numbers (4x4 row-major, metres, a rigid transform as
+ *   parsePoseText() checks it), optionally followed by the word `symmetric`; MODEL_FILE relative to the folder (or
+ *   absolute); `#` comments and blank lines skipped; names [A-Za-z0-9_.-]+ and unique. sceneObjects() returns them.
  * Every one of these files must be a regular file (a FIFO, a device or a link to /dev/zero in the place of one is
  * refused in words before it is opened, not skipped), depth.txt and groundtruth.txt at most max_tum_list_file_bytes.
  * \throws InputError with path and line for a missing folder or depth.txt, for one of the files above that is not a
