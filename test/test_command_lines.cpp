@@ -8,6 +8,7 @@
 // option and value before it parsed (values and lists are read, and refused, as each option is asked for).
 
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
+#include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
@@ -510,6 +511,100 @@ TEST_F(CommandLines, TrackFollowsSeveralObjectsAndWritesEachOnesTrajectory)
   }
   EXPECT_EQ(rows, 40);
   EXPECT_EQ(far_lost, 40);
+}
+
+TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGroundTruth)
+{
+  if (!std::filesystem::exists(castle_simu_root))
+    GTEST_SKIP() << "visp-images-data is not installed";
+  // Castle-simu rewritten in the TUM layout with a world frame of its own (world_from_model W, so that the objects'
+  // poses must be composed, not taken as the camera's) and objects.txt naming two objects: the castle (its whole
+  // model, at W) and a box 5 m to its side that is never in view. `-sequence FOLDER` alone must track both together,
+  // from frame 0's ground truth, and score each against camera_from_world * world_from_object.
+  const CastleSimuDataset dataset(castle_simu_root);
+  const std::string folder = path("castle_scene");
+  std::filesystem::create_directories(folder + "/depth");
+  Eigen::Isometry3d world_from_model = Eigen::Isometry3d::Identity();
+  world_from_model.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.3, 1.0, -0.2).normalized()).toRotationMatrix();
+  world_from_model.translation() = Eigen::Vector3d(0.4, -1.2, 0.75);
+  std::ofstream depth_list(folder + "/depth.txt"), ground_truth(folder + "/groundtruth.txt");
+  depth_list.precision(17);
+  ground_truth.precision(17);
+  for (int i = 0; i < dataset.numFrames(); ++i) {
+    const std::string name = "depth/" + std::to_string(i) + ".png";
+    pcl::cad_tracking::saveDepthPng(folder + "/" + name, dataset.loadDepth(i), 5000.0);
+    const double timestamp_s = i / 30.0;
+    depth_list << timestamp_s << ' ' << name << '\n';
+    const Eigen::Isometry3d world_from_camera = world_from_model * dataset.depthCameraFromModel(i).inverse();
+    const Eigen::Quaterniond q(world_from_camera.linear());
+    ground_truth << timestamp_s << ' ' << world_from_camera.translation().x() << ' '
+                 << world_from_camera.translation().y() << ' ' << world_from_camera.translation().z() << ' ' << q.x()
+                 << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  }
+  depth_list.close();
+  ground_truth.close();
+  pcl::cad_tracking::saveRosCameraInfoYaml(folder + "/depth_camera.yaml", dataset.depthIntrinsics(), "castle");
+  pcl::cad_tracking::saveMeshPly(folder + "/castle.ply", pcl::cad_tracking::loadCadModel(dataset.modelParts()));
+  const auto matrixText = [](const Eigen::Isometry3d& transform) {
+    std::string text;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c)
+        text += " " + shortest(transform.matrix()(r, c));
+    return text;
+  };
+  const Eigen::Isometry3d world_from_box = world_from_model * Eigen::Translation3d(5.0, 0.0, 1.0);
+  std::ofstream(folder + "/objects.txt") << "# the castle and a box out of view\n"
+                                         << "castle castle.ply" << matrixText(world_from_model) << '\n'
+                                         << "far_box " << PCL_CAD_TRACKING_TEST_DATA_DIR "/models/unit_cube.ply"
+                                         << matrixText(world_from_box) << " symmetric\n";
+
+  const ProgramRun result =
+      run("pcl_cad_track", {"-sequence", folder, "-renderer", "software", "-out", path("scene_out")});
+  ASSERT_EQ(result.status, 0) << result.err;
+  EXPECT_TRUE(contains(result.out, "2 objects tracked together (MultiObjectTracker, from objects.txt)")) << result.out;
+  EXPECT_TRUE(contains(result.out, "object castle (20 triangles, 1 part(s)):")) << result.out;
+  EXPECT_TRUE(contains(result.out, "object far_box (12 triangles, 1 part(s), symmetric):")) << result.out;
+  EXPECT_TRUE(contains(result.out, "states: tracking 40, uncertain 0, lost 0")) << result.out;
+  EXPECT_TRUE(contains(result.out, "states: tracking 0, uncertain 0, lost 40")) << result.out;
+  // The castle's errors, read from its summary line: as the one-object tracker's on Castle-simu (0.03 mm mean),
+  // with the PNG's 0.2 mm depth steps on top.
+  const std::string castle_errors =
+      lineStartingWith(result.out, "  against ground truth on its 40 tracked frames: ADD-S mean ");
+  ASSERT_FALSE(castle_errors.empty()) << result.out;
+  const double adds_mean_mm = std::stod(castle_errors.substr(castle_errors.find("ADD-S mean ") + 11));
+  EXPECT_GT(adds_mean_mm, 0.0);
+  EXPECT_LT(adds_mean_mm, 0.5) << castle_errors;
+  const std::string translation = lineStartingWith(result.out, "  translation error mean ");
+  ASSERT_FALSE(translation.empty()) << result.out;
+  EXPECT_LT(std::stod(translation.substr(translation.find("max ") + 4)), 1.0) << translation;
+  EXPECT_TRUE(contains(result.out, "reported tracking while beyond 10 mm / 5 deg of the truth: 0 frame(s)"))
+      << result.out;
+  EXPECT_TRUE(contains(result.out, "beyond 10 mm / 5 deg of the truth (ADD-S, symmetric): 0 frame(s)")) << result.out;
+
+  // Each object's ground truth file is the frame's camera_from_world composed with the object's pose.
+  std::istringstream truth_lines(readFile(path("scene_out") + "/ground_truth_castle_tum.txt"));
+  std::string line;
+  std::getline(truth_lines, line); // header
+  ASSERT_TRUE(static_cast<bool>(std::getline(truth_lines, line)));
+  std::istringstream first(line);
+  double timestamp_s = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
+  first >> timestamp_s >> tx >> ty >> tz;
+  const Eigen::Vector3d expected = dataset.depthCameraFromModel(0).inverse().translation(); // castle_from_camera
+  EXPECT_NEAR((Eigen::Vector3d(tx, ty, tz) - expected).norm(), 0.0, 1e-6);
+  EXPECT_TRUE(std::filesystem::exists(path("scene_out") + "/ground_truth_far_box_tum.txt"));
+
+  // A model given on the command line still tracks one object, the folder's objects.txt notwithstanding (placed in
+  // the ground truth's world, as a one-object model is).
+  std::string placed = folder + "/castle.ply@";
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      placed += (r + c > 0 ? "," : "") + shortest(world_from_model.matrix()(r, c));
+  const ProgramRun one = run("pcl_cad_track", {"-sequence", folder, "-model", placed, "-renderer", "software",
+                                               "-no_auto_init", "-frames", "3", "-out", path("one")});
+  EXPECT_EQ(one.status, 0) << one.err;
+  EXPECT_TRUE(contains(one.out, "frames tracked: 3 of 3")) << one.out;
+  expectUsageError("pcl_cad_track", {"-sequence", folder, "-initial_pose", "0,0,1,0,0,0"},
+                   {"-initial_pose: castle_scene names 2 objects (objects.txt)"});
 }
 
 // ---------------------------------------------------------------------------------------------------------------
