@@ -1,12 +1,17 @@
 // Time per frame of MultiObjectTracker against CadModelTracker, side by side in one run (runs alternating), and each
 // object's error: one object (Castle-simu's real frames and model) through both trackers, and a synthetic scene of
 // three objects (a 30 cm box, a sphere in front of it, the Stanford bunny beside them, moving) tracked together and
-// each alone. Prints tables; asserts nothing.
-//   pcl_cad_benchmark_multi_object [-runs N (default 5)] [-threads N] [-renderer software|vtk]
+// each alone. With -scene FOLDER (a TUM scene folder with objects.txt, as pcl_cad_simulate writes objects3): every
+// object tracked together on the raw frames against the same object tracked alone on frames whose other objects'
+// pixels the ground truth masks out (the ideal segmentation), by ADD-S, and the frames reported tracking while wrong.
+// Prints tables; asserts nothing.
+//   pcl_cad_benchmark_multi_object [-runs N (default 5)] [-threads N] [-renderer software|vtk] [-scene FOLDER]
 
 #include "benchmark_support.h"
 #include "command_line.h"
 
+#include <pcl/cad_tracking/common/pose_math.h>
+#include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
@@ -22,7 +27,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -181,6 +188,158 @@ medianOfMedians(const std::vector<Run>& runs)
   return median(medians);
 }
 
+/** A TUM scene folder (objects.txt) in memory, with every object's ground truth, symmetry and ground-truth ids. */
+struct SceneFolder
+{
+  Scene scene;
+  std::vector<bool> symmetric;
+  std::vector<ObjectIdImage> truth_ids; // per frame: which object's surface each pixel shows at the ground truth
+};
+
+SceneFolder
+loadSceneFolder(const std::string& folder)
+{
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(folder);
+  const std::vector<SceneObjectEntry> entries = sequence->sceneObjects();
+  if (entries.empty())
+    throw std::invalid_argument(folder + ": names no objects (" + tumSceneObjectsFileName() + ")");
+  SceneFolder loaded;
+  Scene& scene = loaded.scene;
+  scene.name = sequence->name();
+  scene.intrinsics = sequence->intrinsics();
+  std::vector<TriangleMesh> meshes;
+  for (const SceneObjectEntry& entry : entries) {
+    scene.objects.push_back({entry.name, loadCadModel(std::vector<CadModelPart>{entry.model})});
+    meshes.push_back(scene.objects.back().model);
+    loaded.symmetric.push_back(entry.symmetric);
+  }
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setIntrinsics(scene.intrinsics);
+  renderer.setModels(meshes);
+  DepthFrame rendered;
+  for (int i = 0; i < sequence->size(); ++i) {
+    SequenceFrame frame = sequence->frame(i);
+    if (!frame.ground_truth_camera_from_model)
+      throw std::invalid_argument(frame.path + ": no ground truth for this frame");
+    std::vector<Eigen::Isometry3d> truth;
+    for (const SceneObjectEntry& entry : entries)
+      truth.push_back(*frame.ground_truth_camera_from_model * entry.world_from_object);
+    loaded.truth_ids.emplace_back();
+    renderer.render(truth, rendered, loaded.truth_ids.back());
+    scene.truth.push_back(truth);
+    scene.frames.push_back(std::move(frame.depth));
+  }
+  return loaded;
+}
+
+/** Object `object`'s frames with the other objects' pixels (by the ground truth's ids) missing. */
+std::vector<DepthFrame>
+idealSegmentation(const SceneFolder& loaded, std::size_t object)
+{
+  std::vector<DepthFrame> masked = loaded.scene.frames;
+  for (std::size_t f = 0; f < masked.size(); ++f) {
+    const std::vector<std::uint16_t>& ids = loaded.truth_ids[f].id;
+    for (std::size_t i = 0; i < ids.size(); ++i)
+      if (ids[i] != ObjectIdImage::kNone && ids[i] != object)
+        masked[f].depth_m[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  return masked;
+}
+
+/** One object's figures over a run: ADD-S per frame (the pose after each frame), its states. */
+struct ObjectScore
+{
+  std::vector<double> adds_mm;
+  int tracking = 0, uncertain = 0, lost = 0;
+  int tracking_while_wrong = 0; // reported tracking beyond 10 mm / 5 deg (ADD-S beyond 10 mm if symmetric)
+};
+
+void
+score(ObjectScore& object, const ModelPoints& points, bool symmetric, const Eigen::Isometry3d& truth,
+      const Eigen::Isometry3d& estimate, TrackingState state)
+{
+  const double adds_mm = 1e3 * points.addS(truth, estimate);
+  object.adds_mm.push_back(adds_mm);
+  object.tracking += state == TrackingState::tracking ? 1 : 0;
+  object.uncertain += state == TrackingState::uncertain ? 1 : 0;
+  object.lost += state == TrackingState::lost ? 1 : 0;
+  const PoseError error = computePoseError(truth, estimate);
+  const bool wrong = symmetric ? adds_mm > 10.0 : error.translation_m > 0.010 || error.rotation_deg > 5.0;
+  object.tracking_while_wrong += wrong && state == TrackingState::tracking ? 1 : 0;
+}
+
+double
+mean(const std::vector<double>& values)
+{
+  double sum = 0.0;
+  for (const double value : values)
+    sum += value;
+  return values.empty() ? std::nan("") : sum / static_cast<double>(values.size());
+}
+
+/** The scene folder's table: together on the raw frames, each alone on its ideally segmented frames; and the time of
+ * all objects together against the first alone (the same tracker, MultiObjectTracker). */
+void
+runSceneFolder(const std::string& folder, const TrackerOptions& options, int runs)
+{
+  const SceneFolder loaded = loadSceneFolder(folder);
+  const Scene& scene = loaded.scene;
+  const std::size_t n = scene.objects.size();
+  std::vector<ModelPoints> points;
+  for (const auto& object : scene.objects)
+    points.emplace_back(object.model, 2000, 0);
+
+  std::vector<ObjectScore> together(n);
+  {
+    MultiObjectTracker tracker(scene.objects, scene.intrinsics, options);
+    for (std::size_t k = 0; k < n; ++k)
+      tracker.reset(k, scene.truth[0][k]);
+    std::vector<TrackingReport> reports;
+    for (std::size_t f = 0; f < scene.frames.size(); ++f) {
+      tracker.track(scene.frames[f], reports);
+      for (std::size_t k = 0; k < n; ++k)
+        score(together[k], points[k], loaded.symmetric[k], scene.truth[f][k], tracker.pose(k), reports[k].state);
+    }
+  }
+  std::vector<ObjectScore> alone(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::vector<DepthFrame> masked = idealSegmentation(loaded, k);
+    CadModelTracker tracker(scene.objects[k].model, scene.intrinsics, options);
+    tracker.reset(scene.truth[0][k]);
+    TrackingReport report;
+    for (std::size_t f = 0; f < masked.size(); ++f) {
+      tracker.track(masked[f], report);
+      score(alone[k], points[k], loaded.symmetric[k], scene.truth[f][k], tracker.pose(), report.state);
+    }
+  }
+  const int frames = static_cast<int>(scene.frames.size());
+  std::printf("\n| %s, %d frames | ADD-S mean mm, together | alone, ideal segmentation | ratio | states together "
+              "(tracking, uncertain, lost) | not lost together | reported tracking while wrong, together / alone "
+              "|\n|---|---:|---:|---:|---|---:|---|\n",
+              scene.name.c_str(), frames);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double together_mm = mean(together[k].adds_mm), alone_mm = mean(alone[k].adds_mm);
+    std::printf("| %s%s | %.3f | %.3f | %.2f | %d, %d, %d | %.1f %% | %d / %d |\n", scene.objects[k].name.c_str(),
+                loaded.symmetric[k] ? " (symmetric)" : "", together_mm, alone_mm, together_mm / alone_mm,
+                together[k].tracking, together[k].uncertain, together[k].lost,
+                100.0 * (frames - together[k].lost) / frames, together[k].tracking_while_wrong,
+                alone[k].tracking_while_wrong);
+  }
+
+  // Cost: all objects together against the first one alone through the same tracker, runs alternating.
+  std::vector<std::size_t> all(n);
+  for (std::size_t k = 0; k < n; ++k)
+    all[k] = k;
+  std::vector<Run> one_runs, all_runs;
+  for (int r = 0; r < runs; ++r) {
+    one_runs.push_back(runTogether(scene, {0}, options));
+    all_runs.push_back(runTogether(scene, all, options));
+  }
+  std::printf("time per frame, median of %d runs' medians: %zu objects %.2f ms, %s alone %.2f ms, ratio %.3f\n", runs,
+              n, medianOfMedians(all_runs), scene.objects[0].name.c_str(), medianOfMedians(one_runs),
+              medianOfMedians(all_runs) / medianOfMedians(one_runs));
+}
+
 } // namespace
 
 int
@@ -190,14 +349,19 @@ main(int argc, char** argv)
   if (command_line.helpRequested()) {
     std::printf("Time per frame of MultiObjectTracker against CadModelTracker (Castle-simu, one object) and of three\n"
                 "objects tracked together against one and each alone (a synthetic scene), with each object's error.\n"
+                "With -scene FOLDER (a TUM folder with objects.txt, e.g. pcl_cad_simulate -sequences objects3): each\n"
+                "object tracked together against alone on frames the ground truth segments ideally, by ADD-S.\n"
                 "Usage: %s [-runs N (default 5)] [-threads N] [-renderer software|vtk (default software)]\n"
+                "       [-scene FOLDER]\n"
                 "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
                 argv[0]);
     return 0;
   }
   int runs = 5, threads = 0;
   std::string renderer_name = "software";
+  std::string scene_folder;
   try {
+    command_line.text("-scene", scene_folder, "a TUM scene folder with objects.txt");
     command_line.value("-runs", runs, examples::Quantity{"the number of runs", "5"}.atLeast(1));
     command_line.value("-threads", threads, examples::Quantity{"the number of threads", "2"}.atLeast(1));
     command_line.choice("-renderer", renderer_name, {"software", "vtk"});
@@ -210,6 +374,15 @@ main(int argc, char** argv)
   options.num_threads = threads;
   std::printf("machine: %s; renderer %s; %d runs each, alternating\n", benchmark::cpuModel().c_str(),
               renderer_name.c_str(), runs);
+  if (!scene_folder.empty()) {
+    try {
+      runSceneFolder(scene_folder, options, runs);
+    } catch (const std::exception& error) { // a folder that is not a scene, a file that cannot be read: in words
+      std::fprintf(stderr, "pcl_cad_benchmark_multi_object: %s\n", error.what());
+      return 2;
+    }
+    return 0;
+  }
 
   const Scene castle = castleSimu();
   std::vector<Run> alone_runs, together_runs;
