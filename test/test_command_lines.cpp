@@ -934,6 +934,8 @@ TEST_F(CommandLines, DocumentedCommandsParse)
       {"pcl_cad_track", "-sequence", simulated + "bunny_kinect_v1", "-renderer", "software"},
       {"pcl_cad_track", "-sequence", simulated + "seq1.1_ideal", "-renderer", "software"},
       {"pcl_cad_track", "-windows", "0,0,0"},
+      {"pcl_cad_track", "-sequence", "FOLDER", "-object", "mug=mug.ply", "-initial_pose", "mug=0.05,0,0.6,0,0,0",
+       "-object", "box=box.stl", "-initial_pose", "box=-0.1,0.02,0.7,0,0.3,0"},
       {"pcl_cad_track", "-sequence", "castel"},
       {"pcl_cad_track", "-sequence", "castel", "-iterations", "1,1,1"},
       {"pcl_cad_track", "-sequence", "castel", "-least_squares"},
