@@ -418,8 +418,9 @@ TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
   expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", "mug=0,0,1"},
                    {"-initial_pose mug"});
   expectUsageError("pcl_cad_track",
-                   {"-object", "mug=" + cube, "-object", "box=" + cube, "-initial_pose", "mug=" + pose},
-                   {"-object box has no -initial_pose box=NUMBERS"});
+                   {"-object", "mug=" + cube, "-object", "box=" + cube, "-initial_pose", "mug=" + pose,
+                    "-no_auto_init"},
+                   {"-object box has no -initial_pose box=NUMBERS, and -no_auto_init turns its search off"});
   expectUsageError("pcl_cad_track", {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose, "-model", cube},
                    {"-model and -object"});
   expectUsageError("pcl_cad_track",
@@ -463,7 +464,8 @@ TEST_F(CommandLines, TrackFollowsSeveralObjectsAndWritesEachOnesTrajectory)
   const ProgramRun together =
       run("pcl_cad_track", {"-sequence", "castle-simu", "-renderer", "software", "-object", "castle=" + parts[0].path,
                             "-object", "castle=" + cube_part, "-initial_pose", "castle=" + start_text, "-object",
-                            "far_box=" + cube, "-initial_pose", "far_box=5,0,1,0,0,0", "-out", path("together")});
+                            "far_box=" + cube, "-initial_pose", "far_box=5,0,1,0,0,0", "-no_relocalize", "-out",
+                            path("together")});
   ASSERT_EQ(together.status, 0) << together.err;
   EXPECT_TRUE(contains(together.out, "object castle (20 triangles, 2 part(s))")) << together.out;
   EXPECT_TRUE(contains(together.out, "states: tracking 40, uncertain 0, lost 0")) << together.out;
@@ -592,6 +594,27 @@ TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGr
   const Eigen::Vector3d expected = dataset.depthCameraFromModel(0).inverse().translation(); // castle_from_camera
   EXPECT_NEAR((Eigen::Vector3d(tx, ty, tz) - expected).norm(), 0.0, 1e-6);
   EXPECT_TRUE(std::filesystem::exists(path("scene_out") + "/ground_truth_far_box_tum.txt"));
+
+  // Without -initial_pose, each object is searched for on the pixels the others do not explain: the castle is found
+  // on the first frame and then tracked as from the ground truth; the box, never in view, is never given a pose
+  // (searched every kSearchBackoffFrames frames).
+  // Named as in objects.txt, both are still scored against its ground truth.
+  const ProgramRun searched =
+      run("pcl_cad_track", {"-sequence", folder, "-renderer", "software", "-object", "castle=" + folder + "/castle.ply",
+                            "-object", "far_box=" + std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) +
+                                           "/models/unit_cube.ply",
+                            "-frames", "12", "-out", path("searched")});
+  ASSERT_EQ(searched.status, 0) << searched.err;
+  EXPECT_TRUE(contains(searched.out, "start: found on frame 0 by the search")) << searched.out;
+  EXPECT_TRUE(contains(searched.out, "start: never found by the search")) << searched.out;
+  EXPECT_TRUE(contains(searched.out, "trajectory_far_box_tum.txt: 0 poses")) << searched.out;
+  // Found on frame 0, it is tracked from frame 1 on: 11 of the 12 frames.
+  const std::string searched_errors =
+      lineStartingWith(searched.out, "  against ground truth on its 11 tracked frames: ADD-S mean ");
+  ASSERT_FALSE(searched_errors.empty()) << searched.out;
+  EXPECT_LT(std::stod(searched_errors.substr(searched_errors.find("ADD-S mean ") + 11)), 0.5) << searched_errors;
+  EXPECT_TRUE(contains(searched.out, "reported tracking while beyond 10 mm / 5 deg of the truth: 0 frame(s)"))
+      << searched.out;
 
   // A model given on the command line still tracks one object, the folder's objects.txt notwithstanding (placed in
   // the ground truth's world, as a one-object model is).

@@ -4,10 +4,12 @@
 #include "track_report.h"
 #include "track_run.h"
 
+#include <pcl/cad_tracking/common/input_error.h>
 #include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
+#include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
@@ -22,7 +24,9 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -35,6 +39,11 @@ namespace examples {
 
 namespace {
 
+/** Frames between two searches for an object that the last search did not find: a search costs up to a second
+ * (GlobalPoseSearchOptions::max_time_ms), and an object out of view would otherwise cost one every frame; at 30 Hz
+ * this is a sixth of a second. */
+constexpr int kSearchBackoffFrames = 5;
+
 /** What the summary says of one object, gathered frame by frame. */
 struct ObjectTally
 {
@@ -44,6 +53,12 @@ struct ObjectTally
   int first_lost_frame = -1;
   double inlier_ratio_sum = 0.0; // over the frames it was tracked on
   std::map<std::string, int> failures; // reason -> frames
+  // GlobalPoseSearch on the pixels the other objects do not explain: the start of an object without -initial_pose
+  // and the recovery of a lost one.
+  int found_on_frame = -1; // the first search that found it
+  int searches = 0, searches_found = 0;
+  double search_ms = 0.0;
+  int frames_since_search = kSearchBackoffFrames;
   // Against ground truth, on the frames it was not lost on:
   std::vector<double> adds_mm, add_mm, translation_mm, rotation_deg;
   /** Frames reported `tracking` while beyond 10 mm / 5 deg of the truth (ADD-S beyond 10 mm for a symmetric object,
@@ -175,7 +190,32 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   const TrackerOptions& tracker_options = options.tracker.options;
   MultiObjectTracker tracker(objects, intrinsics, tracker_options);
   for (std::size_t k = 0; k < scene.size(); ++k)
-    tracker.reset(k, scene[k].initial_camera_from_object);
+    if (scene[k].initial_pose_given)
+      tracker.reset(k, scene[k].initial_camera_from_object);
+  // One search per object, made when it is first needed (its views cost a fraction of a second to render).
+  const bool start_by_search = options.initialization.auto_init;
+  const bool relocalize = options.initialization.relocalize;
+  std::vector<std::unique_ptr<GlobalPoseSearch>> searches(tracker.numObjects());
+  const auto searchFor = [&](std::size_t k) -> GlobalPoseSearch& {
+    if (!searches[k]) {
+      TrackerOptions search_options = tracker_options;
+      search_options.renderer_backend = DepthRendererBackend::SOFTWARE; // its own renderer; needs no display
+      try {
+        searches[k] = std::make_unique<GlobalPoseSearch>(objects[k].model, intrinsics, search_options);
+      } catch (const std::invalid_argument& error) {
+        std::string files;
+        for (const CadModelPart& part : scene[k].parts)
+          files += (files.empty() ? "" : ", ") + part.path;
+        throw InputError(files, 0,
+                         "object " + tracker.name(k) +
+                             ": this model cannot serve the global pose search, which starts an object without "
+                             "-initial_pose and recovers a lost one (-no_auto_init runs none): " +
+                             error.what());
+      }
+    }
+    return *searches[k];
+  };
+  DepthFrame unexplained; // the frame without the pixels of the objects tracked on it
 
   // Ground truth for the objects the sequence knows by name: the frame's camera_from_world times the object's pose.
   std::vector<ObjectTruth> truths(tracker.numObjects());
@@ -234,6 +274,34 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         report.tracked = false;
         report.state = TrackingState::lost;
         report.failure_reason = "frame not readable: " + frame.read_error;
+      }
+    }
+    // Start and recovery: an object without a pose (when searching starts it) or lost on this frame (when
+    // relocalizing) is searched for on the pixels that no object tracked on this frame explains, and tracked from
+    // the pose found from the next frame on (the others' frame is not tracked again for it).
+    for (std::size_t k = 0; k < reports.size() && frame.readable(); ++k) {
+      ObjectTally& tally = tallies[k];
+      ++tally.frames_since_search;
+      const bool wanted = tracker.hasPose(k) ? relocalize && reports[k].state == TrackingState::lost : start_by_search;
+      if (!wanted || tally.frames_since_search < kSearchBackoffFrames)
+        continue;
+      unexplained = frame.depth;
+      const std::vector<std::uint16_t>& ids = tracker.lastRenderedIds().id;
+      for (std::size_t i = 0; i < ids.size() && i < unexplained.depth_m.size(); ++i) {
+        const std::uint16_t owner = ids[i];
+        if (owner != ObjectIdImage::kNone && owner != k && reports[owner].state != TrackingState::lost)
+          unexplained.depth_m[i] = std::numeric_limits<float>::quiet_NaN();
+      }
+      const GlobalPoseSearchResult result = searchFor(k).search(unexplained);
+      ++tally.searches;
+      tally.search_ms += result.time_ms;
+      tally.frames_since_search = 0;
+      if (result.found) {
+        tracker.reset(k, result.camera_from_model);
+        ++tally.searches_found;
+        if (tally.found_on_frame < 0)
+          tally.found_on_frame = frame.index;
+        tally.frames_since_search = kSearchBackoffFrames; // found: a later loss is searched at once
       }
     }
     for (std::size_t k = 0; k < reports.size(); ++k) {
@@ -312,6 +380,15 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       std::printf(" (first lost on frame %d, longest lost run %d frames)", tally.first_lost_frame,
                   tally.longest_lost_run);
     std::printf("\n  trajectory_%s_tum.txt: %d poses\n", name.c_str(), tally.trajectory_poses);
+    if (!scene[k].initial_pose_given)
+      std::printf("  start: %s\n", tally.found_on_frame >= 0
+                                       ? ("found on frame " + std::to_string(tally.found_on_frame) +
+                                          " by the search on the pixels the others do not explain")
+                                             .c_str()
+                                       : "never found by the search");
+    if (tally.searches > 0)
+      std::printf("  searches (GlobalPoseSearch): %d, found %d, %.0f ms in all\n", tally.searches,
+                  tally.searches_found, tally.search_ms);
     written.push_back("trajectory_" + name + "_tum.txt");
     if (tracked > 0)
       std::printf("  mean coverage of its visible surface on tracked frames: %.3f\n", tally.inlier_ratio_sum / tracked);

@@ -63,9 +63,10 @@ printTrackHelp(const char* program)
       "                       each object pairs only with the raw pixels its own rendered surface owns, so objects\n"
       "                       that touch or hide each other do not slide onto each other); PART as for -model;\n"
       "                       repeat a NAME to combine parts, repeat -object for more objects; NAME ([A-Za-z0-9_.-])\n"
-      "                       names its outputs: trajectory_NAME_tum.txt, NAME_* columns in frames.csv. Each object\n"
-      "                       starts from -initial_pose NAME=NUMBERS (there is no per-object pose search yet, nor\n"
-      "                       -overlay, -view or ground-truth metrics for several objects)\n"
+      "                       names its outputs: trajectory_NAME_tum.txt, NAME_* columns in frames.csv. An object\n"
+      "                       starts from -initial_pose NAME=NUMBERS, or is searched for on the pixels the others\n"
+      "                       do not explain (and again whenever it is lost, unless -no_relocalize); no -overlay or\n"
+      "                       -view for several objects yet\n"
       "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
       "                       folders and TUM folders without a depth_camera.yaml, which pcl_cad_simulate writes);\n"
       "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
@@ -213,7 +214,8 @@ isFileNameSafe(const std::string& name)
  * have yet refused by name rather than ignored. */
 void
 readSceneObjects(CommandLine& command_line, const std::vector<std::string>& object_specs,
-                 const std::vector<std::string>& initial_pose_texts, TrackOptions& options)
+                 const std::vector<std::string>& initial_pose_texts, bool no_auto_init, bool no_relocalize,
+                 TrackOptions& options)
 {
   if (!options.model_parts.empty() || command_line.given("-model"))
     command_line.fail("-model and -object: with -object, give each part of an object as -object NAME=PART");
@@ -267,12 +269,16 @@ readSceneObjects(CommandLine& command_line, const std::vector<std::string>& obje
     object->initial_camera_from_object =
         command_line.usage([&] { return parsePoseText(numbers, "-initial_pose " + name); });
   }
-  for (std::size_t k = 0; k < options.objects.size(); ++k)
-    if (!posed[k])
+  // An object without -initial_pose is searched for (GlobalPoseSearch on the pixels the others do not explain), as
+  // one object is without it; -no_auto_init asks for every start.
+  for (std::size_t k = 0; k < options.objects.size(); ++k) {
+    options.objects[k].initial_pose_given = posed[k];
+    if (!posed[k] && no_auto_init)
       command_line.fail("-object " + options.objects[k].name + " has no -initial_pose " + options.objects[k].name +
-                        "=NUMBERS: several objects start from given poses (there is no per-object pose search yet)");
-  options.initialization.auto_init = false;
-  options.initialization.relocalize = false;
+                        "=NUMBERS, and -no_auto_init turns its search off");
+  }
+  options.initialization.auto_init = !no_auto_init;
+  options.initialization.relocalize = !no_relocalize && !no_auto_init;
 }
 
 } // namespace
@@ -346,7 +352,7 @@ parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defau
     command_line.fail("-free_space applies to -method model only (the free-space test compares the raw points "
                       "with the rendered model)");
   if (!object_specs.empty()) {
-    readSceneObjects(command_line, object_specs, initial_pose_texts, options);
+    readSceneObjects(command_line, object_specs, initial_pose_texts, no_auto_init, no_relocalize, options);
     return options;
   }
   initialization.auto_init = search_possible && !no_auto_init && !initial_pose_given;

@@ -69,6 +69,7 @@ struct SceneObjectOptions
   std::string name;                ///< its outputs' file names: trajectory_NAME_tum.txt
   std::vector<CadModelPart> parts; ///< in command-line order, combined as -model combines them
   Eigen::Isometry3d initial_camera_from_object = Eigen::Isometry3d::Identity();
+  bool initial_pose_given = true; ///< false: searched for (GlobalPoseSearch) until found
 };
 
 /** \brief The whole command line of pcl_cad_track. */
