@@ -11,6 +11,7 @@
 
 #include <pcl/console/print.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <sstream>
@@ -26,15 +27,19 @@ namespace {
 void
 printHelp(const char* program)
 {
-  std::string names;
+  std::string names, scene_names;
   for (const std::string& name : benchmarkSequenceNames())
     names += " " + name;
+  for (const std::string& name : benchmarkSceneNames())
+    scene_names += " " + name;
   print_info("Simulates depth sequences with exact ground truth and writes them in the TUM RGB-D layout\n"
              "(depth/*.png, depth.txt, groundtruth.txt, depth_camera.yaml, model.ply), one folder per sequence and\n"
              "sensor: OUT/<sequence>_<sensor>, with false-colour previews of its first, middle and last frames.\n"
              "`pcl_cad_track -sequence OUT/<sequence>_<sensor>` tracks one.\n"
              "Usage: %s [options]\n"
              "  -sequence NAMES     comma-separated benchmark sequences, or all (default):%s\n"
+             "                      or scenes with several objects (not in all; they add objects.txt and\n"
+             "                      objects/NAME.ply, and the share of frames each object is 30 %% visible):%s\n"
              "  -sensor NAMES       comma-separated sensors: ideal, kinect_v1, realsense_d435, sr300, or benchmark\n"
              "                      (default: kinect_v1,realsense_d435)\n"
              "  -frame_scale S      stretch (S > 1) or shorten (S < 1) every camera path in time, more than 0\n"
@@ -46,7 +51,7 @@ printHelp(const char* program)
              "  -out DIR            output folder (default out/simulated)\n"
              "Every argument must belong to an option: unknown options, stray arguments, repeated options, unknown\n"
              "names and values that are not numbers are refused with exit status 2.\n",
-             program, names.c_str());
+             program, names.c_str(), scene_names.c_str());
 }
 
 } // namespace
@@ -63,7 +68,10 @@ main(int argc, char** argv)
     std::string sequences_text = "all", sensors_text = "benchmark", renderer_name = "software",
                 out_dir = "out/simulated";
     double frame_scale = 1.0;
-    command_line.nameList("-sequence", sequences_text, benchmarkSequenceNames(), "all");
+    std::vector<std::string> sequence_names = benchmarkSequenceNames();
+    for (const std::string& name : benchmarkSceneNames())
+      sequence_names.push_back(name);
+    command_line.nameList("-sequence", sequences_text, sequence_names, "all");
     command_line.nameList("-sensor", sensors_text, benchmark::sensorPresetNames(), "benchmark");
     command_line.value("-frame_scale", frame_scale, examples::Quantity{"a factor of the frame counts", "0.5"}.above(0));
     command_line.choice("-renderer", renderer_name, {"software", "vtk"});
@@ -110,6 +118,19 @@ main(int argc, char** argv)
                   summary.mean_angular_speed_deg_per_s, summary.max_angular_speed_deg_per_s,
                   100.0 * summary.mean_model_coverage, 100.0 * summary.min_model_coverage,
                   100.0 * summary.invalid_ratio, summary.seconds);
+      for (std::size_t k = 0; k < spec.scene.objects.size(); ++k) {
+        // Whether the scene keeps each object in view; 30 % is the share docs/SIMULATION.md reports objects3 by.
+        const std::vector<double>& visible = summary.object_visible_fraction[k];
+        const std::size_t mostly_visible =
+            static_cast<std::size_t>(std::count_if(visible.begin(), visible.end(), [](double f) { return f >= 0.3; }));
+        double mean = 0.0;
+        for (const double f : visible)
+          mean += f / static_cast<double>(visible.size());
+        std::printf("  object %-15s at least 30 %% visible in %zu of %zu frames, visible %.1f %% on average, %.1f %% "
+                    "at least\n",
+                    spec.scene.objects[k].name.c_str(), mostly_visible, visible.size(), 100.0 * mean,
+                    100.0 * *std::min_element(visible.begin(), visible.end()));
+      }
       std::fflush(stdout);
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -784,6 +784,19 @@ TEST_F(CommandLines, SimulateChecksNamesAndLists)
   expectUsageError("pcl_cad_simulate", {"-renderer", "opengl"}, {"'opengl' is not one of software or vtk"});
 }
 
+TEST_F(CommandLines, SimulateWritesASceneWithObjectsByItsName)
+{
+  expectUsageError("pcl_cad_simulate", {"-sequence", "objects4"}, {"did you mean objects3?"});
+  const ProgramRun result = run(
+      "pcl_cad_simulate", {"-sequence", "objects3", "-sensor", "ideal", "-frame_scale", "0.03", "-out", path("scene")});
+  ASSERT_EQ(result.status, 0) << result.err;
+  for (const std::string& name : std::vector<std::string>{"bunny", "castle", "cube"}) {
+    EXPECT_TRUE(contains(result.out, "object " + name)) << result.out;
+    EXPECT_TRUE(std::filesystem::exists(path("scene/objects3_ideal/objects/" + name + ".ply"))) << name;
+  }
+  EXPECT_TRUE(std::filesystem::exists(path("scene/objects3_ideal/objects.txt")));
+}
+
 TEST_F(CommandLines, BenchmarksCheckTheirOptions)
 {
   expectUsageError("pcl_cad_benchmark_renderer", {"-frame", "10"}, {"did you mean -frames?"});

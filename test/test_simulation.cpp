@@ -16,10 +16,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
+#include <sstream>
 
 using namespace pcl::cad_tracking;
 
@@ -527,6 +532,265 @@ TEST(BenchmarkSequences, EveryNameBuildsForEveryBenchmarkSensorAndUnknownNamesAr
   EXPECT_THROW(makeBenchmarkSequences("seq1.1,seq1.4", "benchmark"), std::invalid_argument);
   EXPECT_THROW(makeBenchmarkSequences("seq1.1", "kinect"), std::invalid_argument);
   EXPECT_THROW(makeBenchmarkSequences("", "benchmark"), std::invalid_argument);
+}
+
+/** The point of triangle (a, b, c) nearest to p (Ericson, Real-Time Collision Detection, 5.1.5). */
+Eigen::Vector3d
+closestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                       const Eigen::Vector3d& c)
+{
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0)
+    return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3)
+    return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0)
+    return a + d1 / (d1 - d3) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6)
+    return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0)
+    return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0)
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const double denominator = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denominator) + ac * (vc * denominator);
+}
+
+/** The smallest distance from a vertex of one placed object to a triangle of the other, both ways: the gap between
+ * the two surfaces where a corner or a dense mesh comes nearest (edge against edge is not considered), metres. */
+double
+surfaceGapM(const SceneObject& first, const SceneObject& second)
+{
+  double gap_m = std::numeric_limits<double>::infinity();
+  for (int pass = 0; pass < 2; ++pass) {
+    const SceneObject& points = pass == 0 ? first : second;
+    const SceneObject& surface = pass == 0 ? second : first;
+    for (const Eigen::Vector3f& v : points.mesh_object_m.vertices_model_m) {
+      const Eigen::Vector3d p = points.world_from_object * v.cast<double>();
+      for (const Eigen::Vector3i& t : surface.mesh_object_m.triangles) {
+        auto corner = [&](int i) {
+          return Eigen::Vector3d(surface.world_from_object *
+                                 surface.mesh_object_m.vertices_model_m[static_cast<std::size_t>(t[i])].cast<double>());
+        };
+        gap_m = std::min(gap_m, (p - closestPointOnTriangle(p, corner(0), corner(1), corner(2))).norm());
+      }
+    }
+  }
+  return gap_m;
+}
+
+SimulatedSequenceSpec
+twoObjectSpec()
+{
+  SimulatedSequenceSpec spec;
+  spec.name = "two_objects";
+  SceneObject crate;
+  crate.name = "crate";
+  crate.mesh_object_m = makeBoxMesh(Eigen::Vector3d(-0.1, -0.08, 0.0), Eigen::Vector3d(0.1, 0.08, 0.15));
+  crate.world_from_object.translation() = Eigen::Vector3d(0.02, 0.12, 0.0);
+  crate.world_from_object.linear() = Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  crate.symmetric = true;
+  SceneObject ball;
+  ball.name = "ball_2.small-one";
+  ball.mesh_object_m = makeSphereMesh(0.05, 12, 24);
+  ball.world_from_object.translation() = Eigen::Vector3d(0.06, -0.02, 0.05);
+  ball.world_from_object.linear() =
+      Eigen::AngleAxisd(-1.1, Eigen::Vector3d(1.0, 2.0, 3.0).normalized()).toRotationMatrix();
+  spec.scene.name = "two_objects";
+  spec.scene.objects = {crate, ball};
+  spec.scene.model = objectsInWorld(spec.scene.objects);
+  CameraKeyframe first, second;
+  first.position_world_m = Eigen::Vector3d(0.1, -0.6, 0.3);
+  first.look_at_world_m = Eigen::Vector3d(0.03, 0.05, 0.06);
+  second = first;
+  second.time_s = 1.0;
+  second.position_world_m = Eigen::Vector3d(-0.1, -0.6, 0.35);
+  spec.trajectory = CameraTrajectory({first, second}, Eigen::Vector3d::UnitZ());
+  spec.sensor = depthSensorModel(DepthSensorPreset::ideal);
+  spec.intrinsics = vga(525.0);
+  spec.num_frames = 2;
+  return spec;
+}
+
+TEST_F(SimulatedSequenceTest, SceneObjectsAreWrittenWithTheirNamesPlacementsMeshesAndDepth)
+{
+  const SimulatedSequenceSpec spec = twoObjectSpec();
+  const SimulatedSequenceSummary summary = writeSimulatedSequence(spec, path("scene"));
+  const std::vector<SceneObject>& objects = spec.scene.objects;
+
+  // objects.txt: the two comment lines, then one line per object with its name, file, 16 numbers and symmetry.
+  std::ifstream list(path("scene/objects.txt"));
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(list, line);)
+    lines.push_back(line);
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[0].rfind("# pcl_cad_tracking scene objects: NAME MODEL_FILE then world_from_object as 16 numbers", 0),
+            0u);
+  EXPECT_EQ(lines[1], "# the world is groundtruth.txt's frame; MODEL_FILE is relative to this folder");
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    std::istringstream fields(lines[k + 2]);
+    std::string name, model_file;
+    fields >> name >> model_file;
+    EXPECT_EQ(name, objects[k].name);
+    EXPECT_EQ(model_file, "objects/" + objects[k].name + ".ply");
+    Eigen::Matrix4d world_from_object;
+    for (int row = 0; row < 4; ++row)
+      for (int col = 0; col < 4; ++col)
+        ASSERT_TRUE(fields >> world_from_object(row, col)) << lines[k + 2];
+    EXPECT_LT((world_from_object - objects[k].world_from_object.matrix()).cwiseAbs().maxCoeff(), 1e-12) << name;
+    std::string word;
+    fields >> word;
+    EXPECT_EQ(word, objects[k].symmetric ? "symmetric" : "") << name;
+    EXPECT_FALSE(fields >> word) << "nothing after the symmetry: " << lines[k + 2];
+
+    const TriangleMesh written = loadCadModel(path("scene/" + model_file));
+    EXPECT_EQ(written.numTriangles(), objects[k].mesh_object_m.numTriangles()) << name;
+  }
+  std::ifstream about(path("scene/sequence.txt"));
+  const std::string about_text((std::istreambuf_iterator<char>(about)), std::istreambuf_iterator<char>());
+  EXPECT_NE(about_text.find("objects 2 (objects.txt): crate (12 triangles, symmetric) ball_2.small-one ("),
+            std::string::npos)
+      << about_text;
+
+  // Frame 0 of the ideal sensor: each object rendered alone at camera_from_world * world_from_object is the written
+  // depth wherever it is the nearer of the two, within the PNG's 0.2 mm unit (rounded: 0.1 mm).
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence(path("scene"));
+  const DepthFrame written = sequence->frame(0).depth;
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setIntrinsics(spec.intrinsics);
+  std::vector<DepthFrame> alone;
+  for (const SceneObject& object : objects) {
+    renderer.setModel(object.mesh_object_m);
+    alone.push_back(renderer.render(spec.trajectory.cameraFromWorld(0.0) * object.world_from_object));
+  }
+  std::size_t hidden_ball_pixels = 0;
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    const DepthFrame& other = alone[1 - k];
+    std::size_t visible = 0, agreeing = 0, unwritten = 0;
+    for (std::size_t i = 0; i < written.depth_m.size(); ++i) {
+      const float depth_m = alone[k].depth_m[i];
+      if (!std::isfinite(depth_m))
+        continue;
+      if (other.depth_m[i] < depth_m) {
+        hidden_ball_pixels += k == 1 ? 1 : 0;
+        continue;
+      }
+      ++visible;
+      if (!std::isfinite(written.depth_m[i]))
+        ++unwritten;
+      else
+        agreeing += std::abs(written.depth_m[i] - depth_m) <= 0.00012f ? 1 : 0;
+    }
+    EXPECT_GT(visible, 3000u) << objects[k].name;
+    EXPECT_EQ(agreeing + unwritten, visible) << objects[k].name;
+    EXPECT_LE(unwritten, visible / 500) << objects[k].name;
+  }
+  EXPECT_EQ(hidden_ball_pixels, 0u) << "the ball is in front of the crate";
+
+  // The visibility figures: the crate partly hidden by the ball in front of it, the ball never.
+  ASSERT_EQ(summary.object_visible_fraction.size(), 2u);
+  for (const std::vector<double>& fractions : summary.object_visible_fraction)
+    ASSERT_EQ(fractions.size(), 2u);
+  EXPECT_LT(summary.object_visible_fraction[0][0], 0.95);
+  EXPECT_GT(summary.object_visible_fraction[0][0], 0.5);
+  EXPECT_GT(summary.object_visible_fraction[1][0], 0.995);
+
+  // A scene without objects written into the same folder leaves no stale list behind.
+  SimulatedSequenceSpec single = spec;
+  single.scene.objects.clear();
+  writeSimulatedSequence(single, path("scene"));
+  EXPECT_FALSE(std::filesystem::exists(path("scene/objects.txt")));
+}
+
+TEST_F(SimulatedSequenceTest, MalformedSceneObjectsAreRefusedNamingTheObject)
+{
+  auto refusal = [this](const SimulatedSequenceSpec& spec) {
+    try {
+      writeSimulatedSequence(spec, path("refused"));
+    } catch (const std::invalid_argument& error) {
+      return std::string(error.what());
+    }
+    return std::string("accepted");
+  };
+  SimulatedSequenceSpec spec = twoObjectSpec();
+  spec.scene.objects[1].name = "ball 2";
+  spec.scene.model = objectsInWorld(spec.scene.objects);
+  EXPECT_NE(refusal(spec).find("object 1 'ball 2': a name must be"), std::string::npos) << refusal(spec);
+  spec.scene.objects[1].name = "crate";
+  EXPECT_NE(refusal(spec).find("object 1 'crate': the name is already object 0's"), std::string::npos);
+  spec = twoObjectSpec();
+  spec.scene.objects[0].world_from_object.linear() *= 1.01;
+  spec.scene.model = objectsInWorld(spec.scene.objects);
+  EXPECT_NE(refusal(spec).find("'crate': world_from_object is not a finite rigid transform"), std::string::npos);
+  spec = twoObjectSpec();
+  spec.scene.model.append(makeBoxMesh(Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()));
+  EXPECT_NE(refusal(spec).find("the model is not the union of the scene's objects"), std::string::npos);
+  spec = twoObjectSpec();
+  spec.scene.real_object = spec.scene.model;
+  EXPECT_NE(refusal(spec).find("cannot also have a real_object"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(path("refused/depth"))) << "refused before anything is written";
+}
+
+TEST(BenchmarkScenes, Objects3StandsThreeTouchingObjectsOnTheTable)
+{
+  const std::vector<std::string> scenes = benchmarkSceneNames();
+  ASSERT_EQ(scenes, std::vector<std::string>{"objects3"});
+  const std::vector<std::string> sequences = benchmarkSequenceNames();
+  EXPECT_EQ(std::find(sequences.begin(), sequences.end(), "objects3"), sequences.end()) << "'all' stays as it was";
+
+  const SimulatedSequenceSpec spec = makeBenchmarkSequence("objects3", DepthSensorPreset::kinect_v1, 0.1);
+  EXPECT_EQ(spec.name, "objects3_kinect_v1");
+  const std::vector<SceneObject>& objects = spec.scene.objects;
+  ASSERT_EQ(objects.size(), 3u);
+  EXPECT_EQ(objects[0].name, "bunny");
+  EXPECT_EQ(objects[1].name, "castle");
+  EXPECT_EQ(objects[2].name, "cube");
+  EXPECT_FALSE(objects[0].symmetric);
+  EXPECT_FALSE(objects[1].symmetric);
+  EXPECT_TRUE(objects[2].symmetric);
+  const TriangleMesh union_world_m = objectsInWorld(objects);
+  EXPECT_EQ(spec.scene.model.triangles, union_world_m.triangles);
+  EXPECT_EQ(spec.scene.model.vertices_model_m, union_world_m.vertices_model_m);
+  EXPECT_FALSE(spec.scene.occluders.empty());
+
+  // The table is the unmodelled plane; every object's lowest point lies on it.
+  Eigen::Vector3f table_min, table_max;
+  ASSERT_TRUE(spec.scene.unmodelled.bounds(table_min, table_max));
+  ASSERT_NEAR(table_min.z(), table_max.z(), 1e-9);
+  for (const SceneObject& object : objects) {
+    double lowest_m = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3f& v : object.mesh_object_m.vertices_model_m)
+      lowest_m = std::min(lowest_m, (object.world_from_object * v.cast<double>()).z());
+    EXPECT_NEAR(lowest_m, table_min.z(), 0.002) << object.name;
+  }
+  // Sizes: the cube 8 cm, the bunny 15 cm tall.
+  Eigen::Vector3f lo, hi;
+  objects[2].mesh_object_m.bounds(lo, hi);
+  EXPECT_NEAR(hi.x() - lo.x(), 0.08f, 1e-6f);
+  // The cube stands against the castle, the bunny nearly touches it; none pierces another.
+  const double cube_castle_m = surfaceGapM(objects[2], objects[1]);
+  const double bunny_castle_m = surfaceGapM(objects[0], objects[1]);
+  const double bunny_cube_m = surfaceGapM(objects[0], objects[2]);
+  EXPECT_LE(cube_castle_m, 0.005);
+  EXPECT_GE(cube_castle_m, 0.001);
+  EXPECT_LE(bunny_castle_m, 0.005);
+  EXPECT_GE(bunny_castle_m, 0.001);
+  EXPECT_GE(bunny_cube_m, 0.001);
+  std::printf("gaps: cube-castle %.4f m, bunny-castle %.4f m, bunny-cube %.4f m\n", cube_castle_m, bunny_castle_m,
+              bunny_cube_m);
+
+  const std::vector<SimulatedSequenceSpec> both = makeBenchmarkSequences("objects3", "benchmark", 0.1);
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_EQ(both[1].name, "objects3_realsense_d435");
+  EXPECT_EQ(both[1].num_frames, spec.num_frames) << "one camera path for both sensors";
 }
 
 TEST(SensorRealismStatisticsTest, GroupsPixelsByDepthAndSilhouetteDistanceWithHandComputedValues)

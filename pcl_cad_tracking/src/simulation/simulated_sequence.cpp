@@ -9,6 +9,7 @@
 #include <pcl/cad_tracking/simulation/simulated_sequence.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -73,7 +74,106 @@ fixed(double value, int decimals)
   return text.str();
 }
 
+/** The shortest text that reads back as exactly `value` (std::to_chars), so objects.txt loses nothing. */
+std::string
+shortest(double value)
+{
+  char text[32];
+  const std::to_chars_result result = std::to_chars(text, text + sizeof(text), value);
+  return std::string(text, result.ptr);
+}
+
+bool
+isObjectName(const std::string& name)
+{
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
+           c == '-';
+  });
+}
+
+/** The objects of `spec` as writeSimulatedSequence() requires them (its header lists the rules), or
+ * std::invalid_argument naming the sequence, the object and what is wrong. */
+void
+checkSceneObjects(const SimulatedSequenceSpec& spec)
+{
+  const std::vector<SceneObject>& objects = spec.scene.objects;
+  if (objects.empty())
+    return;
+  const std::string where = "writeSimulatedSequence: sequence '" + spec.name + "'";
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    const SceneObject& object = objects[k];
+    const std::string which = where + ", object " + std::to_string(k) + " '" + object.name + "'";
+    if (!isObjectName(object.name))
+      throw std::invalid_argument(which + ": a name must be one or more of A-Z a-z 0-9 _ . - (it names a file)");
+    for (std::size_t other = 0; other < k; ++other)
+      if (objects[other].name == object.name)
+        throw std::invalid_argument(which + ": the name is already object " + std::to_string(other) + "'s");
+    if (object.mesh_object_m.empty())
+      throw std::invalid_argument(which + ": the mesh is empty");
+    const Eigen::Matrix3d rotation = object.world_from_object.linear();
+    if (!object.world_from_object.matrix().allFinite() ||
+        !object.world_from_object.matrix().row(3).isApprox(Eigen::RowVector4d(0.0, 0.0, 0.0, 1.0), 0.0) ||
+        !(rotation.transpose() * rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
+        !(rotation.determinant() > 0.0))
+      throw std::invalid_argument(which + ": world_from_object is not a finite rigid transform");
+  }
+  if (!spec.scene.real_object.empty())
+    throw std::invalid_argument(where + ": a scene with objects cannot also have a real_object (the objects' meshes "
+                                        "are what the camera sees)");
+  const TriangleMesh union_world_m = objectsInWorld(objects);
+  if (union_world_m.triangles != spec.scene.model.triangles ||
+      union_world_m.vertices_model_m != spec.scene.model.vertices_model_m)
+    throw std::invalid_argument(where + ": the model is not the union of the scene's objects (objectsInWorld)");
+}
+
+/** objects.txt, in the format the scene-objects reader parses. */
+void
+writeObjectsFile(const std::filesystem::path& file_path, const std::vector<SceneObject>& objects)
+{
+  std::ofstream file(file_path);
+  if (!file)
+    throw InputError(file_path.string(), 0, "cannot be opened for writing");
+  file << "# pcl_cad_tracking scene objects: NAME MODEL_FILE then world_from_object as 16 numbers (4x4 row-major, "
+          "metres), then optionally the word symmetric\n"
+          "# the world is groundtruth.txt's frame; MODEL_FILE is relative to this folder\n";
+  for (const SceneObject& object : objects) {
+    file << object.name << " objects/" << object.name << ".ply";
+    const Eigen::Matrix4d& world_from_object = object.world_from_object.matrix();
+    for (int row = 0; row < 4; ++row)
+      for (int col = 0; col < 4; ++col)
+        file << ' ' << shortest(world_from_object(row, col));
+    file << (object.symmetric ? " symmetric\n" : "\n");
+  }
+  if (!file.flush())
+    throw InputError(file_path.string(), 0, "could not be written");
+}
+
+/** Of the pixels `alone` has, those where the scene's nearest surface is the object's own (within half a millimetre:
+ * the object in the scene mesh and the object rendered alone differ by float rounding), as a fraction. */
+double
+visibleFraction(const DepthFrame& alone, const DepthFrame& scene)
+{
+  std::size_t covered = 0, visible = 0;
+  for (std::size_t i = 0; i < alone.depth_m.size(); ++i) {
+    if (!std::isfinite(alone.depth_m[i]))
+      continue;
+    ++covered;
+    visible += std::isfinite(scene.depth_m[i]) && !(scene.depth_m[i] < alone.depth_m[i] - 0.0005f) ? 1 : 0;
+  }
+  return covered > 0 ? static_cast<double>(visible) / static_cast<double>(covered) : 0.0;
+}
+
 } // namespace
+
+TriangleMesh
+objectsInWorld(const std::vector<SceneObject>& objects)
+{
+  TriangleMesh union_world_m;
+  for (const SceneObject& object : objects)
+    union_world_m.append(object.mesh_object_m, object.world_from_object);
+  return union_world_m;
+}
 
 bool
 MovingOccluder::worldFromOccluder(double time_s, Eigen::Isometry3d& world_from_occluder) const
@@ -331,6 +431,7 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
   if (spec.num_frames < 1 || !(spec.frame_rate_hz > 0.0))
     throw std::invalid_argument("writeSimulatedSequence: sequence '" + spec.name +
                                 "' needs at least one frame and a positive frame rate");
+  checkSceneObjects(spec);
   const DepthSensorSimulator simulator(spec.sensor, spec.intrinsics);
   const std::filesystem::path root(folder);
   std::error_code error;
@@ -349,6 +450,12 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
     occluder_renderers.push_back(std::make_unique<DepthRenderer>(backend));
     occluder_renderers.back()->setModel(occluder.mesh_m);
     occluder_renderers.back()->setIntrinsics(spec.intrinsics);
+  }
+  std::vector<std::unique_ptr<DepthRenderer>> object_renderers;
+  for (const SceneObject& object : spec.scene.objects) {
+    object_renderers.push_back(std::make_unique<DepthRenderer>(backend));
+    object_renderers.back()->setModel(object.mesh_object_m);
+    object_renderers.back()->setIntrinsics(spec.intrinsics);
   }
 
   auto open = [&](const char* name) {
@@ -370,7 +477,8 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
   SimulatedSequenceSummary summary;
   summary.frames = spec.num_frames;
   summary.min_model_coverage = 1.0;
-  DepthFrame ideal, scratch, model_only, raw;
+  summary.object_visible_fraction.assign(spec.scene.objects.size(), std::vector<double>());
+  DepthFrame ideal, scratch, model_only, raw, object_only;
   std::size_t scene_pixels_total = 0, lost_pixels_total = 0;
   double speed_sum = 0.0, angular_sum = 0.0;
   Eigen::Isometry3d previous_camera_from_world = Eigen::Isometry3d::Identity();
@@ -380,6 +488,10 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
     const Eigen::Isometry3d camera_from_world = spec.trajectory.cameraFromWorld(time_s);
     renderScene(spec.scene, scene_renderer, occluder_renderers, camera_from_world, time_s, ideal, scratch);
     model_renderer.render(camera_from_world, model_only);
+    for (std::size_t k = 0; k < object_renderers.size(); ++k) {
+      object_renderers[k]->render(camera_from_world * spec.scene.objects[k].world_from_object, object_only);
+      summary.object_visible_fraction[k].push_back(visibleFraction(object_only, ideal));
+    }
     // One seed per frame from the sequence's seed, so any frame can be regenerated alone.
     std::uint64_t frame_state = spec.seed * 0x100000001B3ull + static_cast<std::uint64_t>(frame);
     simulator.simulate(ideal, splitMix64(frame_state), raw);
@@ -431,14 +543,34 @@ writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& fol
 
   saveRosCameraInfoYaml((root / tumCalibrationFileName()).string(), simulator.rawIntrinsics());
   saveMeshPly((root / "model.ply").string(), spec.scene.model);
+  if (spec.scene.objects.empty()) {
+    // A folder reused for a scene without objects must not keep the last scene's list, which a reader would trust.
+    std::filesystem::remove(root / "objects.txt", error);
+    if (error)
+      throw InputError((root / "objects.txt").string(), 0, "a stale file that cannot be removed: " + error.message());
+  } else {
+    std::filesystem::create_directories(root / "objects", error);
+    if (error)
+      throw InputError((root / "objects").string(), 0, "cannot create the objects folder: " + error.message());
+    for (const SceneObject& object : spec.scene.objects)
+      saveMeshPly((root / "objects" / (object.name + ".ply")).string(), object.mesh_object_m);
+    writeObjectsFile(root / "objects.txt", spec.scene.objects);
+  }
   savePoseMatrixText((root / "initial_pose.txt").string(),
                      spec.trajectory.cameraFromWorld(spec.trajectory.keyframes().front().time_s));
   std::ofstream about = open("sequence.txt");
   const DepthSensorModel& m = spec.sensor;
   about << "sequence " << spec.name << ": " << spec.description << "\nscene " << spec.scene.name << ": model "
         << spec.scene.model.numTriangles() << " triangles, unmodelled " << spec.scene.unmodelled.numTriangles()
-        << " triangles, " << spec.scene.occluders.size() << " moving occluder(s)\n"
-        << "frames " << spec.num_frames << " at " << spec.frame_rate_hz << " Hz, seed " << spec.seed << "\n"
+        << " triangles, " << spec.scene.occluders.size() << " moving occluder(s)\n";
+  if (!spec.scene.objects.empty()) {
+    about << "objects " << spec.scene.objects.size() << " (objects.txt):";
+    for (const SceneObject& object : spec.scene.objects)
+      about << ' ' << object.name << " (" << object.mesh_object_m.numTriangles() << " triangles"
+            << (object.symmetric ? ", symmetric)" : ")");
+    about << '\n';
+  }
+  about << "frames " << spec.num_frames << " at " << spec.frame_rate_hz << " Hz, seed " << spec.seed << "\n"
         << "sensor " << m.name << ": range " << m.min_depth_m << "-" << m.max_depth_m << " m, baseline " << m.baseline_m
         << " m, disparity focal " << m.disparity_focal_px << " px, disparity step " << m.disparity_step_px
         << " px, axial sigma " << m.axial_sigma_constant_m << " + " << m.axial_sigma_quadratic_per_m << " (z - "

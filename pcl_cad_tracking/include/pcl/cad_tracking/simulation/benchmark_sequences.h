@@ -24,6 +24,16 @@ namespace cad_tracking {
  *   three faces and of two (a translation along the edge between the two is then unconstrained). */
 std::vector<std::string> benchmarkSequenceNames();
 
+/** \brief The simulated scenes with several objects (SimulatedScene::objects), which makeBenchmarkSequence() and
+ * makeBenchmarkSequences() also build but "all" leaves out (the docs' tables of benchmarkSequenceNames() stay as they
+ * are):
+ * - `objects3`: on a table, the Stanford bunny (15 cm), ViSP's castle (Castle-simu's model, 29 x 24 cm, 11 cm high)
+ *   and an 8 cm cube (symmetric) standing 2 mm from the castle tower's right face, the bunny in front of the castle's
+ *   left half, 3-4 mm from it; the camera sweeps at 0.55-0.8 m from the left (the cube partly hidden behind the
+ *   tower) round the front (the bunny before the castle) to the right, about 5.6 s, and a box crosses in front of all
+ *   three between 2.0 and 3.1 s as a hand would. The table is unmodelled; the objects' union is the scene's model. */
+std::vector<std::string> benchmarkSceneNames();
+
 /** \brief The two sensors every benchmark sequence is simulated with: kinect_v1 and realsense_d435. */
 std::vector<DepthSensorPreset> benchmarkSensorPresets();
 
@@ -40,10 +50,10 @@ std::string defaultBunnyModelPath();
 SimulatedSequenceSpec makeBenchmarkSequence(const std::string& name, DepthSensorPreset preset,
                                             double frame_scale = 1.0);
 
-/** \brief The specs a command line names: `sequences` is "all" or comma-separated names of
- * benchmarkSequenceNames(), `sensors` is "benchmark" (benchmarkSensorPresets()) or comma-separated preset names; every
- * sequence with every sensor, sequences outermost. Every name is checked before any spec is built.
- * \throws std::invalid_argument naming an unknown sequence or sensor, or an empty list */
+/** \brief The specs a command line names: `sequences` is "all" (benchmarkSequenceNames()) or comma-separated names of
+ * benchmarkSequenceNames() and benchmarkSceneNames(), `sensors` is "benchmark" (benchmarkSensorPresets()) or
+ * comma-separated preset names; every sequence with every sensor, sequences outermost. Every name is checked before any
+ * spec is built. \throws std::invalid_argument naming an unknown sequence or sensor, or an empty list */
 std::vector<SimulatedSequenceSpec> makeBenchmarkSequences(const std::string& sequences, const std::string& sensors,
                                                           double frame_scale = 1.0);
 

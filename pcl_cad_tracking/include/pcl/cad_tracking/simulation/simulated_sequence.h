@@ -29,11 +29,29 @@ struct MovingOccluder
   bool worldFromOccluder(double time_s, Eigen::Isometry3d& world_from_occluder) const;
 };
 
+/** \brief One object of a scene with several: its mesh in its own frame and where it stands in the world. Objects
+ * are static in the world (the camera moves), so the ground truth of each is camera_from_world * world_from_object. */
+struct SceneObject
+{
+  std::string name; ///< [A-Za-z0-9_.-]+, unique in its scene: it names objects/NAME.ply and a line of objects.txt
+  TriangleMesh mesh_object_m;
+  Eigen::Isometry3d world_from_object = Eigen::Isometry3d::Identity(); ///< rigid, metres
+  bool symmetric = false; ///< a shape with rotational symmetries (a cube): pose errors should be ADD-S
+};
+
+/** \brief The union of `objects`, each placed by its world_from_object, in their order: what SimulatedScene::model
+ * must be for a scene with objects. */
+TriangleMesh objectsInWorld(const std::vector<SceneObject>& objects);
+
 /** \brief What a simulated camera sees. The world frame is the model frame: ground truth is camera_from_model. */
 struct SimulatedScene
 {
   std::string name;
   TriangleMesh model; ///< the CAD model the tracker is given
+  /** Several objects, each with its own model and ground truth. When non-empty, `model` is objectsInWorld(objects):
+   * the static set of objects as one rigid body, so that model.ply, the coverage figures and a one-object tracker run
+   * on the folder keep their meaning; `real_object` must then be empty. */
+  std::vector<SceneObject> objects;
   /** The object as it really is, where it differs from its CAD model (Target 2's console); empty: it is `model`. */
   TriangleMesh real_object;
   TriangleMesh unmodelled; ///< static geometry the model lacks: the table, distractors, parts the CAD model misses
@@ -163,6 +181,10 @@ struct SimulatedSequenceSummary
   double min_model_coverage = 0.0;
   /** Of the pixels where the ideal scene has a surface, the fraction the sensor delivers no depth for. */
   double invalid_ratio = 0.0;
+  /** Per scene object (SimulatedScene::objects' order), per frame: of the pixels the object covers rendered alone,
+   * the fraction where it is the nearest surface of the ideal scene (not hidden by another object, the unmodelled
+   * geometry or an occluder); 0 while it is out of view. Empty for a scene without objects. */
+  std::vector<std::vector<double>> object_visible_fraction;
   double seconds = 0.0; ///< wall time of the whole generation
 };
 
@@ -170,12 +192,17 @@ struct SimulatedSequenceSummary
  * `depth/NNNNNN.png` (16-bit, 5000 units per metre as TUM's), `depth.txt`, `groundtruth.txt` (world_from_camera, the
  * world being the model frame), `depth_camera.yaml` (ROS camera_info with the sensor's distortion), `model.ply` (the
  * model the tracker is given), `initial_pose.txt` (camera_from_model of frame 0, 4x4), `frames.csv` (per frame: model
- * coverage, valid pixels, camera speed) and `sequence.txt` (what was simulated, seed and sensor parameters).
+ * coverage, valid pixels, camera speed) and `sequence.txt` (what was simulated, seed and sensor parameters). A scene
+ * with objects adds `objects/NAME.ply` (each object's mesh in its own frame) and `objects.txt`: two comment lines, then
+ * per object `NAME objects/NAME.ply` and world_from_object as 16 numbers (4x4 row-major, metres, shortest text that
+ * reads back exactly), then the word `symmetric` where it is; a scene without objects removes a stale objects.txt.
  * \param[in] spec the sequence
  * \param[in] folder created if missing; existing files of the same names are replaced
  * \param[in] backend the renderer (SOFTWARE needs no display)
  * \param[in] on_frame called after each frame with the number of frames done (for a progress bar); may be empty
- * \throws std::invalid_argument for an empty model or no frames, InputError when a file cannot be written */
+ * \throws std::invalid_argument for an empty model or no frames, or objects with a bad or repeated name, an empty
+ *         mesh, a placement that is not rigid, a model other than objectsInWorld(objects) or a real_object beside
+ *         them; InputError when a file cannot be written */
 SimulatedSequenceSummary writeSimulatedSequence(const SimulatedSequenceSpec& spec, const std::string& folder,
                                                 DepthRendererBackend backend = DepthRendererBackend::SOFTWARE,
                                                 const std::function<void(int)>& on_frame = {});
