@@ -793,6 +793,27 @@ TEST(BenchmarkScenes, Objects3StandsThreeTouchingObjectsOnTheTable)
   EXPECT_EQ(both[1].num_frames, spec.num_frames) << "one camera path for both sensors";
 }
 
+TEST_F(SimulatedSequenceTest, Objects3KeepsEveryObjectInViewAndHidesTheCubeBehindTheTowerAtTheStart)
+{
+  // The visibility comes from the ideal render, so the ideal sensor gives the figures the noisy ones have.
+  const SimulatedSequenceSpec spec = makeBenchmarkSequence("objects3", DepthSensorPreset::ideal, 0.2);
+  const SimulatedSequenceSummary summary = writeSimulatedSequence(spec, path("objects3"));
+  ASSERT_EQ(summary.object_visible_fraction.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::vector<double>& visible = summary.object_visible_fraction[k];
+    ASSERT_EQ(visible.size(), static_cast<std::size_t>(spec.num_frames));
+    const auto mostly_visible = std::count_if(visible.begin(), visible.end(), [](double f) { return f >= 0.3; });
+    EXPECT_GE(static_cast<double>(mostly_visible), 0.8 * spec.num_frames) << spec.scene.objects[k].name;
+  }
+  const double cube_at_start = summary.object_visible_fraction[2].front();
+  EXPECT_GT(cube_at_start, 0.1);
+  EXPECT_LT(cube_at_start, 0.5) << "the cube starts partly behind the tower";
+  EXPECT_LT(*std::min_element(summary.object_visible_fraction[1].begin(), summary.object_visible_fraction[1].end()),
+            0.9)
+      << "the bunny or the box passes in front of the castle";
+  EXPECT_TRUE(std::filesystem::exists(path("objects3/objects/castle.ply")));
+}
+
 TEST(SensorRealismStatisticsTest, GroupsPixelsByDepthAndSilhouetteDistanceWithHandComputedValues)
 {
   // A 20 x 20 model square at 0.5 m in a 40 x 40 image; the raw frame reads 1.5 mm farther everywhere except a NaN

@@ -113,7 +113,7 @@ checkSceneObjects(const SimulatedSequenceSpec& spec)
       throw std::invalid_argument(which + ": the mesh is empty");
     const Eigen::Matrix3d rotation = object.world_from_object.linear();
     if (!object.world_from_object.matrix().allFinite() ||
-        !object.world_from_object.matrix().row(3).isApprox(Eigen::RowVector4d(0.0, 0.0, 0.0, 1.0), 0.0) ||
+        object.world_from_object.matrix().row(3) != Eigen::RowVector4d(0.0, 0.0, 0.0, 1.0) ||
         !(rotation.transpose() * rotation).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
         !(rotation.determinant() > 0.0))
       throw std::invalid_argument(which + ": world_from_object is not a finite rigid transform");
