@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -261,6 +262,80 @@ TEST(MultiObjectTracker, TwoObjectsOfOneModelAndOneLostAndRestartedWhileTheOther
   EXPECT_TRUE(a_was_lost);
   EXPECT_LT(worst_a_mm, 0.1);
   EXPECT_LT(worst_b_mm, 0.1);
+}
+
+TEST(MultiObjectTracker, ALostObjectIsHeldWhereItWasInTheSceneAndTrackedAgainWhereItReappears)
+{
+  // A camera moving 10 mm and 1.7 deg a frame past two objects standing still: a 30 x 20 x 25 cm box and a 10 cm
+  // cube. On frames 6-13 the cube's pixels have no depth (hidden, or the sensor's dropout): it is lost there. Held in
+  // the camera, its pose is 77 mm off the cube when it reappears (on these exact, uncluttered frames the association
+  // windows still reach it; on objects3's noisy cube behind the castle's tower they did not); held in the scene (the
+  // box's measured motion), it is where the cube is, and tracking picks it up at once.
+  Scene scene;
+  scene.objects.push_back(
+      {"box", makeBoxMesh(Eigen::Vector3d(-0.15, -0.1, -0.125), Eigen::Vector3d(0.15, 0.1, 0.125))});
+  scene.objects.push_back(
+      {"cube", makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05))});
+  const Eigen::Isometry3d world_from_box = Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d world_from_cube = poseAt(Eigen::Vector3d(0.27, 0.0, 0.0), 0.4, 0.2);
+  for (int f = 0; f < 22; ++f) {
+    const Eigen::Isometry3d camera_from_world =
+        poseAt(Eigen::Vector3d(-0.08 + 0.01 * f, 0.02, 0.95), 0.2 + 0.03 * f, -0.45);
+    scene.truth.push_back({camera_from_world * world_from_box, camera_from_world * world_from_cube});
+  }
+  const auto frameWithCubeHidden = [&](std::size_t f) {
+    DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+    renderer.setIntrinsics(camera());
+    renderer.setModels(std::vector<TriangleMesh>{scene.objects[0].model, scene.objects[1].model});
+    DepthFrame depth;
+    ObjectIdImage ids;
+    renderer.render(scene.truth[f], depth, ids);
+    for (std::size_t i = 0; i < ids.id.size(); ++i)
+      if (ids.id[i] == 1)
+        depth.depth_m[i] = std::numeric_limits<float>::quiet_NaN();
+    return depth;
+  };
+  const auto run = [&](bool hold_in_scene, double& held_error_mm, double& worst_after_mm, int& cube_tracked_after) {
+    MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
+    tracker.setHoldLostObjectsInTheScene(hold_in_scene);
+    tracker.reset(0, scene.truth[0][0]);
+    tracker.reset(1, scene.truth[0][1]);
+    std::vector<TrackingReport> reports;
+    worst_after_mm = 0.0;
+    cube_tracked_after = 0;
+    int cube_lost_while_hidden = 0;
+    for (std::size_t f = 1; f < scene.truth.size(); ++f) {
+      const bool hidden = f >= 6 && f < 14;
+      tracker.track(hidden ? frameWithCubeHidden(f) : scene.render(f), reports);
+      EXPECT_EQ(reports[0].state, TrackingState::tracking)
+          << "the box, frame " << f << ": " << reports[0].failure_reason << " coverage " << reports[0].model_inlier_ratio
+          << " held " << reports[0].icp.last_constraints.held_directions;
+      const double cube_error_mm = translationErrorMm(tracker.pose(1), scene.truth[f][1]);
+      if (f == 13)
+        held_error_mm = cube_error_mm;
+      if (hidden) {
+        cube_lost_while_hidden += reports[1].tracked ? 0 : 1;
+      } else if (f >= 14) {
+        cube_tracked_after += reports[1].state == TrackingState::tracking ? 1 : 0;
+        if (reports[1].tracked) {
+          worst_after_mm = std::max(worst_after_mm, cube_error_mm);
+          EXPECT_LT(cube_error_mm, 1.0) << "never a wrong pose reported tracked: frame " << f;
+        }
+      }
+    }
+    EXPECT_EQ(cube_lost_while_hidden, 8);
+  };
+  double held_in_scene_mm = 0.0, held_in_camera_mm = 0.0, worst_held_mm = 0.0, worst_camera_mm = 0.0;
+  int tracked_held = 0, tracked_camera = 0;
+  run(true, held_in_scene_mm, worst_held_mm, tracked_held);
+  run(false, held_in_camera_mm, worst_camera_mm, tracked_camera);
+  std::printf("the cube's held pose on its last hidden frame: %.4f mm off held in the scene, %.1f mm held in the "
+              "camera; after it reappears (8 frames): %d and %d frames tracking, worst %.4f and %.4f mm\n",
+              held_in_scene_mm, held_in_camera_mm, tracked_held, tracked_camera, worst_held_mm, worst_camera_mm);
+  EXPECT_LT(held_in_scene_mm, 0.1);
+  EXPECT_GT(held_in_camera_mm, 50.0); // what the scene moved meanwhile, which the camera-held pose misses
+  EXPECT_EQ(tracked_held, 8);
+  EXPECT_LT(worst_held_mm, 0.1);
 }
 
 TEST(MultiObjectTracker, RefusesBadObjectsAndPoses)

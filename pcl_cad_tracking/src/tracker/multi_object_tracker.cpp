@@ -27,6 +27,12 @@ isFileNameSafe(const std::string& name)
   });
 }
 
+/** How closely two confidently tracked objects must agree on the scene's motion in one frame for a lost object to be
+ * moved with it: a frame's tracking noise is well under a millimetre and a tenth of a degree; an object pushed
+ * against the others moves by more. */
+constexpr double kSceneAgreementM = 0.003;
+constexpr double kSceneAgreementRad = 1.0 * 3.14159265358979323846 / 180.0;
+
 } // namespace
 
 struct MultiObjectTracker::Impl
@@ -73,6 +79,9 @@ struct MultiObjectTracker::Impl
   DepthPyramid raw_pyramid;
   DepthPyramid rendered_pyramid;
   PixelOwnership ownership;
+  bool hold_lost_in_scene = true;
+
+  void holdLostObjectsInTheScene(std::vector<TrackingReport>& reports);
 };
 
 MultiObjectTracker::MultiObjectTracker(const std::vector<Object>& objects, const CameraIntrinsics& intrinsics,
@@ -319,6 +328,57 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
     report.times.pose_update_ms = detail::millisecondsSince(object_start);
     report.times.total_ms = detail::millisecondsSince(start);
   }
+  if (!one_object && s.hold_lost_in_scene)
+    s.holdLostObjectsInTheScene(reports);
+}
+
+void
+MultiObjectTracker::Impl::holdLostObjectsInTheScene(std::vector<TrackingReport>& reports)
+{
+  // How the scene moved in the camera frame this frame, as the confidently tracked objects measured it: for an
+  // object static in the scene, new camera_from_object * old camera_from_object^-1. The one with the most inliers
+  // gives it, if every other confident one agrees (else objects moved against each other, and nothing is assumed).
+  std::size_t best = rendered_objects.size();
+  std::size_t best_inliers = 0;
+  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+    const TrackingReport& report = reports[rendered_objects[r]];
+    if (report.state != TrackingState::tracking || report.icp.levels.empty())
+      continue;
+    if (report.icp.levels.back().inliers > best_inliers) {
+      best_inliers = report.icp.levels.back().inliers;
+      best = r;
+    }
+  }
+  if (best == rendered_objects.size())
+    return;
+  const auto sceneMotion = [&](std::size_t r) {
+    return camera_from_object[rendered_objects[r]] * render_poses[r].inverse();
+  };
+  const Eigen::Isometry3d scene_motion = sceneMotion(best);
+  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+    if (r == best || reports[rendered_objects[r]].state != TrackingState::tracking)
+      continue;
+    // Compared where the object is: the two motions moved its centre by the same amount, to a few millimetres.
+    const Eigen::Vector3d centre = camera_from_object[rendered_objects[r]].translation();
+    const Eigen::Isometry3d other = sceneMotion(r);
+    const Eigen::Vector3d at_centre = scene_motion * (other.inverse() * centre);
+    const double angle_rad = Eigen::AngleAxisd(scene_motion.linear() * other.linear().transpose()).angle();
+    if ((at_centre - centre).norm() > kSceneAgreementM || angle_rad > kSceneAgreementRad)
+      return;
+  }
+  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+    const std::size_t k = rendered_objects[r];
+    if (reports[k].tracked)
+      continue;
+    camera_from_object[k] = scene_motion * render_poses[r];
+    reports[k].camera_from_model = camera_from_object[k];
+  }
+}
+
+void
+MultiObjectTracker::setHoldLostObjectsInTheScene(bool hold)
+{
+  impl_->hold_lost_in_scene = hold;
 }
 
 } // namespace cad_tracking

@@ -29,6 +29,12 @@ namespace cad_tracking {
  * checks it (coverage of its own visible surface, free space on its own pixels, held directions) and gets its own
  * TrackingReport and TrackingState.
  *
+ * An object whose frame fails is held where it was in the scene rather than in the camera (setHoldLostObjectsInTheScene(),
+ * on by default): its held pose follows the scene's motion that the objects tracked confidently on that frame measured
+ * (the most-inlier one's, when all of them agree within 3 mm and 1 degree; otherwise it is kept as it was). A moving
+ * camera over a static table is the common case, and an object lost behind another for a while then comes back into
+ * view near its pose, not where the camera last saw it; it still reports `lost` until its own pixels track it again.
+ *
  * An object without a pose (before reset(), or after clearPose()) is not rendered and reports `lost` with the reason
  * "no pose"; it owns no pixel, so it cannot hide the others. An object whose frame fails keeps its pose and stays in
  * the render: its pixels are still its own (a hand in front of it, a frame without its depth), and giving them to its
@@ -73,6 +79,10 @@ public:
   bool hasPose(std::size_t object) const;
   /** \brief camera_from_object after the last frame or reset() (the identity while it has no pose). */
   const Eigen::Isometry3d& pose(std::size_t object) const;
+
+  /** \brief Whether an object whose frame fails follows the scene's motion the others measured (true, the default)
+   * or keeps its camera_from_object (false: as CadModelTracker keeps its pose). */
+  void setHoldLostObjectsInTheScene(bool hold);
 
   /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size): reports[k] is object k's, resized to
    * numObjects(). A frame that cannot be used at all (wrong size, no valid depth) is a failed frame for every object,
