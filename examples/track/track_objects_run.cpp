@@ -79,24 +79,6 @@ constexpr std::size_t kModelPointCount = 2000;
 constexpr double kWrongTranslationMm = 10.0;
 constexpr double kWrongRotationDeg = 5.0;
 
-std::string
-csvText(std::string text)
-{
-  std::replace(text.begin(), text.end(), ',', ';');
-  std::replace(text.begin(), text.end(), '\n', ' ');
-  return text;
-}
-
-double
-median(std::vector<double> values)
-{
-  if (values.empty())
-    return std::nan("");
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 void
 writeFramesCsvHeader(std::ofstream& csv, const MultiObjectTracker& tracker)
 {
@@ -143,7 +125,7 @@ writeFramesCsvLine(std::ofstream& csv, const SequenceFrame& frame, double track_
         << pose.translation().z() << ',' << std::setprecision(7) << q.x() << ',' << q.y() << ',' << q.z() << ','
         << q.w() << ',' << optionalNumber(errors[k].translation_mm, 4) << ',' << optionalNumber(errors[k].rotation_deg, 5)
         << ',' << optionalNumber(errors[k].adds_mm, 4) << ','
-        << csvText(report.tracked ? std::string() : report.failure_reason);
+        << csvTextField(report.tracked ? std::string() : report.failure_reason);
   }
   csv << '\n';
 }

@@ -2,6 +2,7 @@
 
 #include "track_run.h"
 
+#include <pcl/cad_tracking/common/object_name.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 
@@ -201,15 +202,6 @@ splitNamed(const std::string& text, std::string& name, std::string& value)
   return true;
 }
 
-bool
-isFileNameSafe(const std::string& name)
-{
-  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-                  c == '.' || c == '-';
-         });
-}
-
 /** -object NAME=PART and -initial_pose NAME=NUMBERS into options.objects, with everything several objects do not
  * have yet refused by name rather than ignored. */
 void
@@ -227,7 +219,7 @@ readSceneObjects(CommandLine& command_line, const std::vector<std::string>& obje
     std::string name, part_spec;
     if (!splitNamed(spec, name, part_spec))
       command_line.fail("-object '" + spec + "': expected NAME=PART, e.g. -object mug=mug.ply");
-    if (!isFileNameSafe(name))
+    if (!isObjectName(name))
       command_line.fail("-object '" + spec + "': the name '" + name +
                         "' may hold only letters, digits, '_', '.' and '-' (it names the object's output files)");
     if (part_spec.empty())

@@ -75,16 +75,6 @@ finiteOrGap(std::vector<double> values)
   return values;
 }
 
-double
-median(std::vector<double> values)
-{
-  if (values.empty())
-    return std::nan("");
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 /** frames.csv's first line. */
 void
 writeFramesCsvHeader(std::ostream& csv)
@@ -104,9 +94,7 @@ writeFramesCsvLine(std::ostream& csv, const FrameEvaluation& record)
   const std::optional<PoseError>& error = record.error;
   const ProjectiveIcpLevelReport& finest = record.finest_level;
   const StageTimes& t = record.times;
-  std::string failure_field = record.failure;
-  std::replace(failure_field.begin(), failure_field.end(), ',', ';');
-  std::replace(failure_field.begin(), failure_field.end(), '\n', ' ');
+  const std::string failure_field = csvTextField(record.failure);
   std::string iterations_field; // coarsest first, space-separated: "10 5 4"
   for (const int iterations : record.iterations_per_level)
     iterations_field += (iterations_field.empty() ? "" : " ") + std::to_string(iterations);
@@ -215,6 +203,24 @@ printObjectPoseAndTrajectoryErrors(const TrackingEvaluation& evaluation, const M
 }
 
 } // namespace
+
+double
+median(std::vector<double> values)
+{
+  if (values.empty())
+    return std::nan("");
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+std::string
+csvTextField(std::string text)
+{
+  std::replace(text.begin(), text.end(), ',', ';');
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  return text;
+}
 
 void
 writeTumPose(std::ofstream& file, double timestamp_s, const Eigen::Isometry3d& camera_from_model)

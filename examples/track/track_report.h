@@ -143,6 +143,12 @@ private:
   std::vector<Eigen::Isometry3d> tracked_estimates_, tracked_ground_truths_;
 };
 
+/** \brief The median of `values` (the mean of the two middle ones for an even count); NaN for none. */
+double median(std::vector<double> values);
+
+/** \brief `text` as one frames.csv field: commas become ';' and line breaks spaces (failure reasons hold both). */
+std::string csvTextField(std::string text);
+
 /** \brief One TUM trajectory line: the timestamp, then the camera's position and orientation in the model's frame
  * (model_from_camera: tx ty tz qx qy qz qw). */
 void writeTumPose(std::ofstream& file, double timestamp_s, const Eigen::Isometry3d& camera_from_model);

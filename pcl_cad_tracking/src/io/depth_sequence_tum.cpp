@@ -1,6 +1,7 @@
 // TUM RGB-D benchmark folders (depth.txt, depth/*.png, optional groundtruth.txt) as DepthSequences.
 
 #include <pcl/cad_tracking/common/input_error.h>
+#include <pcl/cad_tracking/common/object_name.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
 #include <pcl/cad_tracking/io/pose_io.h>
@@ -144,15 +145,6 @@ readGroundTruth(const std::string& folder)
   return poses;
 }
 
-bool
-isSceneObjectName(const std::string& name)
-{
-  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-           return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
-                  c == '.' || c == '-';
-         });
-}
-
 /** objects.txt, or nothing when the folder has none (openTumSequence() documents the format). */
 std::vector<SceneObjectEntry>
 readSceneObjects(const std::string& folder)
@@ -172,7 +164,7 @@ readSceneObjects(const std::string& folder)
                            (fields.size() == 19 ? " (the last is '" + fields[18] + "', not 'symmetric')" : ""));
     SceneObjectEntry object;
     object.name = fields[0];
-    if (!isSceneObjectName(object.name))
+    if (!isObjectName(object.name))
       throw InputError(path, line_number,
                        "the name '" + object.name + "' may hold only letters, digits, '_', '.' and '-'");
     for (const SceneObjectEntry& known : objects)

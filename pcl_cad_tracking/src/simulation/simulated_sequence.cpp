@@ -1,3 +1,4 @@
+#include <pcl/cad_tracking/common/object_name.h>
 #include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/io/camera_intrinsics_io.h>
 #include <pcl/cad_tracking/io/depth_frame_io.h>
@@ -81,15 +82,6 @@ shortest(double value)
   char text[32];
   const std::to_chars_result result = std::to_chars(text, text + sizeof(text), value);
   return std::string(text, result.ptr);
-}
-
-bool
-isObjectName(const std::string& name)
-{
-  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
-           c == '-';
-  });
 }
 
 /** The objects of `spec` as writeSimulatedSequence() requires them (its header lists the rules), or

@@ -3,6 +3,8 @@
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
 
+#include <pcl/cad_tracking/common/object_name.h>
+
 #include "tracking_stages.h"
 
 #include <algorithm>
@@ -17,15 +19,6 @@ namespace cad_tracking {
 namespace {
 
 constexpr const char* kWho = "MultiObjectTracker";
-
-bool
-isFileNameSafe(const std::string& name)
-{
-  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' ||
-           c == '-';
-  });
-}
 
 /** How closely two confidently tracked objects must agree on the scene's motion in one frame for a lost object to be
  * moved with it: a frame's tracking noise is well under a millimetre and a tenth of a degree; an object pushed
@@ -94,7 +87,7 @@ MultiObjectTracker::MultiObjectTracker(const std::vector<Object>& objects, const
                                 " objects, more than an object id image can name");
   for (std::size_t k = 0; k < objects.size(); ++k) {
     const Object& object = objects[k];
-    if (!isFileNameSafe(object.name))
+    if (!isObjectName(object.name))
       throw std::invalid_argument(std::string(kWho) + ": object " + std::to_string(k) + "'s name \"" + object.name +
                                   "\" must be non-empty and use only A-Z a-z 0-9 _ . - (it names output files)");
     for (std::size_t j = 0; j < k; ++j)
