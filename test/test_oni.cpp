@@ -451,7 +451,10 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
             << fps << " fps, frame " << frame << ": " << error.translation_m * 1e3 << " mm off, reported as tracking";
       }
       if (poses == 0) {
-        EXPECT_EQ(frame, 0); // the stream starts when the tracker asks for its first frame
+        // The stream starts when the tracker asks for its first frame: at 10 fps that frame is the first; at
+        // 1000 fps a frame lasts 1 ms, which the request and the read can take on a busy machine (CI once took the
+        // second while another program ran beside it), so within the first 5 ms.
+        EXPECT_LE(frame, fps == 1000 ? 4 : 0);
         EXPECT_LT(error.translation_m, 1e-3) << "the first frame, tracked from its ground truth";
       }
       ++poses;

@@ -73,6 +73,9 @@ struct MultiObjectTracker::Impl
   DepthPyramid rendered_pyramid;
   PixelOwnership ownership;
   bool hold_lost_in_scene = true;
+  bool scene_prior = true;
+  std::vector<std::size_t> order;                // render ids, in the order their objects are aligned
+  std::vector<std::size_t> last_confident_inliers; // per object: its inliers when last tracked confidently, else 0
 
   void holdLostObjectsInTheScene(std::vector<TrackingReport>& reports);
 };
@@ -99,6 +102,7 @@ MultiObjectTracker::MultiObjectTracker(const std::vector<Object>& objects, const
   impl_.reset(new Impl(objects, intrinsics, options));
   impl_->camera_from_object.assign(objects.size(), Eigen::Isometry3d::Identity());
   impl_->has_pose.assign(objects.size(), false);
+  impl_->last_confident_inliers.assign(objects.size(), 0);
   impl_->renderer.setIntrinsics(intrinsics);
   // Every model checked by the renderer once, here, rather than at the first frame that renders it.
   std::vector<TriangleMesh> meshes;
@@ -268,9 +272,25 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
   for (int l = 0; l < s.rendered_pyramid.numLevels(); ++l)
     s.ownership.target_ids_per_level[static_cast<std::size_t>(l)] = s.rendered_pyramid.level(l).object_id.id.data();
 
-  for (std::size_t r = 0; r < s.rendered_objects.size(); ++r) {
+  // The object that was tracked confidently with the most inliers on the last frame goes first; once one object is
+  // tracked confidently on this frame, the scene's motion it measured is every later object's starting guess (a
+  // static scene seen by a moving camera, the common case), so that a direction an object's own pixels do not
+  // constrain is held at the scene's motion rather than at no motion in the camera.
+  s.order.clear();
+  std::size_t first = 0;
+  for (std::size_t r = 1; r < s.rendered_objects.size(); ++r)
+    if (s.last_confident_inliers[s.rendered_objects[r]] > s.last_confident_inliers[s.rendered_objects[first]])
+      first = r;
+  s.order.push_back(first);
+  for (std::size_t r = 0; r < s.rendered_objects.size(); ++r)
+    if (r != first)
+      s.order.push_back(r);
+  bool have_scene_motion = false;
+  Eigen::Isometry3d previous_from_current_scene = Eigen::Isometry3d::Identity();
+  for (const std::size_t r : s.order) {
     const std::size_t k = s.rendered_objects[r];
     TrackingReport& report = reports[k];
+    s.last_confident_inliers[k] = 0;
     report.times.render_ms = render_ms;
     report.times.rendered_preprocessing_ms = rendered_ms;
     const detail::TrackingClock::time_point object_start = detail::TrackingClock::now();
@@ -282,7 +302,9 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
     s.ownership.object_id = static_cast<std::uint16_t>(r);
     const Eigen::Isometry3d previous_camera_from_current =
         one_object ? stages.align(s.raw_pyramid, s.rendered_pyramid, report)
-                   : stages.align(s.raw_pyramid, s.rendered_pyramid, s.ownership, report);
+                   : stages.align(s.raw_pyramid, s.rendered_pyramid, s.ownership, report,
+                                  s.scene_prior && have_scene_motion ? previous_from_current_scene
+                                                                     : Eigen::Isometry3d::Identity());
     if (!report.icp.valid) {
       fail(report.icp.failure_reason);
       continue;
@@ -318,6 +340,13 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
                            report.icp.last_constraints.held_directions == 0
                        ? TrackingState::tracking
                        : TrackingState::uncertain;
+    if (report.state == TrackingState::tracking && !report.icp.levels.empty()) {
+      s.last_confident_inliers[k] = report.icp.levels.back().inliers;
+      if (!have_scene_motion) {
+        have_scene_motion = true;
+        previous_from_current_scene = previous_camera_from_current;
+      }
+    }
     report.times.pose_update_ms = detail::millisecondsSince(object_start);
     report.times.total_ms = detail::millisecondsSince(start);
   }
@@ -372,6 +401,12 @@ void
 MultiObjectTracker::setHoldLostObjectsInTheScene(bool hold)
 {
   impl_->hold_lost_in_scene = hold;
+}
+
+void
+MultiObjectTracker::setSceneMotionPrior(bool use)
+{
+  impl_->scene_prior = use;
 }
 
 } // namespace cad_tracking

@@ -154,10 +154,11 @@ TrackingStages::align(const DepthPyramid& source, const DepthPyramid& target, Tr
 
 Eigen::Isometry3d
 TrackingStages::align(const DepthPyramid& source, const DepthPyramid& target, const PixelOwnership& ownership,
-                      TrackingReport& report)
+                      TrackingReport& report, const Eigen::Isometry3d& guess_target_camera_from_source_camera)
 {
   Eigen::Isometry3d target_camera_from_source_camera = Eigen::Isometry3d::Identity();
-  if (!in_place_ || !icp_.alignPyramidsInPlace(source, target, ownership)) {
+  const Eigen::Matrix4f guess = guess_target_camera_from_source_camera.matrix().cast<float>();
+  if (!in_place_ || !icp_.alignPyramidsInPlace(source, target, ownership, guess)) {
     report.icp = ProjectiveIcpResult();
     report.icp.failure_reason = "several objects need the fused ICP path (TrackerOptions::use_fused_path)";
     return target_camera_from_source_camera;

@@ -106,10 +106,12 @@ public:
    * when report.icp.valid. */
   Eigen::Isometry3d align(const DepthPyramid& source, const DepthPyramid& target, TrackingReport& report);
 
-  /** The same for one object of a target rendered with several (PixelOwnership); the fused path only: with
-   * use_fused_path off, report.icp fails with the reason. */
+  /** The same for one object of a target rendered with several (PixelOwnership), from the guess
+   * `guess_target_camera_from_source_camera` (the identity: no motion); the fused path only: with use_fused_path off,
+   * report.icp fails with the reason. */
   Eigen::Isometry3d align(const DepthPyramid& source, const DepthPyramid& target, const PixelOwnership& ownership,
-                          TrackingReport& report);
+                          TrackingReport& report,
+                          const Eigen::Isometry3d& guess_target_camera_from_source_camera = Eigen::Isometry3d::Identity());
 
   /** The free-space test of a converged pose. Every raw point of pyramid level `level`, moved by
    * `target_camera_from_source_camera`, is projected into the rendered level; where it lands on the model (a

@@ -29,6 +29,11 @@ namespace cad_tracking {
  * checks it (coverage of its own visible surface, free space on its own pixels, held directions) and gets its own
  * TrackingReport and TrackingState.
  *
+ * Objects are aligned one after another, the one tracked confidently with the most inliers on the last frame first;
+ * once one is tracked confidently on a frame, the scene motion it measured is the later objects' starting guess
+ * (setSceneMotionPrior(), on by default), so that a direction an object's own pixels leave unconstrained (a small
+ * cube seen on two faces) is held at the scene's motion, not at no motion in the camera while the camera moves.
+ *
  * An object whose frame fails is held where it was in the scene rather than in the camera (setHoldLostObjectsInTheScene(),
  * on by default): its held pose follows the scene's motion that the objects tracked confidently on that frame measured
  * (the most-inlier one's, when all of them agree within 3 mm and 1 degree; otherwise it is kept as it was). A moving
@@ -83,6 +88,10 @@ public:
   /** \brief Whether an object whose frame fails follows the scene's motion the others measured (true, the default)
    * or keeps its camera_from_object (false: as CadModelTracker keeps its pose). */
   void setHoldLostObjectsInTheScene(bool hold);
+
+  /** \brief Whether the objects after the first one tracked confidently on a frame start their ICP from the scene
+   * motion that one measured (true, the default) or from no motion (false: each as CadModelTracker starts). */
+  void setSceneMotionPrior(bool use);
 
   /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size): reports[k] is object k's, resized to
    * numObjects(). A frame that cannot be used at all (wrong size, no valid depth) is a failed frame for every object,
