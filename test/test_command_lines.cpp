@@ -582,6 +582,8 @@ TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGr
   EXPECT_TRUE(contains(result.out, "reported tracking while beyond 10 mm / 5 deg of the truth: 0 frame(s)"))
       << result.out;
   EXPECT_TRUE(contains(result.out, "beyond 10 mm / 5 deg of the truth (ADD-S, symmetric): 0 frame(s)")) << result.out;
+  // A lost object is held in the scene, not searched for again, unless -relocalize asks.
+  EXPECT_FALSE(contains(result.out, "searches (GlobalPoseSearch)")) << result.out;
 
   // Each object's ground truth file is the frame's camera_from_world composed with the object's pose.
   std::istringstream truth_lines(readFile(path("scene_out") + "/ground_truth_castle_tum.txt"));
@@ -603,7 +605,7 @@ TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGr
       run("pcl_cad_track", {"-sequence", folder, "-renderer", "software", "-object", "castle=" + folder + "/castle.ply",
                             "-object", "far_box=" + std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) +
                                            "/models/unit_cube.ply",
-                            "-frames", "12", "-out", path("searched")});
+                            "-frames", "12", "-relocalize", "-out", path("searched")});
   ASSERT_EQ(searched.status, 0) << searched.err;
   EXPECT_TRUE(contains(searched.out, "start: found on frame 0 by the search")) << searched.out;
   EXPECT_TRUE(contains(searched.out, "start: never found by the search")) << searched.out;

@@ -176,7 +176,10 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       tracker.reset(k, scene[k].initial_camera_from_object);
   // One search per object, made when it is first needed (its views cost a fraction of a second to render).
   const bool start_by_search = options.initialization.auto_init;
-  const bool relocalize = options.initialization.relocalize;
+  // A lost object is searched for again only when asked (-relocalize): on objects3 (D435) the search found the small
+  // cube three times at wrong poses that then tracked "confidently" (docs/ACCURACY.md), while the object held in the
+  // scene comes back by itself when it reappears.
+  const bool relocalize = command_line.given("-relocalize");
   std::vector<std::unique_ptr<GlobalPoseSearch>> searches(tracker.numObjects());
   const auto searchFor = [&](std::size_t k) -> GlobalPoseSearch& {
     if (!searches[k]) {

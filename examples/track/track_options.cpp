@@ -66,8 +66,8 @@ printTrackHelp(const char* program)
       "                       repeat a NAME to combine parts, repeat -object for more objects; NAME ([A-Za-z0-9_.-])\n"
       "                       names its outputs: trajectory_NAME_tum.txt, NAME_* columns in frames.csv. An object\n"
       "                       starts from -initial_pose NAME=NUMBERS, or is searched for on the pixels the others\n"
-      "                       do not explain (and again whenever it is lost, unless -no_relocalize); no -overlay or\n"
-      "                       -view for several objects yet\n"
+      "                       do not explain; a lost one is held where it was in the scene, and searched for again\n"
+      "                       only with -relocalize; no -overlay or -view for several objects yet\n"
       "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
       "                       folders and TUM folders without a depth_camera.yaml, which pcl_cad_simulate writes);\n"
       "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
@@ -182,7 +182,7 @@ readOutputOptions(CommandLine& command_line, OutputOptions& output)
 void
 refuseOptionsSeveralObjectsLack(const CommandLine& command_line)
 {
-  for (const char* alone : {"-overlay", "-view", "-corrected_gt", "-relocalize", "-relocalize_uncertain",
+  for (const char* alone : {"-overlay", "-view", "-corrected_gt", "-relocalize_uncertain",
                             "-paper_histograms"})
     if (command_line.given(alone))
       command_line.fail(std::string(alone) + " is not available with -object (several objects) yet");
@@ -206,8 +206,7 @@ splitNamed(const std::string& text, std::string& name, std::string& value)
  * have yet refused by name rather than ignored. */
 void
 readSceneObjects(CommandLine& command_line, const std::vector<std::string>& object_specs,
-                 const std::vector<std::string>& initial_pose_texts, bool no_auto_init, bool no_relocalize,
-                 TrackOptions& options)
+                 const std::vector<std::string>& initial_pose_texts, bool no_auto_init, TrackOptions& options)
 {
   if (!options.model_parts.empty() || command_line.given("-model"))
     command_line.fail("-model and -object: with -object, give each part of an object as -object NAME=PART");
@@ -270,7 +269,6 @@ readSceneObjects(CommandLine& command_line, const std::vector<std::string>& obje
                         "=NUMBERS, and -no_auto_init turns its search off");
   }
   options.initialization.auto_init = !no_auto_init;
-  options.initialization.relocalize = !no_relocalize && !no_auto_init;
 }
 
 } // namespace
@@ -344,7 +342,7 @@ parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defau
     command_line.fail("-free_space applies to -method model only (the free-space test compares the raw points "
                       "with the rendered model)");
   if (!object_specs.empty()) {
-    readSceneObjects(command_line, object_specs, initial_pose_texts, no_auto_init, no_relocalize, options);
+    readSceneObjects(command_line, object_specs, initial_pose_texts, no_auto_init, options);
     return options;
   }
   initialization.auto_init = search_possible && !no_auto_init && !initial_pose_given;
