@@ -9,6 +9,7 @@
 
 #include "benchmark_support.h"
 #include "command_line.h"
+#include "wrong_pose.h"
 
 #include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
@@ -264,7 +265,7 @@ score(ObjectScore& object, const ModelPoints& points, bool symmetric, const Eige
   object.uncertain += state == TrackingState::uncertain ? 1 : 0;
   object.lost += state == TrackingState::lost ? 1 : 0;
   const PoseError error = computePoseError(truth, estimate);
-  const bool wrong = symmetric ? adds_mm > 10.0 : error.translation_m > 0.010 || error.rotation_deg > 5.0;
+  const bool wrong = examples::isWrongPose(1e3 * error.translation_m, error.rotation_deg, adds_mm, symmetric);
   object.tracking_while_wrong += wrong && state == TrackingState::tracking ? 1 : 0;
 }
 

@@ -1,6 +1,7 @@
 // pcl_cad_track with several objects (-object NAME=PART ...): one MultiObjectTracker follows all of them in one
 // render per frame; each object gets its own trajectory, its own columns in frames.csv and its own summary block.
 
+#include "../wrong_pose.h"
 #include "track_report.h"
 #include "track_run.h"
 
@@ -51,7 +52,7 @@ struct ObjectTally
   int trajectory_poses = 0;
   int longest_lost_run = 0, current_lost_run = 0;
   int first_lost_frame = -1;
-  double inlier_ratio_sum = 0.0; // over the frames it was tracked on
+  double inlier_ratio_sum = 0.0;       // over the frames it was tracked on
   std::map<std::string, int> failures; // reason -> frames
   // GlobalPoseSearch on the pixels the other objects do not explain: the start of an object without -initial_pose
   // and the recovery of a lost one.
@@ -76,8 +77,6 @@ struct ObjectTruth
 
 /** Points sampled on each model for ADD / ADD-S, as the one-object run samples its model. */
 constexpr std::size_t kModelPointCount = 2000;
-constexpr double kWrongTranslationMm = 10.0;
-constexpr double kWrongRotationDeg = 5.0;
 
 void
 writeFramesCsvHeader(std::ofstream& csv, const MultiObjectTracker& tracker)
@@ -123,8 +122,8 @@ writeFramesCsvLine(std::ofstream& csv, const SequenceFrame& frame, double track_
     csv << ',' << trackingStateName(report.state) << ',' << std::setprecision(4) << report.model_inlier_ratio << ','
         << held << ',' << std::setprecision(6) << pose.translation().x() << ',' << pose.translation().y() << ','
         << pose.translation().z() << ',' << std::setprecision(7) << q.x() << ',' << q.y() << ',' << q.z() << ','
-        << q.w() << ',' << optionalNumber(errors[k].translation_mm, 4) << ',' << optionalNumber(errors[k].rotation_deg, 5)
-        << ',' << optionalNumber(errors[k].adds_mm, 4) << ','
+        << q.w() << ',' << optionalNumber(errors[k].translation_mm, 4) << ','
+        << optionalNumber(errors[k].rotation_deg, 5) << ',' << optionalNumber(errors[k].adds_mm, 4) << ','
         << csvTextField(report.tracked ? std::string() : report.failure_reason);
   }
   csv << '\n';
@@ -222,8 +221,7 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
     if (truths[k].known) {
       ground_truths.emplace_back(out_dir + "/ground_truth_" + name + "_tum.txt");
       ground_truths.back() << "# timestamp tx ty tz qx qy qz qw (" << name
-                           << "_from_camera, metres), ground truth of object " << name << ", " << source.name()
-                           << '\n';
+                           << "_from_camera, metres), ground truth of object " << name << ", " << source.name() << '\n';
     } else {
       ground_truths.emplace_back();
     }
@@ -301,9 +299,15 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
                      1e3 * model_points[k]->add(truth, tracker.pose(k))};
       }
       switch (report.state) {
-      case TrackingState::tracking: ++tally.tracking; break;
-      case TrackingState::uncertain: ++tally.uncertain; break;
-      case TrackingState::lost: ++tally.lost; break;
+      case TrackingState::tracking:
+        ++tally.tracking;
+        break;
+      case TrackingState::uncertain:
+        ++tally.uncertain;
+        break;
+      case TrackingState::lost:
+        ++tally.lost;
+        break;
       }
       if (report.state == TrackingState::lost) {
         tally.longest_lost_run = std::max(tally.longest_lost_run, ++tally.current_lost_run);
@@ -322,9 +326,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         tally.add_mm.push_back(errors[k].add_mm);
         tally.translation_mm.push_back(errors[k].translation_mm);
         tally.rotation_deg.push_back(errors[k].rotation_deg);
-        const bool wrong = truths[k].symmetric ? errors[k].adds_mm > kWrongTranslationMm
-                                               : errors[k].translation_mm > kWrongTranslationMm ||
-                                                     errors[k].rotation_deg > kWrongRotationDeg;
+        const bool wrong =
+            isWrongPose(errors[k].translation_mm, errors[k].rotation_deg, errors[k].adds_mm, truths[k].symmetric);
         if (wrong && report.state == TrackingState::tracking)
           ++tally.tracking_while_wrong;
       }
@@ -372,8 +375,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
                                              .c_str()
                                        : "never found by the search");
     if (tally.searches > 0)
-      std::printf("  searches (GlobalPoseSearch): %d, found %d, %.0f ms in all\n", tally.searches,
-                  tally.searches_found, tally.search_ms);
+      std::printf("  searches (GlobalPoseSearch): %d, found %d, %.0f ms in all\n", tally.searches, tally.searches_found,
+                  tally.search_ms);
     written.push_back("trajectory_" + name + "_tum.txt");
     if (tracked > 0)
       std::printf("  mean coverage of its visible surface on tracked frames: %.3f\n", tally.inlier_ratio_sum / tracked);
@@ -388,8 +391,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         std::printf("  translation error mean %.3f mm, max %.3f; rotation error mean %.4f deg, max %.4f\n",
                     translation.mean_abs, translation.max_abs, rotation.mean_abs, rotation.max_abs);
       }
-      std::printf("  reported tracking while beyond %g mm / %g deg of the truth%s: %d frame(s)\n", kWrongTranslationMm,
-                  kWrongRotationDeg, truths[k].symmetric ? " (ADD-S, symmetric)" : "", tally.tracking_while_wrong);
+      std::printf("  reported tracking while beyond %g mm / %g deg of the truth%s: %d frame(s)\n",
+                  kWrongPoseTranslationMm, kWrongPoseRotationDeg, truths[k].symmetric ? " (ADD-S, symmetric)" : "",
+                  tally.tracking_while_wrong);
     }
     // The most frequent reasons, so that a user sees why without reading frames.csv.
     std::vector<std::pair<int, std::string>> reasons;
