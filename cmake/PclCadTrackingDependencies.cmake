@@ -21,8 +21,9 @@ set(PCL_CAD_TRACKING_VTK_LIBRARIES ${VTK_LIBRARIES})
 # (pcl_cad_trackingConfig.cmake.in). None of them links VTK. io (PCD comparisons in the tests) and visualization
 # (PCLVisualizer for pcl_cad_track -view, in visualization/tracking_viewer.cpp only; no public header names it) do,
 # and only the tests and the visualization component use them.
-set(PCL_CAD_TRACKING_CORE_PCL_TARGETS pcl_common pcl_registration pcl_features pcl_search pcl_kdtree pcl_filters)
-find_package(PCL 1.13 REQUIRED COMPONENTS common registration features search kdtree filters io visualization)
+set(PCL_CAD_TRACKING_CORE_PCL_TARGETS pcl_common pcl_registration pcl_features pcl_search pcl_kdtree pcl_filters pcl_sample_consensus)
+find_package(PCL 1.13 REQUIRED COMPONENTS common registration features search kdtree filters sample_consensus io
+                                       visualization)
 find_package(PNG REQUIRED) # 16-bit depth PNGs, read and written with libpng directly for exact error reporting
 find_package(OpenNI2 REQUIRED) # ONI recording and playback through OpenNI2's own drivers (io/oni_io.h); cmake/FindOpenNI2.cmake
 # renderer/offscreen_display.cpp opens and checks the X connections VTK's windows render through (Xlib and GLX), so

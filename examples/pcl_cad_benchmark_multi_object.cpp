@@ -126,7 +126,8 @@ translationErrorMm(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& t
 
 /** MultiObjectTracker over `objects` (indices into the scene), from the first frame's truth. */
 Run
-runTogether(const Scene& scene, const std::vector<std::size_t>& objects, const TrackerOptions& options)
+runTogether(const Scene& scene, const std::vector<std::size_t>& objects, const TrackerOptions& options,
+            bool support_plane = false)
 {
   std::vector<MultiObjectTracker::Object> chosen;
   for (const std::size_t k : objects)
@@ -134,6 +135,8 @@ runTogether(const Scene& scene, const std::vector<std::size_t>& objects, const T
   MultiObjectTracker tracker(chosen, scene.intrinsics, options);
   for (std::size_t i = 0; i < objects.size(); ++i)
     tracker.reset(i, scene.truth[0][objects[i]]);
+  if (support_plane)
+    tracker.findSupportPlane();
   Run run;
   run.mean_error_mm.assign(objects.size(), 0.0);
   run.tracking_frames.assign(objects.size(), 0);
@@ -281,7 +284,7 @@ mean(const std::vector<double>& values)
 /** The scene folder's table: together on the raw frames, each alone on its ideally segmented frames; and the time of
  * all objects together against the first alone (the same tracker, MultiObjectTracker). */
 void
-runSceneFolder(const std::string& folder, const TrackerOptions& options, int runs)
+runSceneFolder(const std::string& folder, const TrackerOptions& options, int runs, bool support_plane)
 {
   const SceneFolder loaded = loadSceneFolder(folder);
   const Scene& scene = loaded.scene;
@@ -295,6 +298,8 @@ runSceneFolder(const std::string& folder, const TrackerOptions& options, int run
     MultiObjectTracker tracker(scene.objects, scene.intrinsics, options);
     for (std::size_t k = 0; k < n; ++k)
       tracker.reset(k, scene.truth[0][k]);
+    if (support_plane)
+      tracker.findSupportPlane();
     std::vector<TrackingReport> reports;
     for (std::size_t f = 0; f < scene.frames.size(); ++f) {
       tracker.track(scene.frames[f], reports);
@@ -333,8 +338,8 @@ runSceneFolder(const std::string& folder, const TrackerOptions& options, int run
     all[k] = k;
   std::vector<Run> one_runs, all_runs;
   for (int r = 0; r < runs; ++r) {
-    one_runs.push_back(runTogether(scene, {0}, options));
-    all_runs.push_back(runTogether(scene, all, options));
+    one_runs.push_back(runTogether(scene, {0}, options, support_plane));
+    all_runs.push_back(runTogether(scene, all, options, support_plane));
   }
   std::printf("time per frame, median of %d runs' medians: %zu objects %.2f ms, %s alone %.2f ms, ratio %.3f\n", runs,
               n, medianOfMedians(all_runs), scene.objects[0].name.c_str(), medianOfMedians(one_runs),
@@ -353,7 +358,9 @@ main(int argc, char** argv)
                 "With -scene FOLDER (a TUM folder with objects.txt, e.g. pcl_cad_simulate -sequences objects3): each\n"
                 "object tracked together against alone on frames the ground truth segments ideally, by ADD-S.\n"
                 "Usage: %s [-runs N (default 5)] [-threads N] [-renderer software|vtk (default software)]\n"
-                "       [-scene FOLDER]\n"
+                "       [-scene FOLDER [-support_plane]]\n"
+                "-support_plane: the objects together also with the support plane (MultiObjectTracker::\n"
+                "findSupportPlane() on the first frame), rendered with them.\n"
                 "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
                 argv[0]);
     return 0;
@@ -361,12 +368,16 @@ main(int argc, char** argv)
   int runs = 5, threads = 0;
   std::string renderer_name = "software";
   std::string scene_folder;
+  bool support_plane = false;
   try {
     command_line.text("-scene", scene_folder, "a TUM scene folder with objects.txt");
     command_line.value("-runs", runs, examples::Quantity{"the number of runs", "5"}.atLeast(1));
     command_line.value("-threads", threads, examples::Quantity{"the number of threads", "2"}.atLeast(1));
     command_line.choice("-renderer", renderer_name, {"software", "vtk"});
+    support_plane = command_line.flag("-support_plane");
     command_line.finish();
+    if (support_plane && scene_folder.empty())
+      command_line.fail("-support_plane needs -scene FOLDER");
   } catch (const examples::UsageError& error) {
     return command_line.reportUsageError(error);
   }
@@ -377,7 +388,7 @@ main(int argc, char** argv)
               renderer_name.c_str(), runs);
   if (!scene_folder.empty()) {
     try {
-      runSceneFolder(scene_folder, options, runs);
+      runSceneFolder(scene_folder, options, runs, support_plane);
     } catch (const std::exception& error) { // a folder that is not a scene, a file that cannot be read: in words
       std::fprintf(stderr, "pcl_cad_benchmark_multi_object: %s\n", error.what());
       return 2;

@@ -434,6 +434,17 @@ TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
   }
   // Without -object, -initial_pose stays one unnamed pose, given once.
   expectUsageError("pcl_cad_track", {"-initial_pose", pose, "-initial_pose", pose}, {"-initial_pose"});
+  // -support_plane: auto, off or four numbers with a normal; with the model-based tracker, without what several
+  // objects lack.
+  expectUsageError("pcl_cad_track", {"-support_plane", "table"},
+                   {"-support_plane: 'table' is not a finite number (or auto, or off)"});
+  expectUsageError("pcl_cad_track", {"-support_plane", "0,0,0,1"},
+                   {"-support_plane: a plane's normal (A,B,C) must not be zero"});
+  expectUsageError("pcl_cad_track", {"-support_plane", "0,0,1"}, {"-support_plane: expected 4 numbers A,B,C,D"});
+  expectUsageError("pcl_cad_track", {"-support_plane", "auto", "-method", "frame_to_frame"},
+                   {"-support_plane needs -method model"});
+  expectUsageError("pcl_cad_track", {"-support_plane", "auto", "-renderer", "software", "-view"},
+                   {"-view is not available with -object (several objects) or -support_plane yet"});
   EXPECT_FALSE(std::filesystem::exists(dir_ / "out")) << "a refused command line did work";
 }
 

@@ -6,6 +6,7 @@
 #include "track_run.h"
 
 #include <pcl/cad_tracking/common/input_error.h>
+#include <pcl/cad_tracking/common/object_name.h>
 #include <pcl/cad_tracking/common/pose_math.h>
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
@@ -65,6 +66,67 @@ struct ObjectTally
   /** Frames reported `tracking` while beyond 10 mm / 5 deg of the truth (ADD-S beyond 10 mm for a symmetric object,
    * whose pose error a symmetry would inflate): the wrong pose reported as tracked. */
   int tracking_while_wrong = 0;
+};
+
+/** How far a raw depth may lie from the rendered support plane and still be the plane's, for the search's mask:
+ * PixelOwnership's margins, which decide the same for the objects' ICP. */
+constexpr float kPlaneAgreementM = 0.02f;
+constexpr float kPlaneAgreementRatio = 0.01f;
+
+/** What the summary says of the support plane. */
+struct PlaneTally
+{
+  int found_on_frame = -1;
+  std::size_t found_points = 0;
+  double found_rms_m = 0.0;
+  int frames = 0, refitted = 0, moved = 0, kept = 0;
+  double refit_rms_sum_m = 0.0;
+  std::string last_note;
+
+  void add(const MultiObjectTracker::SupportPlaneReport& report, int frame_index)
+  {
+    using Update = MultiObjectTracker::SupportPlaneReport::Update;
+    if (!report.note.empty())
+      last_note = report.note;
+    switch (report.update) {
+    case Update::none:
+      return;
+    case Update::found:
+      found_on_frame = frame_index;
+      found_points = report.fitted_points;
+      found_rms_m = report.rms_m;
+      break;
+    case Update::refitted:
+      ++refitted;
+      refit_rms_sum_m += report.rms_m;
+      break;
+    case Update::moved_with_scene:
+      ++moved;
+      break;
+    case Update::kept:
+      ++kept;
+      break;
+    }
+    ++frames;
+  }
+
+  void print(const MultiObjectTracker& tracker, bool searched) const
+  {
+    if (!tracker.hasSupportPlane()) {
+      std::printf("support plane: never found%s\n", last_note.empty() ? "" : (" (" + last_note + ")").c_str());
+      return;
+    }
+    if (searched && found_on_frame >= 0)
+      std::printf("support plane: found on frame %d (RANSAC, %zu inlier points, RMS %.2f mm); ", found_on_frame,
+                  found_points, 1e3 * found_rms_m);
+    else
+      std::printf("support plane: given; ");
+    std::printf("rendered on %d frames: refitted on %d (mean RMS %.2f mm), moved with the scene on %d, kept on %d\n",
+                frames, refitted, refitted > 0 ? 1e3 * refit_rms_sum_m / refitted : 0.0, moved, kept);
+    const Eigen::Vector4d& plane = tracker.supportPlane();
+    std::printf("  final plane (camera frame): %.5f x + %.5f y + %.5f z + %.5f = 0\n", plane[0], plane[1], plane[2],
+                plane[3]);
+  }
 };
 
 /** The ground truth of one object, where the sequence knows it: its fixed pose in the sequence's world. */
@@ -139,7 +201,34 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       opened.dataset ? opened.dataset->sceneObjects() : std::vector<SceneObjectEntry>();
   // The objects: as -object names them, or as the sequence's scene file does, started from frame 0's ground truth.
   std::vector<SceneObjectOptions> scene = options.objects;
-  if (scene.empty()) {
+  // One model (-model, or the sequence's own) tracked with a support plane: one object named after its file, started
+  // as the one-object run starts it, scored against the sequence's camera_from_model.
+  const bool one_model = scene.empty() && (!options.model_parts.empty() || scene_file.empty());
+  if (one_model) {
+    refuseOptionsSeveralObjectsLack(command_line);
+    SceneObjectOptions object;
+    object.parts = options.model_parts;
+    if (object.parts.empty() && opened.dataset)
+      object.parts = opened.dataset->modelParts();
+    if (object.parts.empty())
+      command_line.fail("no -model given and " + source.name() + " has no known model (see -h)");
+    object.name = boost::filesystem::path(object.parts.front().path).stem().string();
+    for (char& c : object.name)
+      if (!isObjectName(std::string(1, c)))
+        c = '_';
+    if (!isObjectName(object.name))
+      object.name = "object";
+    object.initial_pose_given = options.initialization.initial_pose.has_value() || !options.initialization.auto_init;
+    if (options.initialization.initial_pose)
+      object.initial_camera_from_object = *options.initialization.initial_pose;
+    else if (!options.initialization.auto_init) {
+      if (!source.initialCameraFromModel())
+        command_line.fail("no -initial_pose given and " + source.name() +
+                          " has no known initial pose (drop -no_auto_init to search for it)");
+      object.initial_camera_from_object = *source.initialCameraFromModel();
+    }
+    scene.push_back(object);
+  } else if (scene.empty()) {
     refuseOptionsSeveralObjectsLack(command_line);
     if (options.initialization.initial_pose)
       command_line.fail("-initial_pose: " + source.name() + " names " + std::to_string(scene_file.size()) +
@@ -173,6 +262,11 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   for (std::size_t k = 0; k < scene.size(); ++k)
     if (scene[k].initial_pose_given)
       tracker.reset(k, scene[k].initial_camera_from_object);
+  if (options.support_plane.mode == SupportPlaneChoice::Mode::given)
+    tracker.setSupportPlane(options.support_plane.plane_camera);
+  else if (options.support_plane.mode == SupportPlaneChoice::Mode::automatic)
+    tracker.findSupportPlane();
+  PlaneTally plane_tally;
   // One search per object, made when it is first needed (its views cost a fraction of a second to render).
   const bool start_by_search = options.initialization.auto_init;
   // A lost object is searched for again only when asked (-relocalize): on objects3 (D435) the search found the small
@@ -206,10 +300,14 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   std::vector<std::optional<ModelPoints>> model_points(tracker.numObjects());
   for (std::size_t k = 0; k < tracker.numObjects(); ++k)
     for (const SceneObjectEntry& entry : scene_file)
-      if (entry.name == tracker.name(k) && source.hasGroundTruth()) {
+      if (entry.name == tracker.name(k) && source.hasGroundTruth() && !one_model) {
         truths[k] = {true, entry.world_from_object, entry.symmetric};
         model_points[k].emplace(objects[k].model, kModelPointCount, 0);
       }
+  if (one_model && scene_file.empty() && source.hasGroundTruth()) { // the sequence's ground truth is camera_from_model itself
+    truths[0] = {true, Eigen::Isometry3d::Identity(), false};
+    model_points[0].emplace(objects[0].model, kModelPointCount, 0);
+  }
 
   const std::string run_title = "pcl_cad_track on " + source.name();
   std::vector<std::ofstream> trajectories, ground_truths;
@@ -270,9 +368,17 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         continue;
       unexplained = frame.depth;
       const std::vector<std::uint16_t>& ids = tracker.lastRenderedIds().id;
+      const std::vector<float>& rendered = tracker.lastRenderedDepth().depth_m;
       for (std::size_t i = 0; i < ids.size() && i < unexplained.depth_m.size(); ++i) {
         const std::uint16_t owner = ids[i];
-        if (owner != ObjectIdImage::kNone && owner != k && reports[owner].state != TrackingState::lost)
+        if (owner == ObjectIdImage::kNone || owner == k)
+          continue;
+        // The support plane explains the raw pixels that agree with it, not an object standing on it.
+        const bool explained =
+            owner == tracker.supportPlaneId()
+                ? std::abs(unexplained.depth_m[i] - rendered[i]) <= kPlaneAgreementM + kPlaneAgreementRatio * rendered[i]
+                : reports[owner].state != TrackingState::lost;
+        if (explained)
           unexplained.depth_m[i] = std::numeric_limits<float>::quiet_NaN();
       }
       const GlobalPoseSearchResult result = searchFor(k).search(unexplained);
@@ -287,6 +393,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         tally.frames_since_search = kSearchBackoffFrames; // found: a later loss is searched at once
       }
     }
+    if (frame.readable())
+      plane_tally.add(tracker.lastSupportPlaneReport(), frame.index);
     for (std::size_t k = 0; k < reports.size(); ++k) {
       const TrackingReport& report = reports[k];
       ObjectTally& tally = tallies[k];
@@ -409,6 +517,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
                 name.c_str(), pose.translation().x(), pose.translation().y(), pose.translation().z(), axis_angle.x(),
                 axis_angle.y(), axis_angle.z());
   }
+  if (options.support_plane.mode != SupportPlaneChoice::Mode::off)
+    plane_tally.print(tracker, options.support_plane.mode == SupportPlaneChoice::Mode::automatic);
   if (!track_ms.empty())
     std::printf("time per frame (all objects), median ms over %zu frames: %.2f\n", track_ms.size(), median(track_ms));
   const bool any_truth = std::any_of(truths.begin(), truths.end(), [](const ObjectTruth& t) { return t.known; });

@@ -3,6 +3,7 @@
 #include "track_run.h"
 
 #include <pcl/cad_tracking/common/object_name.h>
+#include <pcl/cad_tracking/initialization/support_plane.h>
 #include <pcl/cad_tracking/io/pose_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 
@@ -68,6 +69,12 @@ printTrackHelp(const char* program)
       "                       starts from -initial_pose NAME=NUMBERS, or is searched for on the pixels the others\n"
       "                       do not explain; a lost one is held where it was in the scene, and searched for again\n"
       "                       only with -relocalize; no -overlay or -view for several objects yet\n"
+      "  -support_plane P     auto, A,B,C,D or off (default): the table the objects stand on, rendered with them as\n"
+      "                       a surface that hides what is below it and owns the raw pixels that agree with it, so\n"
+      "                       that no object slides into it and a search does not take it for clutter. auto: found\n"
+      "                       by RANSAC on the first frame's pixels no object covers; A,B,C,D: A x + B y + C z + D\n"
+      "                       = 0 in the first frame's camera frame, metres. Tracks through the several-object\n"
+      "                       tracker (one -model is one object named after its file)\n"
       "  -intrinsics FILE     ROS YAML, ViSP or OpenCV XML, ... intrinsics of the depth frames (required for PCD\n"
       "                       folders and TUM folders without a depth_camera.yaml, which pcl_cad_simulate writes);\n"
       "                       for castle-simu and castel they replace the dataset's own, distortion included\n"
@@ -185,7 +192,7 @@ refuseOptionsSeveralObjectsLack(const CommandLine& command_line)
   for (const char* alone : {"-overlay", "-view", "-corrected_gt", "-relocalize_uncertain",
                             "-paper_histograms"})
     if (command_line.given(alone))
-      command_line.fail(std::string(alone) + " is not available with -object (several objects) yet");
+      command_line.fail(std::string(alone) + " is not available with -object (several objects) or -support_plane yet");
 }
 
 namespace {
@@ -301,6 +308,21 @@ parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defau
         command_line.texts("-initial_pose", "NAME=NUMBERS: an object's camera_from_object, 16 or 6 numbers");
   }
   const bool initial_pose_given = !initial_pose_texts.empty();
+  std::string support_plane_text;
+  if (command_line.text("-support_plane", support_plane_text, "auto, A,B,C,D or off")) {
+    if (support_plane_text == "auto")
+      options.support_plane.mode = SupportPlaneChoice::Mode::automatic;
+    else if (support_plane_text != "off") {
+      options.support_plane.mode = SupportPlaneChoice::Mode::given;
+      options.support_plane.plane_camera = command_line.usage([&] {
+        try {
+          return parsePlaneText(support_plane_text, "-support_plane");
+        } catch (const std::invalid_argument& error) {
+          throw UsageError(std::string(error.what()) + " (or auto, or off)");
+        }
+      });
+    }
+  }
   options.tracker.options = tracker_defaults;
   readTrackerOptions(command_line, options.tracker.options);
   options.evaluation.resets = !command_line.flag("-no_reset");
@@ -341,6 +363,8 @@ parseTrackOptions(CommandLine& command_line, const TrackerOptions& tracker_defau
   if (command_line.given("-free_space") && !search_possible)
     command_line.fail("-free_space applies to -method model only (the free-space test compares the raw points "
                       "with the rendered model)");
+  if (options.support_plane.mode != SupportPlaneChoice::Mode::off && options.tracker.method != "model")
+    command_line.fail("-support_plane needs -method model (the plane is rendered with the models)");
   if (!object_specs.empty()) {
     readSceneObjects(command_line, object_specs, initial_pose_texts, no_auto_init, options);
     return options;

@@ -72,6 +72,19 @@ struct SceneObjectOptions
   bool initial_pose_given = true; ///< false: searched for (GlobalPoseSearch) until found
 };
 
+/** \brief -support_plane auto|A,B,C,D|off: the static plane the objects stand on (MultiObjectTracker). */
+struct SupportPlaneChoice
+{
+  enum class Mode
+  {
+    off,
+    automatic, ///< found by sample consensus on the first frame's pixels no object covers
+    given,     ///< plane_camera, in the camera frame of the first frame
+  };
+  Mode mode = Mode::off;
+  Eigen::Vector4d plane_camera = Eigen::Vector4d::Zero();
+};
+
 /** \brief The whole command line of pcl_cad_track. */
 struct TrackOptions
 {
@@ -79,6 +92,7 @@ struct TrackOptions
   std::vector<CadModelPart> model_parts; ///< -model, in order; empty: the source's own model
   /** -object, in the order the names first appear; empty: one object, the -model parts or the source's model. */
   std::vector<SceneObjectOptions> objects;
+  SupportPlaneChoice support_plane;
   TrackerChoice tracker;
   InitializationOptions initialization;
   EvaluationChoices evaluation;

@@ -121,7 +121,8 @@ runTrack(const TrackOptions& options, CommandLine& command_line)
   const bool scene_file_objects = options.objects.empty() && options.model_parts.empty() &&
                                   options.tracker.method == "model" && opened.dataset &&
                                   !opened.dataset->sceneObjects().empty();
-  if (!options.objects.empty() || scene_file_objects)
+  // A support plane is rendered with the objects by the several-object tracker, also for one model.
+  if (!options.objects.empty() || scene_file_objects || options.support_plane.mode != SupportPlaneChoice::Mode::off)
     return runTrackObjects(options, command_line, opened);
   FrameSource& source = opened.source();
   const std::string& method = options.tracker.method;

@@ -1,4 +1,5 @@
 #include <pcl/cad_tracking/depth/depth_pyramid.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/registration/pixel_ownership.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
@@ -6,6 +7,8 @@
 #include <pcl/cad_tracking/common/object_name.h>
 
 #include "tracking_stages.h"
+
+#include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +29,86 @@ constexpr const char* kWho = "MultiObjectTracker";
 constexpr double kSceneAgreementM = 0.003;
 constexpr double kSceneAgreementRad = 1.0 * 3.14159265358979323846 / 180.0;
 
+/** Frames between two searches for the support plane while none is found: a search costs a few milliseconds of
+ * RANSAC, and a camera that does not see the table yet rarely sees it a frame later. */
+constexpr int kPlaneSearchIntervalFrames = 15;
+/** Planes tried per search, largest first, while each would hide an object: a table-top view rarely shows more than
+ * a wall or two besides the table. */
+constexpr int kMaxPlaneCandidates = 3;
+/** How far an object's vertex may lie behind a candidate support plane, metres: its start pose's error and a model
+ * whose base is not quite flat; an object cut deeper is not standing on that plane. */
+constexpr double kPlaneMaxCutM = 0.01;
+
+/** The support plane's mesh, in its own frame (z = 0, centred on the foot of the camera's perpendicular): a square of
+ * this half size, split so that the near-plane clipping of a camera close to the table cuts small triangles. A table
+ * seen from 0.3 to 1.5 m fills the view within a few metres of that foot; beyond it a sensor measures little. */
+constexpr double kPlaneHalfSizeM = 4.0;
+constexpr int kPlaneSubdivisions = 16;
+
+/** The raw points the plane is refitted to: those it owns within this band of it (metres, plus a share of the depth:
+ * a frame's camera motion and a Kinect's 1 % noise at range), then within three times their RMS (at least the
+ * second value) of the first fit. */
+constexpr double kPlaneBandM = 0.02;
+constexpr double kPlaneBandRatio = 0.01;
+constexpr double kPlaneMinSecondBandM = 0.006;
+/** A refit further than this from the plane predicted by the scene motion is refused (it would be the plane of
+ * something else); as few as this many points leave the plane where the scene motion put it. */
+constexpr double kPlaneMaxRefitAngleRad = 5.0 * 3.14159265358979323846 / 180.0;
+constexpr double kPlaneMaxRefitOffsetM = 0.03;
+constexpr std::size_t kPlaneMinRefitPoints = 300;
+/** The pyramid level it is refitted on: a quarter of the full resolution's points is plenty for three parameters. */
+constexpr int kPlaneRefitLevel = 1;
+
+/** camera_from_plane for the plane (unit normal n towards the camera, d > 0): z along n, the origin at the foot of
+ * the perpendicular from the camera centre. */
+Eigen::Isometry3d
+cameraFromPlane(const Eigen::Vector4d& plane)
+{
+  const Eigen::Vector3d z = plane.head<3>();
+  const Eigen::Vector3d seed = std::abs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d x = z.cross(seed).normalized();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear().col(0) = x;
+  pose.linear().col(1) = z.cross(x);
+  pose.linear().col(2) = z;
+  pose.translation() = -plane[3] * z;
+  return pose;
+}
+
+/** The least-squares plane of the points within `band_m + band_ratio * z` of `around`, among those of `level` that
+ * `owner_ids` gives to `owner`; false for fewer than three. */
+bool
+fitPlaneToOwnedPoints(const VertexNormalMap& maps, const std::uint16_t* owner_ids, std::uint16_t owner,
+                      const Eigen::Vector4d& around, double band_m, double band_ratio, Eigen::Vector4d& plane,
+                      std::size_t& count, double& rms_m)
+{
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_outer = Eigen::Matrix3d::Zero();
+  count = 0;
+  const std::size_t size = maps.size();
+  for (std::size_t i = 0; i < size; ++i) {
+    if (owner_ids[i] != owner || !std::isfinite(maps.z_m[i]))
+      continue;
+    const Eigen::Vector3d p(maps.x_m[i], maps.y_m[i], maps.z_m[i]);
+    if (std::abs(around.head<3>().dot(p) + around[3]) > band_m + band_ratio * p.z())
+      continue;
+    sum += p;
+    sum_outer += p * p.transpose();
+    ++count;
+  }
+  if (count < 3)
+    return false;
+  const Eigen::Vector3d mean = sum / static_cast<double>(count);
+  const Eigen::Matrix3d covariance = sum_outer / static_cast<double>(count) - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+  Eigen::Vector3d normal = solver.eigenvectors().col(0);
+  if (normal.dot(around.head<3>()) < 0.0)
+    normal = -normal;
+  plane << normal, -normal.dot(mean);
+  rms_m = std::sqrt(std::max(0.0, solver.eigenvalues()[0]));
+  return plane.allFinite();
+}
+
 } // namespace
 
 struct MultiObjectTracker::Impl
@@ -36,26 +119,59 @@ struct MultiObjectTracker::Impl
       , stages(intrinsics, options, kWho)
   {}
 
-  /** Renders the objects that have a pose, in index order; `rendered_objects` maps a render id to its object. Models
-   * are uploaded again only when that set changes (a start, clearPose()), not per frame. */
-  void syncRenderedObjects()
+  /** Renders the objects that have a pose, in index order, then the support plane when `with_plane`;
+   * `rendered_objects` maps a render id to its object, and the plane's render id is rendered_objects.size(). Models
+   * are uploaded again only when that set changes (a start, clearPose(), a plane found), not per frame. */
+  void syncRenderedObjects(bool with_plane)
   {
     scratch_objects.clear();
     for (std::size_t k = 0; k < objects.size(); ++k)
       if (has_pose[k])
         scratch_objects.push_back(k);
-    if (scratch_objects == rendered_objects)
+    if (scratch_objects == rendered_objects && with_plane == rendered_plane)
       return;
     rendered_objects = scratch_objects;
-    render_poses.resize(rendered_objects.size());
-    if (rendered_objects.empty())
+    rendered_plane = with_plane;
+    render_poses.resize(rendered_objects.size() + (with_plane ? 1 : 0));
+    if (render_poses.empty())
       return;
     std::vector<TriangleMesh> meshes;
-    meshes.reserve(rendered_objects.size());
+    meshes.reserve(render_poses.size());
     for (const std::size_t k : rendered_objects)
       meshes.push_back(objects[k].model);
+    if (with_plane)
+      meshes.push_back(plane_mesh);
     renderer.setModels(meshes);
   }
+
+  /** Renders every surface of the scene at the pose this frame starts from, into rendered_depth / rendered_ids. */
+  void renderScene(bool one_object)
+  {
+    for (std::size_t r = 0; r < rendered_objects.size(); ++r)
+      render_poses[r] = camera_from_object[rendered_objects[r]];
+    if (rendered_plane)
+      render_poses.back() = cameraFromPlane(plane_camera);
+    if (one_object)
+      renderer.render(render_poses[0], rendered_depth);
+    else
+      renderer.render(render_poses, rendered_depth, rendered_ids);
+  }
+
+  void searchSupportPlane(const DepthFrame& raw_depth);
+  /** The name of an object with a pose that `plane` cuts into (a vertex more than kPlaneMaxCutM behind it: the
+   * object would be partly hidden below its support), or empty. */
+  std::string cutObject(const Eigen::Vector4d& plane) const
+  {
+    for (const std::size_t k : rendered_objects) {
+      const Eigen::Vector3d normal_object = camera_from_object[k].linear().transpose() * plane.head<3>();
+      const double offset_m = plane.head<3>().dot(camera_from_object[k].translation()) + plane[3];
+      for (const Eigen::Vector3f& vertex : objects[k].model.vertices_model_m)
+        if (normal_object.dot(vertex.cast<double>()) + offset_m < -kPlaneMaxCutM)
+          return objects[k].name;
+    }
+    return std::string();
+  }
+  void updateSupportPlane(const std::vector<TrackingReport>& reports);
 
   std::vector<Object> objects;
   std::vector<Eigen::Isometry3d> camera_from_object;
@@ -76,6 +192,16 @@ struct MultiObjectTracker::Impl
   bool scene_prior = true;
   std::vector<std::size_t> order;                // render ids, in the order their objects are aligned
   std::vector<std::size_t> last_confident_inliers; // per object: its inliers when last tracked confidently, else 0
+  // The support plane: the camera frame of the next frame; a search pending; its mesh; whether it is rendered.
+  bool plane_present = false;
+  bool plane_search_pending = false;
+  int frames_to_plane_search = 0;
+  SupportPlaneSearchOptions plane_search_options;
+  Eigen::Vector4d plane_camera = Eigen::Vector4d::Zero();
+  TriangleMesh plane_mesh = makePlaneMesh(kPlaneHalfSizeM, kPlaneHalfSizeM, kPlaneSubdivisions);
+  bool rendered_plane = false;
+  SupportPlaneReport plane_report;
+  ObjectIdImage plane_search_mask; // the pixels the search leaves out
 
   void holdLostObjectsInTheScene(std::vector<TrackingReport>& reports);
 };
@@ -188,12 +314,18 @@ MultiObjectTracker::lastRenderedIds() const
   // Object indices: render ids differ from them while some object has no pose; one object's render has no ids.
   const DepthFrame& depth = s.rendered_depth;
   s.object_ids.resize(depth.width, depth.height);
-  const bool one_object = s.rendered_objects.size() == 1;
+  const bool one_object = s.rendered_objects.size() == 1 && !s.rendered_plane;
+  const std::size_t plane_render_id = s.rendered_objects.size();
+  const auto plane_object_id = static_cast<std::uint16_t>(s.objects.size());
   for (std::size_t i = 0; i < depth.depth_m.size(); ++i) {
     if (!std::isfinite(depth.depth_m[i]))
       s.object_ids.id[i] = ObjectIdImage::kNone;
+    else if (one_object)
+      s.object_ids.id[i] = static_cast<std::uint16_t>(s.rendered_objects[0]);
+    else if (s.rendered_ids.id[i] == plane_render_id)
+      s.object_ids.id[i] = plane_object_id;
     else
-      s.object_ids.id[i] = static_cast<std::uint16_t>(s.rendered_objects[one_object ? 0 : s.rendered_ids.id[i]]);
+      s.object_ids.id[i] = static_cast<std::uint16_t>(s.rendered_objects[s.rendered_ids.id[i]]);
   }
   s.object_ids_current = true;
   return s.object_ids;
@@ -240,25 +372,23 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
   if (s.raw_pyramid.level(0).maps.num_valid_points == 0)
     return failAll("the frame has no valid depth");
 
-  s.syncRenderedObjects();
+  s.plane_report = SupportPlaneReport();
+  stage = detail::TrackingClock::now();
+  if (s.plane_search_pending && --s.frames_to_plane_search <= 0)
+    s.searchSupportPlane(s.raw_pyramid.level(0).depth);
+  s.syncRenderedObjects(s.plane_present);
   for (std::size_t k = 0; k < n; ++k)
     if (!s.has_pose[k])
       reports[k].failure_reason = "no pose (not started, or its pose was cleared)";
-  if (s.rendered_objects.empty()) {
+  if (s.render_poses.empty()) {
     s.rendered_depth = DepthFrame(raw_depth.width, raw_depth.height); // all NaN: nothing to render
     s.object_ids_current = false;
     return;
   }
-  stage = detail::TrackingClock::now();
-  for (std::size_t r = 0; r < s.rendered_objects.size(); ++r)
-    s.render_poses[r] = s.camera_from_object[s.rendered_objects[r]];
   // One object rendered: every pixel is its own or nobody's, so ownership would change nothing (bit for bit,
   // test_object_ownership) and cost the id passes; CadModelTracker's stages then, at its speed.
-  const bool one_object = s.rendered_objects.size() == 1;
-  if (one_object)
-    s.renderer.render(s.render_poses[0], s.rendered_depth);
-  else
-    s.renderer.render(s.render_poses, s.rendered_depth, s.rendered_ids);
+  const bool one_object = s.render_poses.size() == 1 && !s.rendered_plane;
+  s.renderScene(one_object);
   const double render_ms = detail::millisecondsSince(stage);
   stage = detail::TrackingClock::now();
   if (one_object)
@@ -268,6 +398,8 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
   const double rendered_ms = detail::millisecondsSince(stage);
   s.object_ids_current = false; // lastRenderedIds() makes them when asked
 
+  for (int c = 0; c < 4; ++c)
+    s.ownership.support_plane[c] = s.rendered_plane ? static_cast<float>(s.plane_camera[c]) : 0.0f;
   s.ownership.target_ids_per_level.resize(static_cast<std::size_t>(s.rendered_pyramid.numLevels()));
   for (int l = 0; l < s.rendered_pyramid.numLevels(); ++l)
     s.ownership.target_ids_per_level[static_cast<std::size_t>(l)] = s.rendered_pyramid.level(l).object_id.id.data();
@@ -281,7 +413,8 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
   for (std::size_t r = 1; r < s.rendered_objects.size(); ++r)
     if (s.last_confident_inliers[s.rendered_objects[r]] > s.last_confident_inliers[s.rendered_objects[first]])
       first = r;
-  s.order.push_back(first);
+  if (!s.rendered_objects.empty()) // none: the support plane alone is rendered, for a search of the objects
+    s.order.push_back(first);
   for (std::size_t r = 0; r < s.rendered_objects.size(); ++r)
     if (r != first)
       s.order.push_back(r);
@@ -352,6 +485,125 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
   }
   if (!one_object && s.hold_lost_in_scene)
     s.holdLostObjectsInTheScene(reports);
+  if (s.rendered_plane)
+    s.updateSupportPlane(reports);
+}
+
+void
+MultiObjectTracker::Impl::searchSupportPlane(const DepthFrame& raw_depth)
+{
+  // The objects that have a pose are rendered first: their pixels are not the table's (a large object's face would
+  // otherwise be the dominant plane), and a plane in front of one of them is refused.
+  syncRenderedObjects(false);
+  const bool any_object = !render_poses.empty();
+  if (any_object)
+    renderScene(false);
+  // The largest plane first; one that cuts into an object with a pose (a wall behind the objects, a face of one not
+  // tracked, a table seen at a grazing angle fitted through an object's side) is taken out with its pixels, and the
+  // next largest tried, kMaxPlaneCandidates in all.
+  plane_search_mask.resize(raw_depth.width, raw_depth.height);
+  for (std::size_t i = 0; i < plane_search_mask.id.size(); ++i)
+    plane_search_mask.id[i] = any_object ? rendered_ids.id[i] : ObjectIdImage::kNone;
+  frames_to_plane_search = kPlaneSearchIntervalFrames;
+  const CameraIntrinsics& intrinsics = stages.intrinsics();
+  SupportPlaneResult found;
+  std::string refused;
+  for (int candidate = 0; candidate < kMaxPlaneCandidates; ++candidate) {
+    found = pcl::cad_tracking::findSupportPlane(raw_depth, intrinsics, &plane_search_mask, plane_search_options);
+    if (!found.found) {
+      plane_report.note = "no support plane yet: " + (refused.empty() ? found.reason : refused);
+      return;
+    }
+    const std::string hidden = cutObject(found.plane_camera);
+    if (hidden.empty())
+      break;
+    refused += std::string(refused.empty() ? "" : "; ") + "the plane " + std::to_string(candidate + 1) +
+               " found would cut into \"" + hidden + "\"";
+    found.found = false;
+    for (int v = 0; v < raw_depth.height; ++v)
+      for (int u = 0; u < raw_depth.width; ++u) {
+        const std::size_t i = static_cast<std::size_t>(v) * static_cast<std::size_t>(raw_depth.width) +
+                              static_cast<std::size_t>(u);
+        const double z = raw_depth.depth_m[i];
+        if (!(z > 0.0))
+          continue;
+        const Eigen::Vector3d p((u - intrinsics.cx) * z / intrinsics.fx, (v - intrinsics.cy) * z / intrinsics.fy, z);
+        if (std::abs(found.plane_camera.head<3>().dot(p) + found.plane_camera[3]) <=
+            plane_search_options.distance_threshold_m)
+          plane_search_mask.id[i] = 0;
+      }
+  }
+  if (!found.found) {
+    plane_report.note = "no support plane yet: " + refused;
+    return;
+  }
+  plane_present = true;
+  plane_search_pending = false;
+  plane_camera = found.plane_camera;
+  plane_report.update = SupportPlaneReport::Update::found;
+  plane_report.fitted_points = found.inliers;
+  plane_report.rms_m = found.rms_m;
+}
+
+void
+MultiObjectTracker::Impl::updateSupportPlane(const std::vector<TrackingReport>& reports)
+{
+  // Where the scene motion puts the plane (a static table under a moving camera): that of the confidently tracked
+  // object with the most inliers.
+  Eigen::Vector4d predicted = plane_camera;
+  std::size_t best = rendered_objects.size(), best_inliers = 0;
+  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+    const TrackingReport& report = reports[rendered_objects[r]];
+    if (report.state == TrackingState::tracking && !report.icp.levels.empty() &&
+        report.icp.levels.back().inliers > best_inliers) {
+      best_inliers = report.icp.levels.back().inliers;
+      best = r;
+    }
+  }
+  if (best < rendered_objects.size())
+    predicted = transformPlane(plane_camera,
+                               (camera_from_object[rendered_objects[best]] * render_poses[best].inverse()).matrix());
+  const bool moved = plane_report.update != SupportPlaneReport::Update::found;
+  const SupportPlaneReport::Update fallback =
+      best < rendered_objects.size() ? SupportPlaneReport::Update::moved_with_scene : SupportPlaneReport::Update::kept;
+  // Then refitted to the raw points it owns near that prediction.
+  const int level = std::min(kPlaneRefitLevel, std::min(raw_pyramid.numLevels(), rendered_pyramid.numLevels()) - 1);
+  const VertexNormalMap& maps = raw_pyramid.level(level).maps;
+  const std::uint16_t* const ids = rendered_pyramid.level(level).object_id.id.data();
+  const auto plane_id = static_cast<std::uint16_t>(rendered_objects.size());
+  Eigen::Vector4d first, second;
+  std::size_t first_count = 0, second_count = 0;
+  double first_rms = 0.0, second_rms = 0.0;
+  const bool fitted =
+      fitPlaneToOwnedPoints(maps, ids, plane_id, predicted, kPlaneBandM, kPlaneBandRatio, first, first_count,
+                            first_rms) &&
+      fitPlaneToOwnedPoints(maps, ids, plane_id, first, std::max(kPlaneMinSecondBandM, 3.0 * first_rms), 0.0, second,
+                            second_count, second_rms);
+  const auto keep = [&](const std::string& why) {
+    plane_camera = predicted;
+    if (moved) {
+      plane_report.update = fallback;
+      plane_report.note = why;
+    }
+  };
+  if (!fitted || second_count < kPlaneMinRefitPoints) {
+    keep(std::to_string(fitted ? second_count : first_count) + " raw points near the plane, fewer than " +
+         std::to_string(kPlaneMinRefitPoints) + " to refit it");
+  } else {
+    const double angle_rad = std::acos(std::min(1.0, second.head<3>().dot(predicted.head<3>())));
+    if (angle_rad > kPlaneMaxRefitAngleRad || std::abs(second[3] - predicted[3]) > kPlaneMaxRefitOffsetM) {
+      keep("the refit is " + std::to_string(angle_rad * 180.0 / 3.14159265358979323846) + " deg / " +
+           std::to_string(1e3 * std::abs(second[3] - predicted[3])) + " mm from the plane the scene motion predicts");
+    } else {
+      plane_camera = second;
+      if (moved) {
+        plane_report.update = SupportPlaneReport::Update::refitted;
+        plane_report.fitted_points = second_count;
+        plane_report.rms_m = second_rms;
+      }
+    }
+  }
+  plane_report.plane_camera = plane_camera;
 }
 
 void
@@ -407,6 +659,68 @@ void
 MultiObjectTracker::setSceneMotionPrior(bool use)
 {
   impl_->scene_prior = use;
+}
+
+void
+MultiObjectTracker::setSupportPlane(const Eigen::Vector4d& plane_camera)
+{
+  try {
+    impl_->plane_camera = normalizedPlane(plane_camera);
+  } catch (const std::invalid_argument& error) {
+    throw std::invalid_argument(std::string(kWho) + "::setSupportPlane: " + error.what());
+  }
+  impl_->plane_present = true;
+  impl_->plane_search_pending = false;
+}
+
+void
+MultiObjectTracker::findSupportPlane(const SupportPlaneSearchOptions& options)
+{
+  const SupportPlaneSearchOptions previous = impl_->plane_search_options;
+  impl_->plane_search_options = options;
+  try { // the options checked now, not at the next frame
+    DepthFrame empty(impl_->stages.intrinsics().width, impl_->stages.intrinsics().height);
+    pcl::cad_tracking::findSupportPlane(empty, impl_->stages.intrinsics(), nullptr, options);
+  } catch (...) {
+    impl_->plane_search_options = previous;
+    throw;
+  }
+  impl_->plane_present = false;
+  impl_->plane_camera.setZero();
+  impl_->plane_search_pending = true;
+  impl_->frames_to_plane_search = 0;
+}
+
+void
+MultiObjectTracker::clearSupportPlane()
+{
+  impl_->plane_present = false;
+  impl_->plane_search_pending = false;
+  impl_->plane_camera.setZero();
+}
+
+bool
+MultiObjectTracker::hasSupportPlane() const
+{
+  return impl_->plane_present;
+}
+
+const Eigen::Vector4d&
+MultiObjectTracker::supportPlane() const
+{
+  return impl_->plane_camera;
+}
+
+const MultiObjectTracker::SupportPlaneReport&
+MultiObjectTracker::lastSupportPlaneReport() const
+{
+  return impl_->plane_report;
+}
+
+std::size_t
+MultiObjectTracker::supportPlaneId() const
+{
+  return impl_->objects.size();
 }
 
 } // namespace cad_tracking

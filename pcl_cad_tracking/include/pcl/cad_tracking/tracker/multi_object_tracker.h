@@ -4,6 +4,7 @@
 #include <pcl/cad_tracking/camera/camera_intrinsics.h>
 #include <pcl/cad_tracking/depth/depth_frame.h>
 #include <pcl/cad_tracking/depth/object_id_image.h>
+#include <pcl/cad_tracking/initialization/support_plane.h>
 #include <pcl/cad_tracking/model/triangle_mesh.h>
 #include <pcl/cad_tracking/tracker/depth_tracker.h>
 
@@ -45,6 +46,13 @@ namespace cad_tracking {
  * the render: its pixels are still its own (a hand in front of it, a frame without its depth), and giving them to its
  * neighbours is what would make them slide. While one object has a pose it runs CadModelTracker's stages exactly
  * (ownership would change nothing, test_object_ownership, and the id passes would only cost time).
+ *
+ * A support surface (setSupportPlane(), findSupportPlane()) is one more surface of the joint render: a static plane
+ * (the table) drawn into the same depth and id buffers, so that it hides what lies below it, and the raw pixels that
+ * agree with it are its own, no object's source: an object standing on it is not pulled into it, and its pixels are
+ * not clutter to a search for an object not yet tracked. It is not aligned by ICP (three of its six degrees of
+ * freedom are not observable); each frame it follows the scene motion the most confident object measured and is then
+ * refitted by least squares to the raw points it owns.
  *
  * Not thread-safe; one tracker per thread. With the VTK renderer backend it starts Xvfb when no DISPLAY is set. */
 class MultiObjectTracker
@@ -93,13 +101,50 @@ public:
    * motion that one measured (true, the default) or from no motion (false: each as CadModelTracker starts). */
   void setSceneMotionPrior(bool use);
 
+  /** \brief What the support plane did on the last frame. */
+  struct SupportPlaneReport
+  {
+    enum class Update
+    {
+      none,             ///< no plane on this frame (none set, or the search has not found one yet)
+      found,            ///< found on this frame by findSupportPlane(), rendered from this frame on
+      refitted,         ///< refitted to the raw points it owns
+      moved_with_scene, ///< too few of its points agreed: moved by the scene motion alone
+      kept,             ///< neither: kept as it was in the camera
+    };
+    Update update = Update::none;
+    /** After this frame, in its camera frame: a x + b y + c z + d = 0, unit normal towards the camera (d > 0). */
+    Eigen::Vector4d plane_camera = Eigen::Vector4d::Zero();
+    std::size_t fitted_points = 0; ///< raw points of the refit (or of RANSAC when found)
+    double rms_m = 0.0;            ///< their RMS distance to the plane
+    std::string note;              ///< why a pending search found nothing, or why a refit was not taken
+  };
+
+  /** \brief Renders the plane (a, b, c, d), a x + b y + c z + d = 0 in the camera frame of the next frame (metres),
+   * with every frame as the support surface; it replaces any plane set or pending.
+   * \throws std::invalid_argument for a non-finite plane or a zero normal */
+  void setSupportPlane(const Eigen::Vector4d& plane_camera);
+  /** \brief Looks for the support plane at the next frame (findSupportPlane() on the raw pixels that no object with a
+   * pose covers), and again every 15 frames until one is found. A plane that cuts more than 1 cm into an object with
+   * a pose is not its support: it is taken out with its pixels and the next largest tried, three in all. Found, it
+   * is rendered from that frame on. */
+  void findSupportPlane(const SupportPlaneSearchOptions& options = SupportPlaneSearchOptions());
+  void clearSupportPlane();
+  bool hasSupportPlane() const;
+  /** \brief The plane after the last frame (or as set), camera frame; zero when there is none. */
+  const Eigen::Vector4d& supportPlane() const;
+  const SupportPlaneReport& lastSupportPlaneReport() const;
+  /** \brief The id lastRenderedIds() gives the support plane's pixels: numObjects(). */
+  std::size_t supportPlaneId() const;
+
   /** \brief Tracks one raw frame (metres, NaN = missing, the intrinsics' size): reports[k] is object k's, resized to
    * numObjects(). A frame that cannot be used at all (wrong size, no valid depth) is a failed frame for every object,
    * with the same reason. Reports reused from frame to frame keep their capacity. */
   void track(const DepthFrame& raw_depth, std::vector<TrackingReport>& reports);
 
   /** \brief The joint render of the last track() (at the poses the frame started from) and its object ids: what an
-   * overlay or a relocalization of one object on the pixels the others do not explain needs. */
+   * overlay or a relocalization of one object on the pixels the others do not explain needs. The support plane's
+   * pixels, when one is rendered, have the id supportPlaneId(). */
   const DepthFrame& lastRenderedDepth() const;
   const ObjectIdImage& lastRenderedIds() const;
 
