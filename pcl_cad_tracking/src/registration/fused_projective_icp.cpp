@@ -579,25 +579,16 @@ FusedProjectiveIcp::compactValidPoints(const Level& level, VertexNormalMap& comp
   const auto finite = [&](std::size_t i) {
     return std::isfinite(level.x[i]) && std::isfinite(level.y[i]) && std::isfinite(level.z[i]);
   };
-  const auto owned = [&](std::size_t i) {
-    if (ids[i] == object_id || ids[i] == PixelOwnership::kUnowned)
-      return true;
-    // Another object's pixel: this object's only where the raw depth is not that object's surface.
-    return std::abs(level.z[i] - owner_depth_m[i]) > margin_m + margin_ratio * owner_depth_m[i];
-  };
   if (ids == nullptr) {
     sweep(finite);
-  } else if (!ownership_.hasSupportPlane()) {
-    sweep([&](std::size_t i) { return finite(i) && owned(i); });
   } else {
-    const float* plane = ownership_.support_plane;
-    const float band_m = static_cast<float>(ownership_.support_plane_band_m);
-    const float band_ratio = static_cast<float>(ownership_.support_plane_band_ratio);
     sweep([&](std::size_t i) {
       if (!finite(i))
         return false;
-      const float distance = plane[0] * level.x[i] + plane[1] * level.y[i] + plane[2] * level.z[i] + plane[3];
-      return std::abs(distance) > band_m + band_ratio * level.z[i] && owned(i);
+      if (ids[i] == object_id || ids[i] == PixelOwnership::kUnowned)
+        return true;
+      // Another object's pixel: this object's only where the raw depth is not that object's surface.
+      return std::abs(level.z[i] - owner_depth_m[i]) > margin_m + margin_ratio * owner_depth_m[i];
     });
   }
   const std::size_t kept = (total + last_source_stride_ - 1) / last_source_stride_;

@@ -398,8 +398,6 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
   const double rendered_ms = detail::millisecondsSince(stage);
   s.object_ids_current = false; // lastRenderedIds() makes them when asked
 
-  for (int c = 0; c < 4; ++c)
-    s.ownership.support_plane[c] = s.rendered_plane ? static_cast<float>(s.plane_camera[c]) : 0.0f;
   s.ownership.target_ids_per_level.resize(static_cast<std::size_t>(s.rendered_pyramid.numLevels()));
   for (int l = 0; l < s.rendered_pyramid.numLevels(); ++l)
     s.ownership.target_ids_per_level[static_cast<std::size_t>(l)] = s.rendered_pyramid.level(l).object_id.id.data();

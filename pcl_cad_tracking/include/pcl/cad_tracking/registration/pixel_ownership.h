@@ -38,24 +38,9 @@ struct PixelOwnership
   double other_object_margin_m = 0.02;
   double other_object_margin_ratio = 0.01;
 
-  /** A support surface (the table the objects stand on), a x + b y + c z + d = 0 in the source's camera frame with a
-   * unit normal; all zero: none. A raw point within support_plane_band_m + support_plane_band_ratio times its depth
-   * of it is the plane's, no object's source, even on an object's own rendered pixels: where an object lying on the
-   * table moved, the table it uncovers has the normal of the object's top face and lies centimetres from it, and would
-   * pull the object down into the table. The band is the plane's fit (a few millimetres) and a sensor's noise at
-   * range, so that an object standing on the table loses only its lowest centimetre. */
-  float support_plane[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-  double support_plane_band_m = 0.006;
-  double support_plane_band_ratio = 0.005;
-
   bool active() const
   {
     return !target_ids_per_level.empty();
-  }
-
-  bool hasSupportPlane() const
-  {
-    return support_plane[0] != 0.0f || support_plane[1] != 0.0f || support_plane[2] != 0.0f;
   }
 };
 

@@ -48,9 +48,11 @@ namespace cad_tracking {
  * (ownership would change nothing, test_object_ownership, and the id passes would only cost time).
  *
  * A support surface (setSupportPlane(), findSupportPlane()) is one more surface of the joint render: a static plane
- * (the table) drawn into the same depth and id buffers, so that it hides what lies below it, and the raw pixels that
- * agree with it are its own, no object's source: an object standing on it is not pulled into it, and its pixels are
- * not clutter to a search for an object not yet tracked. It is not aligned by ICP (three of its six degrees of
+ * (the table) drawn into the same depth and id buffers, so that it hides what lies below it, and the raw pixels
+ * that agree with it where it owns the render are its own (PixelOwnership), no object's source: an object standing
+ * on it is not pulled into it, and its pixels are not clutter to a search for an object not yet tracked. (Raw points
+ * near the plane on an object's own pixels stay that object's: a thin part lying on the table, the castle's floor
+ * plate, would otherwise lose its pixels; taking them away doubled the castle's ADD-S on objects3, docs/ACCURACY.md.) It is not aligned by ICP (three of its six degrees of
  * freedom are not observable); each frame it follows the scene motion the most confident object measured and is then
  * refitted by least squares to the raw points it owns.
  *
