@@ -198,7 +198,20 @@ struct SceneFolder
   Scene scene;
   std::vector<bool> symmetric;
   std::vector<ObjectIdImage> truth_ids; // per frame: which object's surface each pixel shows at the ground truth
+  /** [frame][object]: the share of the object's pixels, rendered alone at the ground truth, on which the raw frame
+   * shows it (the joint ground-truth render gives the pixel to it, and the raw depth lies within kVisibleDepthM +
+   * 1 % of that depth): what the sensor sees of it, after the other objects, the occluder and the sensor's own edges
+   * and holes. */
+  std::vector<std::vector<double>> visible_fraction;
 };
+
+/** How far a raw depth may lie from the ground-truth render and still show that surface, metres (plus 1 % of the
+ * depth): a Kinect's noise and quantization at a metre. */
+constexpr float kVisibleDepthM = 0.01f;
+/** An object is in view on a frame when the sensor sees at least this share of it (visible_fraction), and fully in
+ * view from this share on; measured as a first full view, the start of an object searched for. */
+constexpr double kInViewFraction = 0.3;
+constexpr double kFullViewFraction = 0.7;
 
 SceneFolder
 loadSceneFolder(const std::string& folder)
@@ -220,7 +233,13 @@ loadSceneFolder(const std::string& folder)
   DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
   renderer.setIntrinsics(scene.intrinsics);
   renderer.setModels(meshes);
-  DepthFrame rendered;
+  DepthFrame rendered, alone;
+  std::vector<std::unique_ptr<DepthRenderer>> alone_renderers;
+  for (const TriangleMesh& mesh : meshes) {
+    alone_renderers.push_back(std::make_unique<DepthRenderer>(DepthRendererBackend::SOFTWARE));
+    alone_renderers.back()->setIntrinsics(scene.intrinsics);
+    alone_renderers.back()->setModel(mesh);
+  }
   for (int i = 0; i < sequence->size(); ++i) {
     SequenceFrame frame = sequence->frame(i);
     if (!frame.ground_truth_camera_from_model)
@@ -230,6 +249,20 @@ loadSceneFolder(const std::string& folder)
       truth.push_back(*frame.ground_truth_camera_from_model * entry.world_from_object);
     loaded.truth_ids.emplace_back();
     renderer.render(truth, rendered, loaded.truth_ids.back());
+    std::vector<double> visible(entries.size(), 0.0);
+    const std::vector<std::uint16_t>& ids = loaded.truth_ids.back().id;
+    for (std::size_t k = 0; k < entries.size(); ++k) {
+      alone_renderers[k]->render(truth[k], alone);
+      std::size_t unoccluded = 0, seen = 0;
+      for (std::size_t p = 0; p < ids.size(); ++p) {
+        unoccluded += std::isfinite(alone.depth_m[p]) ? 1 : 0;
+        if (ids[p] == k && std::abs(frame.depth.depth_m[p] - rendered.depth_m[p]) <=
+                               kVisibleDepthM + 0.01f * rendered.depth_m[p])
+          ++seen;
+      }
+      visible[k] = unoccluded > 0 ? static_cast<double>(seen) / static_cast<double>(unoccluded) : 0.0;
+    }
+    loaded.visible_fraction.push_back(visible);
     scene.truth.push_back(truth);
     scene.frames.push_back(std::move(frame.depth));
   }
@@ -256,6 +289,7 @@ struct ObjectScore
   std::vector<double> adds_mm;
   int tracking = 0, uncertain = 0, lost = 0;
   int tracking_while_wrong = 0; // reported tracking beyond 10 mm / 5 deg (ADD-S beyond 10 mm if symmetric)
+  std::vector<TrackingState> states;
 };
 
 void
@@ -267,6 +301,7 @@ score(ObjectScore& object, const ModelPoints& points, bool symmetric, const Eige
   object.tracking += state == TrackingState::tracking ? 1 : 0;
   object.uncertain += state == TrackingState::uncertain ? 1 : 0;
   object.lost += state == TrackingState::lost ? 1 : 0;
+  object.states.push_back(state);
   const PoseError error = computePoseError(truth, estimate);
   const bool wrong = examples::isWrongPose(1e3 * error.translation_m, error.rotation_deg, adds_mm, symmetric);
   object.tracking_while_wrong += wrong && state == TrackingState::tracking ? 1 : 0;
@@ -284,7 +319,8 @@ mean(const std::vector<double>& values)
 /** The scene folder's table: together on the raw frames, each alone on its ideally segmented frames; and the time of
  * all objects together against the first alone (the same tracker, MultiObjectTracker). */
 void
-runSceneFolder(const std::string& folder, const TrackerOptions& options, int runs, bool support_plane)
+runSceneFolder(const std::string& folder, const TrackerOptions& options, int runs, bool support_plane,
+               const std::string& csv_path)
 {
   const SceneFolder loaded = loadSceneFolder(folder);
   const Scene& scene = loaded.scene;
@@ -332,6 +368,44 @@ runSceneFolder(const std::string& folder, const TrackerOptions& options, int run
                 alone[k].tracking_while_wrong);
   }
 
+  // What the sensor saw of each object, and the frames it was not lost on among those it was in view on.
+  std::printf("\n| %s: what the sensor sees | frames in view (>= %.0f %% seen) | not lost on them, together | "
+              "first frame >= %.0f %% seen |\n|---|---:|---:|---:|\n",
+              scene.name.c_str(), 100.0 * kInViewFraction, 100.0 * kFullViewFraction);
+  for (std::size_t k = 0; k < n; ++k) {
+    int in_view = 0, in_view_not_lost = 0, first_full = -1;
+    for (int f = 0; f < frames; ++f) {
+      const double seen = loaded.visible_fraction[static_cast<std::size_t>(f)][k];
+      if (seen >= kFullViewFraction && first_full < 0)
+        first_full = f;
+      if (seen < kInViewFraction)
+        continue;
+      ++in_view;
+      in_view_not_lost += together[k].states[static_cast<std::size_t>(f)] != TrackingState::lost ? 1 : 0;
+    }
+    std::printf("| %s | %d | %.1f %% | %d |\n", scene.objects[k].name.c_str(), in_view,
+                in_view > 0 ? 100.0 * in_view_not_lost / in_view : 0.0, first_full);
+  }
+  if (!csv_path.empty()) {
+    std::FILE* csv = std::fopen(csv_path.c_str(), "w");
+    if (csv == nullptr)
+      throw std::runtime_error("cannot write " + csv_path);
+    {
+      std::fprintf(csv, "frame");
+      for (std::size_t k = 0; k < n; ++k)
+        std::fprintf(csv, ",%s_seen,%s_state", scene.objects[k].name.c_str(), scene.objects[k].name.c_str());
+      std::fprintf(csv, "\n");
+      for (int f = 0; f < frames; ++f) {
+        std::fprintf(csv, "%d", f);
+        for (std::size_t k = 0; k < n; ++k)
+          std::fprintf(csv, ",%.3f,%s", loaded.visible_fraction[static_cast<std::size_t>(f)][k],
+                       trackingStateName(together[k].states[static_cast<std::size_t>(f)]));
+        std::fprintf(csv, "\n");
+      }
+      std::fclose(csv);
+    }
+  }
+
   // Cost: all objects together against the first one alone through the same tracker, runs alternating.
   std::vector<std::size_t> all(n);
   for (std::size_t k = 0; k < n; ++k)
@@ -358,9 +432,10 @@ main(int argc, char** argv)
                 "With -scene FOLDER (a TUM folder with objects.txt, e.g. pcl_cad_simulate -sequences objects3): each\n"
                 "object tracked together against alone on frames the ground truth segments ideally, by ADD-S.\n"
                 "Usage: %s [-runs N (default 5)] [-threads N] [-renderer software|vtk (default software)]\n"
-                "       [-scene FOLDER [-support_plane]]\n"
+                "       [-scene FOLDER [-support_plane] [-csv FILE]]\n"
                 "-support_plane: the objects together also with the support plane (MultiObjectTracker::\n"
-                "findSupportPlane() on the first frame), rendered with them.\n"
+                "findSupportPlane() on the first frame), rendered with them. -csv FILE: per frame, the share of\n"
+                "each object the sensor sees (against its render alone at the ground truth) and its state.\n"
                 "Unknown options, stray arguments and values that are not numbers are refused (exit 2).\n",
                 argv[0]);
     return 0;
@@ -369,15 +444,17 @@ main(int argc, char** argv)
   std::string renderer_name = "software";
   std::string scene_folder;
   bool support_plane = false;
+  std::string csv_path;
   try {
     command_line.text("-scene", scene_folder, "a TUM scene folder with objects.txt");
     command_line.value("-runs", runs, examples::Quantity{"the number of runs", "5"}.atLeast(1));
     command_line.value("-threads", threads, examples::Quantity{"the number of threads", "2"}.atLeast(1));
     command_line.choice("-renderer", renderer_name, {"software", "vtk"});
     support_plane = command_line.flag("-support_plane");
+    command_line.text("-csv", csv_path, "a file for the per-frame share of each object the sensor sees");
     command_line.finish();
-    if (support_plane && scene_folder.empty())
-      command_line.fail("-support_plane needs -scene FOLDER");
+    if ((support_plane || !csv_path.empty()) && scene_folder.empty())
+      command_line.fail(std::string(support_plane ? "-support_plane" : "-csv") + " needs -scene FOLDER");
   } catch (const examples::UsageError& error) {
     return command_line.reportUsageError(error);
   }
@@ -388,7 +465,7 @@ main(int argc, char** argv)
               renderer_name.c_str(), runs);
   if (!scene_folder.empty()) {
     try {
-      runSceneFolder(scene_folder, options, runs, support_plane);
+      runSceneFolder(scene_folder, options, runs, support_plane, csv_path);
     } catch (const std::exception& error) { // a folder that is not a scene, a file that cannot be read: in words
       std::fprintf(stderr, "pcl_cad_benchmark_multi_object: %s\n", error.what());
       return 2;
