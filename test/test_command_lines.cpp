@@ -427,7 +427,7 @@ TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
                    {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose, "-method", "frame_to_frame"},
                    {"-object needs -method model"});
   for (const std::vector<std::string>& alone :
-       std::vector<std::vector<std::string>>{{"-overlay", "dir"}, {"-view"}, {"-corrected_gt"}}) {
+       std::vector<std::vector<std::string>>{{"-view"}, {"-corrected_gt"}}) {
     std::vector<std::string> arguments = {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose};
     arguments.insert(arguments.end(), alone.begin(), alone.end());
     expectUsageError("pcl_cad_track", arguments, {alone.front() + " is not available with -object"});
@@ -445,6 +445,22 @@ TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
                    {"-support_plane needs -method model"});
   expectUsageError("pcl_cad_track", {"-support_plane", "auto", "-renderer", "software", "-view"},
                    {"-view is not available with -object (several objects) or -support_plane yet"});
+  if (std::filesystem::exists(castle_simu_root)) {
+    // One model with a support plane: tracked by the several-object tracker as one object named after its file,
+    // started by the search, as accurate as alone; Castle-simu shows no table, and the castle's own faces, each of
+    // which cuts into it, are refused as its support.
+    const ProgramRun one = run("pcl_cad_track", {"-sequence", "castle-simu", "-renderer", "software", "-support_plane",
+                                                 "auto", "-frames", "16", "-out", path("one_plane")});
+    ASSERT_EQ(one.status, 0) << one.err;
+    EXPECT_TRUE(contains(one.out, "1 objects tracked together")) << one.out;
+    EXPECT_TRUE(contains(one.out, "start: found on frame 0 by the search")) << one.out;
+    EXPECT_TRUE(contains(one.out, "support plane: never found (no support plane yet: the plane 1 found would cut into "
+                                  "\"chateau\"")) << one.out;
+    const std::string translation = lineStartingWith(one.out, "  translation error mean ");
+    ASSERT_FALSE(translation.empty()) << one.out;
+    EXPECT_LT(std::stod(translation.substr(25)), 0.1) << translation;
+    EXPECT_TRUE(std::filesystem::exists(path("one_plane") + "/trajectory_chateau_tum.txt"));
+  }
   EXPECT_FALSE(std::filesystem::exists(dir_ / "out")) << "a refused command line did work";
 }
 
@@ -616,8 +632,14 @@ TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGr
       run("pcl_cad_track", {"-sequence", folder, "-renderer", "software", "-object", "castle=" + folder + "/castle.ply",
                             "-object", "far_box=" + std::string(PCL_CAD_TRACKING_TEST_DATA_DIR) +
                                            "/models/unit_cube.ply",
-                            "-frames", "12", "-relocalize", "-out", path("searched")});
+                            "-frames", "12", "-relocalize", "-out", path("searched"), "-overlay",
+                            path("searched_overlay")});
   ASSERT_EQ(searched.status, 0) << searched.err;
+  // -overlay: every frame's images, each object outlined in its own colour.
+  EXPECT_TRUE(contains(searched.out, "wrote 12 overlay_NNNNN.png and residual_NNNNN.png pairs to " +
+                                         path("searched_overlay") + " (object outlines: castle white, far_box red)"))
+      << searched.out;
+  EXPECT_TRUE(std::filesystem::exists(path("searched_overlay") + "/overlay_00011.png"));
   EXPECT_TRUE(contains(searched.out, "start: found on frame 0 by the search")) << searched.out;
   EXPECT_TRUE(contains(searched.out, "start: never found by the search")) << searched.out;
   EXPECT_TRUE(contains(searched.out, "trajectory_far_box_tum.txt: 0 poses")) << searched.out;
@@ -926,6 +948,24 @@ TEST_F(CommandLines, SimulateWritesASceneWithObjectsByItsName)
     EXPECT_TRUE(std::filesystem::exists(path("scene/objects3_ideal/objects/" + name + ".ply"))) << name;
   }
   EXPECT_TRUE(std::filesystem::exists(path("scene/objects3_ideal/objects.txt")));
+
+  // The folder tracked as it is, with the support plane found on the table, and no pose reported tracking while
+  // wrong.
+  const ProgramRun tracked = run("pcl_cad_track", {"-sequence", path("scene/objects3_ideal"), "-renderer", "software",
+                                                   "-support_plane", "auto", "-out", path("scene_track")});
+  ASSERT_EQ(tracked.status, 0) << tracked.err;
+  EXPECT_TRUE(contains(tracked.out, "3 objects tracked together")) << tracked.out;
+  EXPECT_TRUE(contains(tracked.out, "support plane: found on frame 0 (RANSAC, ")) << tracked.out;
+  const std::string plane = lineStartingWith(tracked.out, "support plane: found on frame 0");
+  const std::size_t rendered = plane.find("rendered on ");
+  ASSERT_NE(rendered, std::string::npos) << plane;
+  const int frames = std::stoi(plane.substr(rendered + 12));
+  EXPECT_EQ(frames, 5) << plane; // every frame (at -frame_scale 0.03 the camera jumps too far between frames for the
+                                 // objects or the plane to follow it: refits are test_support_plane's)
+  for (const std::string& object : std::vector<std::string>{"bunny", "castle"})
+    EXPECT_TRUE(contains(tracked.out, "object " + object)) << tracked.out;
+  EXPECT_FALSE(contains(tracked.out, "of the truth: 1")) << tracked.out;
+  EXPECT_FALSE(contains(tracked.out, "of the truth (ADD-S, symmetric): 1")) << tracked.out;
 }
 
 TEST_F(CommandLines, BenchmarksCheckTheirOptions)

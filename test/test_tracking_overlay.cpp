@@ -5,6 +5,7 @@
 // model's: the reference is the model rendered at the ground truth.)
 #include <pcl/cad_tracking/io/visp_castle_simu.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/model/mesh_primitives.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/visualization/tracking_overlay.h>
 #include <pcl/cad_tracking/visualization/tracking_viewer.h>
@@ -322,4 +323,56 @@ TEST_F(TrackingOverlayTest, TheViewersKeysPauseStepAndClose)
   // q closes the window: show() says so, and pcl_cad_track then stops showing.
   viewer.pressKey("q");
   EXPECT_FALSE(viewer.show(3, raw, model_depth, truth, TrackingState::tracking, ""));
+}
+
+TEST(TrackingOverlayObjects, EachObjectIsOutlinedInItsOwnColourAlsoWhereTwoTouch)
+{
+  // Two boxes side by side, touching, in front of a wall that plays the support plane (id 2 = num_objects).
+  CameraIntrinsics intrinsics;
+  intrinsics.fx = intrinsics.fy = 525.0;
+  intrinsics.cx = 159.5;
+  intrinsics.cy = 119.5;
+  intrinsics.width = 320;
+  intrinsics.height = 240;
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setIntrinsics(intrinsics);
+  const TriangleMesh box = makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05));
+  renderer.setModels({box, box, makePlaneMesh(2.0, 2.0)});
+  const std::vector<Eigen::Isometry3d> poses = {Eigen::Isometry3d(Eigen::Translation3d(-0.05, 0.0, 0.8)),
+                                                Eigen::Isometry3d(Eigen::Translation3d(0.05, 0.0, 0.8)),
+                                                Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, 1.2))};
+  DepthFrame depth;
+  ObjectIdImage ids;
+  renderer.render(poses, depth, ids);
+  const RgbImage overlay = trackingOverlay(depth, depth, ids, 2);
+  std::uint8_t first[3], second[3];
+  objectOverlayColour(0, first);
+  objectOverlayColour(1, second);
+  const auto colourAt = [&](int u, int v, const std::uint8_t rgb[3]) {
+    const std::uint8_t* p = &overlay.rgb[(static_cast<std::size_t>(v) * overlay.width + u) * 3];
+    return p[0] == rgb[0] && p[1] == rgb[1] && p[2] == rgb[2];
+  };
+  // Every pixel of an object with a 4-neighbour of another id is drawn in its object's colour, the contact line
+  // included; nothing of the plane is drawn, and an object's inside shows the raw depth's colour.
+  std::size_t outlined[2] = {0, 0}, contact[2] = {0, 0};
+  for (int v = 1; v + 1 < depth.height; ++v)
+    for (int u = 1; u + 1 < depth.width; ++u) {
+      const std::uint16_t id = ids.at(u, v);
+      if (id >= 2) {
+        EXPECT_FALSE(colourAt(u, v, first) || colourAt(u, v, second)) << u << ", " << v;
+        continue;
+      }
+      const bool border = ids.at(u - 1, v) != id || ids.at(u + 1, v) != id || ids.at(u, v - 1) != id ||
+                          ids.at(u, v + 1) != id;
+      const bool touches_other = ids.at(u - 1, v) == 1 - id || ids.at(u + 1, v) == 1 - id;
+      EXPECT_EQ(colourAt(u, v, id == 0 ? first : second), border) << u << ", " << v;
+      outlined[id] += border ? 1 : 0;
+      contact[id] += touches_other ? 1 : 0;
+    }
+  EXPECT_GT(outlined[0], 200u);
+  EXPECT_GT(outlined[1], 200u);
+  EXPECT_GT(contact[0], 50u); // the contact line, drawn on both sides
+  EXPECT_GT(contact[1], 50u);
+  EXPECT_FALSE(first[0] == second[0] && first[1] == second[1] && first[2] == second[2]);
+  EXPECT_THROW(trackingOverlay(depth, depth, ObjectIdImage(10, 10), 2), std::invalid_argument);
 }

@@ -14,7 +14,10 @@
 #include <pcl/cad_tracking/initialization/global_pose_search.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
+#include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
+#include <pcl/cad_tracking/visualization/image_export.h>
+#include <pcl/cad_tracking/visualization/tracking_overlay.h>
 
 #include <pcl/console/print.h>
 
@@ -127,6 +130,71 @@ struct PlaneTally
     std::printf("  final plane (camera frame): %.5f x + %.5f y + %.5f z + %.5f = 0\n", plane[0], plane[1], plane[2],
                 plane[3]);
   }
+};
+
+/** -overlay DIR with several objects: each frame's raw depth with every object's outline in its own colour, at the
+ * poses the frame ended with, and the signed residual of their joint render. Drawn by a software renderer of its own
+ * (the tracker's render is at the poses the frame started from); an object without a pose is placed behind the
+ * camera, where it owns no pixel. */
+/** "bunny white, castle red, ...": the colours of objectOverlayColour(), named. */
+std::string
+outlineLegend(const MultiObjectTracker& tracker)
+{
+  static const char* const kNames[7] = {"white", "red", "magenta", "orange", "cyan", "pink", "light green"};
+  std::string legend;
+  for (std::size_t k = 0; k < tracker.numObjects(); ++k)
+    legend += (k > 0 ? ", " : "") + tracker.name(k) + " " + kNames[k % 7];
+  return legend;
+}
+
+class ObjectOverlays
+{
+public:
+  ObjectOverlays(const std::string& folder, const std::vector<MultiObjectTracker::Object>& objects,
+                 const CameraIntrinsics& intrinsics)
+      : folder_(folder)
+      , renderer_(DepthRendererBackend::SOFTWARE)
+      , poses_(objects.size())
+  {
+    if (!boost::filesystem::is_directory(folder_))
+      boost::filesystem::create_directories(folder_);
+    std::vector<TriangleMesh> meshes;
+    for (const MultiObjectTracker::Object& object : objects)
+      meshes.push_back(object.model);
+    renderer_.setIntrinsics(intrinsics);
+    renderer_.setModels(meshes);
+  }
+
+  void write(const SequenceFrame& frame, const MultiObjectTracker& tracker)
+  {
+    for (std::size_t k = 0; k < poses_.size(); ++k)
+      poses_[k] = tracker.hasPose(k) ? tracker.pose(k) : Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, -1e3));
+    renderer_.render(poses_, depth_, ids_);
+    char name[32];
+    std::snprintf(name, sizeof(name), "%05d.png", frame.index);
+    saveRgbPng(folder_ + "/overlay_" + name, trackingOverlay(frame.depth, depth_, ids_, poses_.size()));
+    double range_mm = 0.0;
+    saveRgbPng(folder_ + "/residual_" + name, signedResidualImage(frame.depth, depth_, range_mm));
+    ++pairs_written_;
+  }
+
+  int pairsWritten() const
+  {
+    return pairs_written_;
+  }
+
+  const std::string& folder() const
+  {
+    return folder_;
+  }
+
+private:
+  std::string folder_;
+  DepthRenderer renderer_;
+  std::vector<Eigen::Isometry3d> poses_;
+  DepthFrame depth_;
+  ObjectIdImage ids_;
+  int pairs_written_ = 0;
 };
 
 /** The ground truth of one object, where the sequence knows it: its fixed pose in the sequence's world. */
@@ -267,6 +335,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   else if (options.support_plane.mode == SupportPlaneChoice::Mode::automatic)
     tracker.findSupportPlane();
   PlaneTally plane_tally;
+  std::optional<ObjectOverlays> overlays;
+  if (!options.output.overlay_dir.empty())
+    overlays.emplace(options.output.overlay_dir, objects, intrinsics);
   // One search per object, made when it is first needed (its views cost a fraction of a second to render).
   const bool start_by_search = options.initialization.auto_init;
   // A lost object is searched for again only when asked (-relocalize): on objects3 (D435) the search found the small
@@ -441,6 +512,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       }
     }
     writeFramesCsvLine(frames_csv, frame, frame_ms, reports, tracker, errors);
+    if (overlays && frame.readable())
+      overlays->write(frame, tracker);
     ++num_frames;
     if (progress)
       progress->update(num_frames);
@@ -530,6 +603,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   for (const std::string& name : written)
     written_list += name + ", ";
   std::printf("wrote %s/{%sframes.csv}\n", out_dir.c_str(), written_list.c_str());
+  if (overlays)
+    std::printf("wrote %d overlay_NNNNN.png and residual_NNNNN.png pairs to %s (object outlines: %s)\n",
+                overlays->pairsWritten(), overlays->folder().c_str(), outlineLegend(tracker).c_str());
   return 0;
 }
 

@@ -46,11 +46,15 @@ constexpr double kPlaneHalfSizeM = 4.0;
 constexpr int kPlaneSubdivisions = 16;
 
 /** The raw points the plane is refitted to: those it owns within this band of it (metres, plus a share of the depth:
- * a frame's camera motion and a Kinect's 1 % noise at range), then within three times their RMS (at least the
- * second value) of the first fit. */
+ * a frame's camera motion and a Kinect's 1 % noise at range), then within three times their RMS (6 to 12 mm, as
+ * findSupportPlane's band) of the first fit. */
 constexpr double kPlaneBandM = 0.02;
 constexpr double kPlaneBandRatio = 0.01;
 constexpr double kPlaneMinSecondBandM = 0.006;
+constexpr double kPlaneMaxSecondBandM = 0.012;
+/** A refit whose points lie further than this RMS from it is refused: a table under a Kinect at 1.5 m is 5 mm RMS
+ * noisy; more is several surfaces within the band, not one. */
+constexpr double kPlaneMaxRefitRmsM = 0.006;
 /** A refit further than this from the plane predicted by the scene motion is refused (it would be the plane of
  * something else); as few as this many points leave the plane where the scene motion put it. */
 constexpr double kPlaneMaxRefitAngleRad = 5.0 * 3.14159265358979323846 / 180.0;
@@ -202,6 +206,7 @@ struct MultiObjectTracker::Impl
   bool rendered_plane = false;
   SupportPlaneReport plane_report;
   ObjectIdImage plane_search_mask; // the pixels the search leaves out
+  bool plane_check_needed = false;  // an object was reset since the plane was last checked against the objects
 
   void holdLostObjectsInTheScene(std::vector<TrackingReport>& reports);
 };
@@ -275,6 +280,7 @@ MultiObjectTracker::reset(std::size_t object, const Eigen::Isometry3d& camera_fr
                                 "\" is not finite");
   impl_->camera_from_object[object] = camera_from_object;
   impl_->has_pose[object] = true;
+  impl_->plane_check_needed = true;
 }
 
 void
@@ -374,8 +380,25 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
 
   s.plane_report = SupportPlaneReport();
   stage = detail::TrackingClock::now();
-  if (s.plane_search_pending && --s.frames_to_plane_search <= 0)
+  // A plane found or given before an object got its pose may cut into it (a face of an object found later, a wrong
+  // plane given): checked again whenever an object is reset, and searched for anew if it does.
+  if (s.plane_present && s.plane_check_needed) {
+    const std::string cut = s.cutObject(s.plane_camera);
+    if (!cut.empty()) {
+      s.plane_present = false;
+      s.plane_search_pending = true;
+      s.frames_to_plane_search = 0;
+      s.plane_report.note = "the support plane cuts into \"" + cut + "\", started since: searched for again";
+    }
+  }
+  s.plane_check_needed = false;
+  // Searched for only once an object has a pose: before that, a large face of an object not yet found (a box seen
+  // face on, the castle of a scene with no table) passes for the table, and would then hide it from its own search.
+  const bool any_pose = std::find(s.has_pose.begin(), s.has_pose.end(), true) != s.has_pose.end();
+  if (s.plane_search_pending && any_pose && --s.frames_to_plane_search <= 0)
     s.searchSupportPlane(s.raw_pyramid.level(0).depth);
+  else if (s.plane_search_pending && !any_pose && s.plane_report.note.empty())
+    s.plane_report.note = "no support plane yet: searched for once an object has a pose";
   s.syncRenderedObjects(s.plane_present);
   for (std::size_t k = 0; k < n; ++k)
     if (!s.has_pose[k])
@@ -575,7 +598,8 @@ MultiObjectTracker::Impl::updateSupportPlane(const std::vector<TrackingReport>& 
   const bool fitted =
       fitPlaneToOwnedPoints(maps, ids, plane_id, predicted, kPlaneBandM, kPlaneBandRatio, first, first_count,
                             first_rms) &&
-      fitPlaneToOwnedPoints(maps, ids, plane_id, first, std::max(kPlaneMinSecondBandM, 3.0 * first_rms), 0.0, second,
+      fitPlaneToOwnedPoints(maps, ids, plane_id, first,
+                            std::clamp(3.0 * first_rms, kPlaneMinSecondBandM, kPlaneMaxSecondBandM), 0.0, second,
                             second_count, second_rms);
   const auto keep = [&](const std::string& why) {
     plane_camera = predicted;
@@ -584,7 +608,10 @@ MultiObjectTracker::Impl::updateSupportPlane(const std::vector<TrackingReport>& 
       plane_report.note = why;
     }
   };
-  if (!fitted || second_count < kPlaneMinRefitPoints) {
+  if (fitted && second_rms > kPlaneMaxRefitRmsM) {
+    keep("the raw points near the plane lie " + std::to_string(1e3 * second_rms) + " mm RMS from it (maximum " +
+         std::to_string(1e3 * kPlaneMaxRefitRmsM) + "): not one flat surface");
+  } else if (!fitted || second_count < kPlaneMinRefitPoints) {
     keep(std::to_string(fitted ? second_count : first_count) + " raw points near the plane, fewer than " +
          std::to_string(kPlaneMinRefitPoints) + " to refit it");
   } else {
@@ -669,6 +696,7 @@ MultiObjectTracker::setSupportPlane(const Eigen::Vector4d& plane_camera)
   }
   impl_->plane_present = true;
   impl_->plane_search_pending = false;
+  impl_->plane_check_needed = true;
 }
 
 void

@@ -107,6 +107,55 @@ trackingOverlay(const DepthFrame& raw_depth, const DepthFrame& model_depth, cons
   return image;
 }
 
+void
+objectOverlayColour(std::size_t object, std::uint8_t rgb[3])
+{
+  static constexpr std::uint8_t kPalette[7][3] = {{255, 255, 255}, {255, 40, 40},   {255, 0, 255}, {255, 150, 0},
+                                                  {0, 255, 255},   {255, 150, 200}, {150, 255, 100}};
+  const std::uint8_t* colour = kPalette[object % 7];
+  rgb[0] = colour[0];
+  rgb[1] = colour[1];
+  rgb[2] = colour[2];
+}
+
+RgbImage
+trackingOverlay(const DepthFrame& raw_depth, const DepthFrame& model_depth, const ObjectIdImage& ids,
+                std::size_t num_objects, const TrackingOverlayOptions& options)
+{
+  checkSizes(raw_depth, model_depth, "trackingOverlay");
+  if (ids.width != model_depth.width || ids.height != model_depth.height || ids.id.size() != model_depth.depth_m.size())
+    throw std::invalid_argument("trackingOverlay: the id image is " + std::to_string(ids.width) + " x " +
+                                std::to_string(ids.height) + ", the render " + std::to_string(model_depth.width) +
+                                " x " + std::to_string(model_depth.height));
+  RgbImage image = falseColourDepth(raw_depth);
+  const int w = model_depth.width, h = model_depth.height;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const float z = model_depth.at(u, v);
+      const std::uint16_t id = ids.at(u, v);
+      if (!std::isfinite(z) || id >= num_objects)
+        continue;
+      bool outline = false, edge = false;
+      const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+      for (int n = 0; n < 4; ++n) {
+        const int x = u + du[n], y = v + dv[n];
+        if (x < 0 || x >= w || y < 0 || y >= h || ids.at(x, y) != id || !std::isfinite(model_depth.at(x, y)))
+          outline = true;
+        else if (model_depth.at(x, y) - z > options.depth_edge_m)
+          edge = true;
+      }
+      if (!outline && !edge)
+        continue;
+      std::uint8_t rgb[3];
+      objectOverlayColour(id, rgb);
+      if (edge && !outline)
+        for (std::uint8_t& channel : rgb)
+          channel = static_cast<std::uint8_t>(channel / 2);
+      image.set(u, v, rgb[0], rgb[1], rgb[2]);
+    }
+  return image;
+}
+
 RgbImage
 signedResidualImage(const DepthFrame& raw_depth, const DepthFrame& model_depth, double& range_mm,
                     const TrackingOverlayOptions& options)

@@ -123,11 +123,14 @@ public:
   };
 
   /** \brief Renders the plane (a, b, c, d), a x + b y + c z + d = 0 in the camera frame of the next frame (metres),
-   * with every frame as the support surface; it replaces any plane set or pending.
+   * with every frame as the support surface; it replaces any plane set or pending. A plane (given or found) that cuts
+   * more than 1 cm into an object with a pose, checked at the next frame and whenever an object is reset, is dropped
+   * and searched for instead (findSupportPlane()), so that no plane hides an object it is not the support of.
    * \throws std::invalid_argument for a non-finite plane or a zero normal */
   void setSupportPlane(const Eigen::Vector4d& plane_camera);
-  /** \brief Looks for the support plane at the next frame (findSupportPlane() on the raw pixels that no object with a
-   * pose covers), and again every 15 frames until one is found. A plane that cuts more than 1 cm into an object with
+  /** \brief Looks for the support plane at the next frame on which an object has a pose (findSupportPlane() on the
+   * raw pixels that no object with a pose covers; before any object has one, a large face of an object not yet
+   * found would pass for the table), and again every 15 frames until one is found. A plane that cuts more than 1 cm into an object with
    * a pose is not its support: it is taken out with its pixels and the next largest tried, three in all. Found, it
    * is rendered from that frame on. */
   void findSupportPlane(const SupportPlaneSearchOptions& options = SupportPlaneSearchOptions());

@@ -1,6 +1,10 @@
 #pragma once
 
 #include <pcl/cad_tracking/depth/depth_frame.h>
+#include <pcl/cad_tracking/depth/object_id_image.h>
+
+#include <cstddef>
+#include <cstdint>
 #include <pcl/cad_tracking/visualization/image_export.h>
 
 namespace pcl {
@@ -25,6 +29,21 @@ struct TrackingOverlayOptions
  * \throws std::invalid_argument when the sizes differ */
 RgbImage trackingOverlay(const DepthFrame& raw_depth, const DepthFrame& model_depth,
                          const TrackingOverlayOptions& options = TrackingOverlayOptions());
+
+/** \brief Several objects over the raw depth: as trackingOverlay(), with each object's outline (its pixels with a
+ * 4-neighbour that is not its own: its silhouette and its contours against the other objects) in its own colour
+ * (objectOverlayColour()) and its inner depth edges in a darker shade of it. Pixels whose id is num_objects or more
+ * (MultiObjectTracker's support plane) are not outlined: the plane reaches the image's border.
+ * \param[in] model_depth the objects rendered jointly at their estimates (same size as the raw frame)
+ * \param[in] ids the render's object ids (same size)
+ * \throws std::invalid_argument when the sizes differ */
+RgbImage trackingOverlay(const DepthFrame& raw_depth, const DepthFrame& model_depth, const ObjectIdImage& ids,
+                         std::size_t num_objects, const TrackingOverlayOptions& options = TrackingOverlayOptions());
+
+/** \brief The colour object `object` is outlined in: white for object 0 (as one object's overlay), then colours
+ * that stand out from falseColourDepth()'s blue-green-yellow scale and from each other (red, magenta, orange, cyan,
+ * pink, light green), repeating after the seventh. */
+void objectOverlayColour(std::size_t object, std::uint8_t rgb[3]);
 
 /** \brief The signed residual raw - model in millimetres where both have depth, in a diverging colour map (blue:
  * the raw surface in front of the model, white: on it, red: behind it), saturated at +/- the range; raw depth the
