@@ -71,11 +71,6 @@ struct ObjectTally
   int tracking_while_wrong = 0;
 };
 
-/** How far a raw depth may lie from the rendered support plane and still be the plane's, for the search's mask:
- * PixelOwnership's margins, which decide the same for the objects' ICP. */
-constexpr float kPlaneAgreementM = 0.02f;
-constexpr float kPlaneAgreementRatio = 0.01f;
-
 /** What the summary says of the support plane. */
 struct PlaneTally
 {
@@ -439,17 +434,13 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         continue;
       unexplained = frame.depth;
       const std::vector<std::uint16_t>& ids = tracker.lastRenderedIds().id;
-      const std::vector<float>& rendered = tracker.lastRenderedDepth().depth_m;
+      // The support plane's pixels stay: within a few centimetres of the table are the lowest parts of the objects
+      // searched for (the castle's floor plate), and taking them out kept the castle of objects3 from being found
+      // (docs/ACCURACY.md).
       for (std::size_t i = 0; i < ids.size() && i < unexplained.depth_m.size(); ++i) {
         const std::uint16_t owner = ids[i];
-        if (owner == ObjectIdImage::kNone || owner == k)
-          continue;
-        // The support plane explains the raw pixels that agree with it, not an object standing on it.
-        const bool explained =
-            owner == tracker.supportPlaneId()
-                ? std::abs(unexplained.depth_m[i] - rendered[i]) <= kPlaneAgreementM + kPlaneAgreementRatio * rendered[i]
-                : reports[owner].state != TrackingState::lost;
-        if (explained)
+        if (owner != ObjectIdImage::kNone && owner != k && owner != tracker.supportPlaneId() &&
+            reports[owner].state != TrackingState::lost)
           unexplained.depth_m[i] = std::numeric_limits<float>::quiet_NaN();
       }
       const GlobalPoseSearchResult result = searchFor(k).search(unexplained);
