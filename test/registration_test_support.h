@@ -21,6 +21,20 @@ namespace test {
 
 using PointNormalCloud = pcl::PointCloud<pcl::PointNormal>;
 
+/** A 640 x 480 pinhole camera with f = 525 px and the principal point at the image centre (the Kinect-like camera of
+ * the scenes the tests render themselves). */
+inline CameraIntrinsics
+vgaCamera525()
+{
+  CameraIntrinsics k;
+  k.fx = k.fy = 525.0;
+  k.cx = 319.5;
+  k.cy = 239.5;
+  k.width = 640;
+  k.height = 480;
+  return k;
+}
+
 /** Angle between two rotations, in degrees. Through quaternions, not acos of the trace: the registration's result
  * is float, and acos((tr - 1) / 2) turns float rounding of 1e-7 in the trace into 0.02 degrees. */
 inline double

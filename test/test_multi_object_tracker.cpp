@@ -30,13 +30,7 @@ namespace {
 CameraIntrinsics
 camera()
 {
-  CameraIntrinsics k;
-  k.fx = k.fy = 525.0;
-  k.cx = 319.5;
-  k.cy = 239.5;
-  k.width = 640;
-  k.height = 480;
-  return k;
+  return pcl::cad_tracking::test::vgaCamera525();
 }
 
 TrackerOptions

@@ -33,13 +33,7 @@ constexpr std::uint16_t kFront = 1;
 CameraIntrinsics
 camera()
 {
-  CameraIntrinsics k;
-  k.fx = k.fy = 525.0;
-  k.cx = 319.5;
-  k.cy = 239.5;
-  k.width = 640;
-  k.height = 480;
-  return k;
+  return pcl::cad_tracking::test::vgaCamera525();
 }
 
 /** The scene: a 30 x 30 x 10 cm box seen obliquely (three faces) 0.8 m away, and an 12 x 12 x 2 cm plate whose front

@@ -8,6 +8,8 @@
 #include <pcl/cad_tracking/simulation/depth_sensor_model.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
 
+#include "registration_test_support.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -30,13 +32,7 @@ constexpr double kPi = 3.14159265358979323846;
 CameraIntrinsics
 camera()
 {
-  CameraIntrinsics k;
-  k.fx = k.fy = 525.0;
-  k.cx = 319.5;
-  k.cy = 239.5;
-  k.width = 640;
-  k.height = 480;
-  return k;
+  return pcl::cad_tracking::test::vgaCamera525();
 }
 
 /** The table z = 0 of the world seen as a plane of the camera: camera_from_world maps the world's points. */

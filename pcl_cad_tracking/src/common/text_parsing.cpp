@@ -4,6 +4,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 
 namespace pcl {
 namespace cad_tracking {
@@ -83,6 +84,23 @@ parseFiniteDouble(std::string_view token, double& value)
   const char* const end = token.data() + token.size();
   const std::from_chars_result result = std::from_chars(token.data(), end, value);
   return result.ec == std::errc() && result.ptr == end && std::isfinite(value);
+}
+
+std::vector<double>
+parseNumberList(const std::string& text, const std::string& what)
+{
+  std::string separated = text;
+  for (char& c : separated)
+    if (c == ',' || c == ';')
+      c = ' ';
+  std::vector<double> values;
+  for (const std::string& token : splitWords(separated)) {
+    double value = 0.0;
+    if (!parseFiniteDouble(token, value))
+      throw std::invalid_argument(what + ": '" + token + "' is not a finite number");
+    values.push_back(value);
+  }
+  return values;
 }
 
 bool

@@ -27,6 +27,10 @@ std::string lowerCaseExtension(const std::string& path);
  * under a German locale); a single leading '+' is accepted because hand-written files use it. */
 bool parseFiniteDouble(std::string_view token, double& value);
 
+/** The numbers of `text`, separated by commas, semicolons or whitespace (a command-line pose or plane).
+ * \throws std::invalid_argument "what: 'TOKEN' is not a finite number" for the first token that is not one */
+std::vector<double> parseNumberList(const std::string& text, const std::string& what);
+
 /** Parses the whole of `token` as an int, with the same rules as parseFiniteDouble(). */
 bool parseInt(std::string_view token, int& value);
 

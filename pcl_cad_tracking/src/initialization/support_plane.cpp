@@ -8,7 +8,6 @@
 #include "../common/text_parsing.h"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -55,19 +54,7 @@ normalizedPlane(const Eigen::Vector4d& plane)
 Eigen::Vector4d
 parsePlaneText(const std::string& text, const std::string& what)
 {
-  std::string separated = text;
-  for (char& c : separated)
-    if (c == ',' || c == ';')
-      c = ' ';
-  std::istringstream tokens(separated);
-  std::vector<double> values;
-  std::string token;
-  while (tokens >> token) {
-    double value = 0.0;
-    if (!detail::parseFiniteDouble(token, value))
-      throw std::invalid_argument(what + ": '" + token + "' is not a finite number");
-    values.push_back(value);
-  }
+  const std::vector<double> values = detail::parseNumberList(text, what);
   if (values.size() != 4)
     throw std::invalid_argument(what + ": expected 4 numbers A,B,C,D (A x + B y + C z + D = 0, camera frame, "
                                        "metres), got " +

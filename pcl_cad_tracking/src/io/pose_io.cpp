@@ -127,19 +127,7 @@ savePoseMatrixText(const std::string& path, const Eigen::Isometry3d& transform)
 Eigen::Isometry3d
 parsePoseText(const std::string& text, const std::string& what)
 {
-  std::string separated = text;
-  for (char& c : separated)
-    if (c == ',' || c == ';')
-      c = ' ';
-  std::istringstream tokens(separated);
-  std::vector<double> values;
-  std::string token;
-  while (tokens >> token) {
-    double value = 0.0;
-    if (!detail::parseFiniteDouble(token, value))
-      throw std::invalid_argument(what + ": '" + token + "' is not a finite number");
-    values.push_back(value);
-  }
+  const std::vector<double> values = detail::parseNumberList(text, what);
   if (values.size() == 6) {
     const Eigen::Vector3d translation(values[0], values[1], values[2]);
     const std::string translation_problem = translationProblem(translation);
