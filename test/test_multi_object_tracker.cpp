@@ -332,6 +332,57 @@ TEST(MultiObjectTracker, ALostObjectIsHeldWhereItWasInTheSceneAndTrackedAgainWhe
   EXPECT_LT(worst_held_mm, 0.1);
 }
 
+TEST(MultiObjectTracker, APoseNobodyConfirmedIsUncertainUntilItMovesWithTheSceneAndDroppedWhenItMovesAgainstIt)
+{
+  // A camera moving 10 mm and 1.7 deg a frame past a box and a cube standing still, and a 6 cm block carried 15 mm a
+  // frame across the table (a hand's look-alike). The box starts from a known pose; the cube and the block from
+  // poses a search would give (resetUnconfirmed), exact here, so that only the probation decides their states.
+  Scene scene;
+  scene.objects.push_back(
+      {"box", makeBoxMesh(Eigen::Vector3d(-0.15, -0.1, -0.125), Eigen::Vector3d(0.15, 0.1, 0.125))});
+  scene.objects.push_back(
+      {"cube", makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05))});
+  scene.objects.push_back(
+      {"block", makeBoxMesh(Eigen::Vector3d(-0.03, -0.03, -0.03), Eigen::Vector3d(0.03, 0.03, 0.03))});
+  const Eigen::Isometry3d world_from_cube = poseAt(Eigen::Vector3d(0.27, 0.0, 0.0), 0.4, 0.2);
+  for (int f = 0; f < 10; ++f) {
+    const Eigen::Isometry3d camera_from_world =
+        poseAt(Eigen::Vector3d(-0.08 + 0.01 * f, 0.02, 0.95), 0.2 + 0.03 * f, -0.45);
+    const Eigen::Isometry3d world_from_block = poseAt(Eigen::Vector3d(-0.05 + 0.015 * f, -0.25, -0.1), 0.3, 0.3);
+    scene.truth.push_back(
+        {camera_from_world, camera_from_world * world_from_cube, camera_from_world * world_from_block});
+  }
+  MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
+  tracker.reset(0, scene.truth[0][0]);
+  tracker.resetUnconfirmed(1, scene.truth[0][1]);
+  tracker.resetUnconfirmed(2, scene.truth[0][2]);
+  EXPECT_FALSE(tracker.onProbation(0));
+  EXPECT_TRUE(tracker.onProbation(1));
+  std::vector<TrackingReport> reports;
+  for (std::size_t f = 1; f < scene.truth.size(); ++f) {
+    tracker.track(scene.render(f), reports);
+    EXPECT_EQ(reports[0].state, TrackingState::tracking) << "the box, frame " << f << ": " << reports[0].failure_reason;
+    // The cube moves with the scene: uncertain on its first two frames, confirmed on the third.
+    ASSERT_TRUE(reports[1].tracked) << "the cube, frame " << f << ": " << reports[1].failure_reason;
+    EXPECT_LT(translationErrorMm(tracker.pose(1), scene.truth[f][1]), 0.1) << "frame " << f;
+    EXPECT_EQ(reports[1].state, f < 3 ? TrackingState::uncertain : TrackingState::tracking) << "the cube, frame " << f;
+    EXPECT_EQ(tracker.onProbation(1), f < 3) << "frame " << f;
+    // The block, tracked exactly, moves 15 mm a frame against the scene: never `tracking`, and dropped on frame 3.
+    EXPECT_NE(reports[2].state, TrackingState::tracking) << "the block, frame " << f;
+    if (f < 3) {
+      EXPECT_TRUE(reports[2].tracked) << "frame " << f << ": " << reports[2].failure_reason;
+    } else {
+      EXPECT_FALSE(tracker.hasPose(2)) << "frame " << f;
+      EXPECT_EQ(reports[2].state, TrackingState::lost) << "frame " << f;
+    }
+    if (f == 3) {
+      EXPECT_NE(reports[2].failure_reason.find("moved against the scene on 3 frames in a row: a look-alike"),
+                std::string::npos)
+          << reports[2].failure_reason;
+    }
+  }
+}
+
 TEST(MultiObjectTracker, RefusesBadObjectsAndPoses)
 {
   const TriangleMesh cube = makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05));

@@ -400,6 +400,14 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
                           &delivered),
               2)
         << line;
+    // The device frames the run took, 1-based: the stream starts when the camera is opened, and on a loaded machine
+    // (the sanitizer stage's parallel tests) a 10 fps frame or more passes before the tracker asks for its first.
+    int first_device_frame = 0, last_device_frame = 0;
+    const std::size_t device_at = line.find("(device frames ");
+    ASSERT_NE(device_at, std::string::npos) << line;
+    ASSERT_EQ(std::sscanf(line.c_str() + device_at, "(device frames %d-%d)", &first_device_frame, &last_device_frame),
+              2)
+        << line;
     const std::size_t dropped_at = line.find("dropped ");
     ASSERT_NE(dropped_at, std::string::npos);
     dropped = std::atoi(line.c_str() + dropped_at + 8);
@@ -451,10 +459,12 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
             << fps << " fps, frame " << frame << ": " << error.translation_m * 1e3 << " mm off, reported as tracking";
       }
       if (poses == 0) {
-        // The stream starts when the tracker asks for its first frame: at 10 fps that frame is the first; at
-        // 1000 fps a frame lasts 1 ms, which the request and the read can take on a busy machine (CI once took the
-        // second while another program ran beside it), so within the first 5 ms.
-        EXPECT_LE(frame, fps == 1000 ? 4 : 0);
+        // The first pose is that of the first frame the tracker took: at 10 fps that frame itself; at 1000 fps a
+        // frame lasts 1 ms, which the request and the read can take on a busy machine (CI once took the second while
+        // another program ran beside it), so within 5 frames of it. (CI's sanitizer stage once took device frame 2
+        // first at 10 fps, the machine loaded by the parallel tests: which frame comes first is the machine's.)
+        EXPECT_GE(frame, first_device_frame - 1);
+        EXPECT_LE(frame, first_device_frame - 1 + (fps == 1000 ? 4 : 0));
         EXPECT_LT(error.translation_m, 1e-3) << "the first frame, tracked from its ground truth";
       }
       ++poses;

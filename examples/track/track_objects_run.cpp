@@ -448,7 +448,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       tally.search_ms += result.time_ms;
       tally.frames_since_search = 0;
       if (result.found) {
-        tracker.reset(k, result.camera_from_model);
+        // On probation until it has moved with the scene on a few frames: searches find look-alikes.
+        tracker.resetUnconfirmed(k, result.camera_from_model);
         ++tally.searches_found;
         if (tally.found_on_frame < 0)
           tally.found_on_frame = frame.index;

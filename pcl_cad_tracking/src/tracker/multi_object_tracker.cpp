@@ -29,6 +29,11 @@ constexpr const char* kWho = "MultiObjectTracker";
 constexpr double kSceneAgreementM = 0.003;
 constexpr double kSceneAgreementRad = 1.0 * 3.14159265358979323846 / 180.0;
 
+/** Frames in a row an object on probation (resetUnconfirmed()) must move with the scene to be confirmed, or against
+ * it to be dropped: a look-alike on a passing hand moves centimetres a frame against the scene, and the scene's own
+ * motion is measured to well under the agreement thresholds. */
+constexpr int kProbationFrames = 3;
+
 /** Frames between two searches for the support plane while none is found: a search costs a few milliseconds of
  * RANSAC, and a camera that does not see the table yet rarely sees it a frame later. */
 constexpr int kPlaneSearchIntervalFrames = 15;
@@ -209,6 +214,11 @@ struct MultiObjectTracker::Impl
   bool plane_check_needed = false;  // an object was reset since the plane was last checked against the objects
 
   void holdLostObjectsInTheScene(std::vector<TrackingReport>& reports);
+  void judgeProbation(std::vector<TrackingReport>& reports);
+
+  // Per object: on probation (resetUnconfirmed()), and the frames in a row it moved with / against the scene.
+  std::vector<bool> probation;
+  std::vector<int> probation_agreeing, probation_disagreeing;
 };
 
 MultiObjectTracker::MultiObjectTracker(const std::vector<Object>& objects, const CameraIntrinsics& intrinsics,
@@ -234,6 +244,9 @@ MultiObjectTracker::MultiObjectTracker(const std::vector<Object>& objects, const
   impl_->camera_from_object.assign(objects.size(), Eigen::Isometry3d::Identity());
   impl_->has_pose.assign(objects.size(), false);
   impl_->last_confident_inliers.assign(objects.size(), 0);
+  impl_->probation.assign(objects.size(), false);
+  impl_->probation_agreeing.assign(objects.size(), 0);
+  impl_->probation_disagreeing.assign(objects.size(), 0);
   impl_->renderer.setIntrinsics(intrinsics);
   // Every model checked by the renderer once, here, rather than at the first frame that renders it.
   std::vector<TriangleMesh> meshes;
@@ -281,6 +294,21 @@ MultiObjectTracker::reset(std::size_t object, const Eigen::Isometry3d& camera_fr
   impl_->camera_from_object[object] = camera_from_object;
   impl_->has_pose[object] = true;
   impl_->plane_check_needed = true;
+  impl_->probation[object] = false;
+}
+
+void
+MultiObjectTracker::resetUnconfirmed(std::size_t object, const Eigen::Isometry3d& camera_from_object)
+{
+  reset(object, camera_from_object);
+  impl_->probation[object] = true;
+  impl_->probation_agreeing[object] = impl_->probation_disagreeing[object] = 0;
+}
+
+bool
+MultiObjectTracker::onProbation(std::size_t object) const
+{
+  return impl_->probation.at(object);
 }
 
 void
@@ -290,6 +318,7 @@ MultiObjectTracker::clearPose(std::size_t object)
     throw std::out_of_range(std::string(kWho) + "::clearPose: object " + std::to_string(object) + " of " +
                             std::to_string(impl_->objects.size()));
   impl_->has_pose[object] = false;
+  impl_->probation[object] = false;
   impl_->camera_from_object[object] = Eigen::Isometry3d::Identity();
 }
 
@@ -494,7 +523,8 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
                            report.icp.last_constraints.held_directions == 0
                        ? TrackingState::tracking
                        : TrackingState::uncertain;
-    if (report.state == TrackingState::tracking && !report.icp.levels.empty()) {
+    // An object on probation neither leads the next frame nor lends its motion: its pose may be a look-alike's.
+    if (report.state == TrackingState::tracking && !report.icp.levels.empty() && !s.probation[k]) {
       s.last_confident_inliers[k] = report.icp.levels.back().inliers;
       if (!have_scene_motion) {
         have_scene_motion = true;
@@ -504,6 +534,7 @@ MultiObjectTracker::track(const DepthFrame& raw_depth, std::vector<TrackingRepor
     report.times.pose_update_ms = detail::millisecondsSince(object_start);
     report.times.total_ms = detail::millisecondsSince(start);
   }
+  s.judgeProbation(reports);
   if (!one_object && s.hold_lost_in_scene)
     s.holdLostObjectsInTheScene(reports);
   if (s.rendered_plane)
@@ -632,6 +663,62 @@ MultiObjectTracker::Impl::updateSupportPlane(const std::vector<TrackingReport>& 
 }
 
 void
+MultiObjectTracker::Impl::judgeProbation(std::vector<TrackingReport>& reports)
+{
+  if (std::find(probation.begin(), probation.end(), true) == probation.end())
+    return;
+  // The scene's motion this frame: the most confident object's not on probation (new pose times the old inverse).
+  std::size_t best = rendered_objects.size(), best_inliers = 0;
+  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+    const std::size_t k = rendered_objects[r];
+    const TrackingReport& report = reports[k];
+    if (probation[k] || report.state != TrackingState::tracking || report.icp.levels.empty())
+      continue;
+    if (report.icp.levels.back().inliers > best_inliers) {
+      best_inliers = report.icp.levels.back().inliers;
+      best = r;
+    }
+  }
+  const bool have_scene = best < rendered_objects.size();
+  const Eigen::Isometry3d scene_motion =
+      have_scene ? Eigen::Isometry3d(camera_from_object[rendered_objects[best]] * render_poses[best].inverse())
+                 : Eigen::Isometry3d::Identity();
+  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+    const std::size_t k = rendered_objects[r];
+    TrackingReport& report = reports[k];
+    if (!probation[k] || !report.tracked)
+      continue;
+    bool agrees = report.state == TrackingState::tracking;
+    if (have_scene) {
+      const Eigen::Vector3d centre = camera_from_object[k].translation();
+      const Eigen::Isometry3d own = camera_from_object[k] * render_poses[r].inverse();
+      const Eigen::Vector3d at_centre = scene_motion * (own.inverse() * centre);
+      const double angle_rad = Eigen::AngleAxisd(scene_motion.linear() * own.linear().transpose()).angle();
+      agrees = (at_centre - centre).norm() <= kSceneAgreementM && angle_rad <= kSceneAgreementRad;
+      probation_disagreeing[k] = agrees ? 0 : probation_disagreeing[k] + 1;
+    }
+    probation_agreeing[k] = agrees ? probation_agreeing[k] + 1 : 0;
+    if (probation_agreeing[k] >= kProbationFrames) {
+      probation[k] = false; // confirmed: this frame's state stands
+      continue;
+    }
+    if (probation_disagreeing[k] >= kProbationFrames) {
+      has_pose[k] = false;
+      probation[k] = false;
+      camera_from_object[k] = Eigen::Isometry3d::Identity();
+      report.tracked = false;
+      report.state = TrackingState::lost;
+      report.camera_from_model = camera_from_object[k];
+      report.failure_reason = "on probation (a search's pose), it moved against the scene on " +
+                              std::to_string(kProbationFrames) + " frames in a row: a look-alike; its pose is cleared";
+      continue;
+    }
+    if (report.state == TrackingState::tracking)
+      report.state = TrackingState::uncertain;
+  }
+}
+
+void
 MultiObjectTracker::Impl::holdLostObjectsInTheScene(std::vector<TrackingReport>& reports)
 {
   // How the scene moved in the camera frame this frame, as the confidently tracked objects measured it: for an
@@ -667,7 +754,7 @@ MultiObjectTracker::Impl::holdLostObjectsInTheScene(std::vector<TrackingReport>&
   }
   for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
     const std::size_t k = rendered_objects[r];
-    if (reports[k].tracked)
+    if (reports[k].tracked || !has_pose[k]) // no pose: cleared on this frame (a look-alike dropped from probation)
       continue;
     camera_from_object[k] = scene_motion * render_poses[r];
     reports[k].camera_from_model = camera_from_object[k];

@@ -88,6 +88,18 @@ public:
    * ground truth): it is rendered there.
    * \throws std::out_of_range for an index beyond numObjects(); std::invalid_argument for a non-finite pose */
   void reset(std::size_t object, const Eigen::Isometry3d& camera_from_object);
+  /** \brief As reset(), for a pose nothing has confirmed yet (a search's): the object is on probation, reported
+   * `uncertain` rather than `tracking`, until on 3 frames in a row it has moved with the scene (at its centre within
+   * 3 mm and 1 degree of the motion the most confident object not on probation measured). Disagreeing on 3 frames in
+   * a row, it is a look-alike moving against the scene (a hand, a box carried past, a view of another object that
+   * matched): its pose is cleared and it reports lost. With no other object tracked confidently to compare with, 3
+   * frames in a row tracked confidently end the probation. Searches find look-alikes: on objects3 an 8 cm cube was
+   * found on the crossing box and reported `tracking` (docs/ACCURACY.md).
+   * \throws as reset() */
+  void resetUnconfirmed(std::size_t object, const Eigen::Isometry3d& camera_from_object);
+  /** \brief Whether the object's pose is on probation (resetUnconfirmed() and not confirmed yet). */
+  bool onProbation(std::size_t object) const;
+
   /** \brief Takes the object's pose away: it is not rendered and reports lost until reset().
    * \throws std::out_of_range for an index beyond numObjects() */
   void clearPose(std::size_t object);
