@@ -427,7 +427,7 @@ TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
                    {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose, "-method", "frame_to_frame"},
                    {"-object needs -method model"});
   for (const std::vector<std::string>& alone :
-       std::vector<std::vector<std::string>>{{"-view"}, {"-corrected_gt"}}) {
+       std::vector<std::vector<std::string>>{{"-corrected_gt"}, {"-paper_histograms"}}) {
     std::vector<std::string> arguments = {"-object", "mug=" + cube, "-initial_pose", "mug=" + pose};
     arguments.insert(arguments.end(), alone.begin(), alone.end());
     expectUsageError("pcl_cad_track", arguments, {alone.front() + " is not available with -object"});
@@ -443,8 +443,8 @@ TEST_F(CommandLines, TrackRefusesMalformedObjectsAndNamedInitialPoses)
   expectUsageError("pcl_cad_track", {"-support_plane", "0,0,1"}, {"-support_plane: expected 4 numbers A,B,C,D"});
   expectUsageError("pcl_cad_track", {"-support_plane", "auto", "-method", "frame_to_frame"},
                    {"-support_plane needs -method model"});
-  expectUsageError("pcl_cad_track", {"-support_plane", "auto", "-renderer", "software", "-view"},
-                   {"-view is not available with -object (several objects) or -support_plane yet"});
+  expectUsageError("pcl_cad_track", {"-support_plane", "auto", "-renderer", "software", "-corrected_gt"},
+                   {"-corrected_gt is not available with -object (several objects) or -support_plane yet"});
   if (std::filesystem::exists(castle_simu_root)) {
     // One model with a support plane: tracked by the several-object tracker as one object named after its file,
     // started by the search, as accurate as alone; Castle-simu shows no table, and the castle's own faces, each of
@@ -494,6 +494,19 @@ TEST_F(CommandLines, TrackFollowsSeveralObjectsAndWritesEachOnesTrajectory)
                             "far_box=" + cube, "-initial_pose", "far_box=5,0,1,0,0,0", "-no_relocalize", "-out",
                             path("together")});
   ASSERT_EQ(together.status, 0) << together.err;
+  // -view with several objects: the window (on the library's Xvfb here) and its screenshots, each object named with
+  // its colour.
+  const ProgramRun viewed =
+      run("pcl_cad_track", {"-sequence", "castle-simu", "-renderer", "software", "-object", "castle=" + parts[0].path,
+                            "-object", "castle=" + cube_part, "-initial_pose", "castle=" + start_text, "-object",
+                            "far_box=" + cube, "-initial_pose", "far_box=5,0,1,0,0,0", "-frames", "2", "-view",
+                            "-view_screenshots", path("viewed"), "-out", path("viewed_out")});
+  ASSERT_EQ(viewed.status, 0) << viewed.err;
+  EXPECT_TRUE(contains(viewed.out, "wrote 2 view_NNNNN.png to " + path("viewed") +
+                                       " (objects: castle white, far_box red)"))
+      << viewed.out;
+  for (const char* name : {"/view_00000.png", "/view_00001.png"})
+    EXPECT_GT(std::filesystem::file_size(path("viewed") + name), 10000u) << name;
   EXPECT_TRUE(contains(together.out, "object castle (20 triangles, 2 part(s))")) << together.out;
   EXPECT_TRUE(contains(together.out, "states: tracking 40, uncertain 0, lost 0")) << together.out;
   EXPECT_TRUE(contains(together.out, "states: tracking 0, uncertain 0, lost 40")) << together.out;

@@ -376,3 +376,47 @@ TEST(TrackingOverlayObjects, EachObjectIsOutlinedInItsOwnColourAlsoWhereTwoTouch
   EXPECT_FALSE(first[0] == second[0] && first[1] == second[1] && first[2] == second[2]);
   EXPECT_THROW(trackingOverlay(depth, depth, ObjectIdImage(10, 10), 2), std::invalid_argument);
 }
+
+TEST_F(TrackingOverlayTest, TheViewerOfSeveralObjectsShowsThemInTheCamerasFrame)
+{
+  // Castle-simu's castle as two objects (its two parts), each at the truth: the raw points on them are drawn white
+  // (zero residual against the joint render), in the camera's frame.
+  const CastleSimuDataset& dataset = *dataset_;
+  const std::vector<CadModelPart> parts = dataset.modelParts();
+  ASSERT_EQ(parts.size(), 2u);
+  const TriangleMesh castle = loadCadModel(std::vector<CadModelPart>{parts[0]});
+  const TriangleMesh cube = loadCadModel(std::vector<CadModelPart>{parts[1]});
+  const Eigen::Isometry3d truth = dataset.depthCameraFromModel(0);
+  DepthRenderer renderer(DepthRendererBackend::SOFTWARE);
+  renderer.setIntrinsics(dataset.depthIntrinsics());
+  renderer.setModels({castle, cube});
+  DepthFrame joint;
+  ObjectIdImage ids;
+  renderer.render(std::vector<Eigen::Isometry3d>{truth, truth}, joint, ids);
+  const DepthFrame raw = dataset.loadDepth(0);
+  const std::filesystem::path out =
+      std::filesystem::temp_directory_path() / ("pcl_cad_viewer_objects_" + std::to_string(getpid()));
+  std::filesystem::create_directories(out);
+  TrackingViewerOptions options;
+  options.screenshot_dir = out.string();
+  TrackingViewer viewer({{"castle", castle}, {"cube", cube}}, dataset.depthIntrinsics(), options);
+  EXPECT_THROW(viewer.show(0, raw, joint, truth, TrackingState::tracking, ""), std::logic_error);
+  EXPECT_THROW(viewer.showObjects(0, raw, joint, {truth}, {true}, {TrackingState::tracking}), std::invalid_argument);
+  EXPECT_TRUE(viewer.showObjects(0, raw, joint, {truth, truth}, {true, true},
+                                 {TrackingState::tracking, TrackingState::uncertain}));
+  EXPECT_EQ(viewer.screenshotsWritten(), 1);
+  const RgbImage view = readPng((out / "view_00000.png").string());
+  ASSERT_EQ(view.width, 1024);
+  ASSERT_EQ(view.height, 768);
+  std::size_t white = 0;
+  for (std::size_t i = 0; i < view.rgb.size(); i += 3)
+    white += view.rgb[i] > 235 && view.rgb[i + 1] > 235 && view.rgb[i + 2] > 235 ? 1 : 0;
+  EXPECT_GT(white, 5000u);
+  // An object without a pose is not drawn; q closes the window.
+  EXPECT_TRUE(viewer.showObjects(1, raw, joint, {truth, truth}, {true, false},
+                                 {TrackingState::tracking, TrackingState::lost}));
+  viewer.pressKey("q");
+  EXPECT_FALSE(viewer.showObjects(2, raw, joint, {truth, truth}, {true, true},
+                                  {TrackingState::tracking, TrackingState::tracking}));
+  std::filesystem::remove_all(out);
+}

@@ -18,6 +18,7 @@
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
 #include <pcl/cad_tracking/visualization/image_export.h>
 #include <pcl/cad_tracking/visualization/tracking_overlay.h>
+#include <pcl/cad_tracking/visualization/tracking_viewer.h>
 
 #include <pcl/console/print.h>
 
@@ -127,10 +128,52 @@ struct PlaneTally
   }
 };
 
-/** -overlay DIR with several objects: each frame's raw depth with every object's outline in its own colour, at the
- * poses the frame ended with, and the signed residual of their joint render. Drawn by a software renderer of its own
- * (the tracker's render is at the poses the frame started from); an object without a pose is placed behind the
- * camera, where it owns no pixel. */
+/** The objects rendered jointly at the poses a frame ended with, for -overlay and -view (the tracker's own render is
+ * at the poses the frame started from), by a software renderer of its own; an object without a pose is placed behind
+ * the camera, where it owns no pixel. */
+class ObjectsAtTheirPoses
+{
+public:
+  ObjectsAtTheirPoses(const std::vector<MultiObjectTracker::Object>& objects, const CameraIntrinsics& intrinsics)
+      : renderer_(DepthRendererBackend::SOFTWARE)
+      , poses_(objects.size())
+      , has_pose_(objects.size())
+      , states_(objects.size())
+  {
+    std::vector<TriangleMesh> meshes;
+    for (const MultiObjectTracker::Object& object : objects)
+      meshes.push_back(object.model);
+    renderer_.setIntrinsics(intrinsics);
+    renderer_.setModels(meshes);
+  }
+
+  void render(const MultiObjectTracker& tracker, const std::vector<TrackingReport>& reports)
+  {
+    std::vector<Eigen::Isometry3d> placed(poses_.size());
+    for (std::size_t k = 0; k < poses_.size(); ++k) {
+      has_pose_[k] = tracker.hasPose(k);
+      poses_[k] = tracker.pose(k);
+      states_[k] = reports[k].state;
+      placed[k] = has_pose_[k] ? poses_[k] : Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, -1e3));
+    }
+    renderer_.render(placed, depth_, ids_);
+  }
+
+  const DepthFrame& depth() const { return depth_; }
+  const ObjectIdImage& ids() const { return ids_; }
+  const std::vector<Eigen::Isometry3d>& poses() const { return poses_; }
+  const std::vector<bool>& hasPose() const { return has_pose_; }
+  const std::vector<TrackingState>& states() const { return states_; }
+
+private:
+  DepthRenderer renderer_;
+  std::vector<Eigen::Isometry3d> poses_;
+  std::vector<bool> has_pose_;
+  std::vector<TrackingState> states_;
+  DepthFrame depth_;
+  ObjectIdImage ids_;
+};
+
 /** "bunny white, castle red, ...": the colours of objectOverlayColour(), named. */
 std::string
 outlineLegend(const MultiObjectTracker& tracker)
@@ -142,53 +185,34 @@ outlineLegend(const MultiObjectTracker& tracker)
   return legend;
 }
 
+/** -overlay DIR with several objects: each frame's raw depth with every object's outline in its own colour, and the
+ * signed residual of their joint render. */
 class ObjectOverlays
 {
 public:
-  ObjectOverlays(const std::string& folder, const std::vector<MultiObjectTracker::Object>& objects,
-                 const CameraIntrinsics& intrinsics)
+  explicit ObjectOverlays(const std::string& folder)
       : folder_(folder)
-      , renderer_(DepthRendererBackend::SOFTWARE)
-      , poses_(objects.size())
   {
     if (!boost::filesystem::is_directory(folder_))
       boost::filesystem::create_directories(folder_);
-    std::vector<TriangleMesh> meshes;
-    for (const MultiObjectTracker::Object& object : objects)
-      meshes.push_back(object.model);
-    renderer_.setIntrinsics(intrinsics);
-    renderer_.setModels(meshes);
   }
 
-  void write(const SequenceFrame& frame, const MultiObjectTracker& tracker)
+  void write(const SequenceFrame& frame, const ObjectsAtTheirPoses& rendered)
   {
-    for (std::size_t k = 0; k < poses_.size(); ++k)
-      poses_[k] = tracker.hasPose(k) ? tracker.pose(k) : Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, -1e3));
-    renderer_.render(poses_, depth_, ids_);
     char name[32];
     std::snprintf(name, sizeof(name), "%05d.png", frame.index);
-    saveRgbPng(folder_ + "/overlay_" + name, trackingOverlay(frame.depth, depth_, ids_, poses_.size()));
+    saveRgbPng(folder_ + "/overlay_" + name,
+               trackingOverlay(frame.depth, rendered.depth(), rendered.ids(), rendered.poses().size()));
     double range_mm = 0.0;
-    saveRgbPng(folder_ + "/residual_" + name, signedResidualImage(frame.depth, depth_, range_mm));
+    saveRgbPng(folder_ + "/residual_" + name, signedResidualImage(frame.depth, rendered.depth(), range_mm));
     ++pairs_written_;
   }
 
-  int pairsWritten() const
-  {
-    return pairs_written_;
-  }
-
-  const std::string& folder() const
-  {
-    return folder_;
-  }
+  int pairsWritten() const { return pairs_written_; }
+  const std::string& folder() const { return folder_; }
 
 private:
   std::string folder_;
-  DepthRenderer renderer_;
-  std::vector<Eigen::Isometry3d> poses_;
-  DepthFrame depth_;
-  ObjectIdImage ids_;
   int pairs_written_ = 0;
 };
 
@@ -330,9 +354,28 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   else if (options.support_plane.mode == SupportPlaneChoice::Mode::automatic)
     tracker.findSupportPlane();
   PlaneTally plane_tally;
+  std::optional<ObjectsAtTheirPoses> at_their_poses;
+  if (!options.output.overlay_dir.empty() || options.output.view)
+    at_their_poses.emplace(objects, intrinsics);
   std::optional<ObjectOverlays> overlays;
   if (!options.output.overlay_dir.empty())
-    overlays.emplace(options.output.overlay_dir, objects, intrinsics);
+    overlays.emplace(options.output.overlay_dir);
+  std::unique_ptr<TrackingViewer> viewer;
+  bool viewer_open = false;
+  if (options.output.view) {
+    if (!options.output.view_screenshot_dir.empty() &&
+        !boost::filesystem::is_directory(options.output.view_screenshot_dir))
+      boost::filesystem::create_directories(options.output.view_screenshot_dir);
+    TrackingViewerOptions viewer_options;
+    viewer_options.screenshot_dir = options.output.view_screenshot_dir;
+    viewer_options.start_paused = options.output.view_paused;
+    viewer_options.max_distance_m = tracker_options.icp.max_distance_m;
+    std::vector<TrackingViewerObject> shown;
+    for (const MultiObjectTracker::Object& object : objects)
+      shown.push_back({object.name, object.model});
+    viewer = std::make_unique<TrackingViewer>(shown, intrinsics, viewer_options);
+    viewer_open = true;
+  }
   // One search per object, made when it is first needed (its views cost a fraction of a second to render).
   const bool start_by_search = options.initialization.auto_init;
   // A lost object is searched for again only when asked (-relocalize): on objects3 (D435) the search found the small
@@ -504,8 +547,17 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       }
     }
     writeFramesCsvLine(frames_csv, frame, frame_ms, reports, tracker, errors);
-    if (overlays && frame.readable())
-      overlays->write(frame, tracker);
+    if (at_their_poses && frame.readable() && (overlays || viewer_open)) {
+      at_their_poses->render(tracker, reports);
+      if (overlays)
+        overlays->write(frame, *at_their_poses);
+      if (viewer_open && !viewer->showObjects(frame.index, frame.depth, at_their_poses->depth(),
+                                              at_their_poses->poses(), at_their_poses->hasPose(),
+                                              at_their_poses->states())) {
+        viewer_open = false; // closed by the user: tracking goes on
+        pcl::console::print_info("pcl_cad_track: the viewer was closed on frame %d; tracking goes on\n", frame.index);
+      }
+    }
     ++num_frames;
     if (progress)
       progress->update(num_frames);
@@ -598,6 +650,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   if (overlays)
     std::printf("wrote %d overlay_NNNNN.png and residual_NNNNN.png pairs to %s (object outlines: %s)\n",
                 overlays->pairsWritten(), overlays->folder().c_str(), outlineLegend(tracker).c_str());
+  if (viewer && !options.output.view_screenshot_dir.empty())
+    std::printf("wrote %d view_NNNNN.png to %s (objects: %s)\n", viewer->screenshotsWritten(),
+                options.output.view_screenshot_dir.c_str(), outlineLegend(tracker).c_str());
   return 0;
 }
 

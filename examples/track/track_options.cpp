@@ -68,8 +68,7 @@ printTrackHelp(const char* program)
       "                       names its outputs: trajectory_NAME_tum.txt, NAME_* columns in frames.csv. An object\n"
       "                       starts from -initial_pose NAME=NUMBERS, or is searched for on the pixels the others\n"
       "                       do not explain; a lost one is held where it was in the scene, and searched for again\n"
-      "                       only with -relocalize; -overlay outlines each object in its own colour; no -view\n"
-      "                       for several objects yet\n"
+      "                       only with -relocalize; -overlay and -view show each object in its own colour\n"
       "  -support_plane P     auto, A,B,C,D or off (default): the table the objects stand on, rendered with them as\n"
       "                       a surface that hides what is below it and owns the raw pixels that agree with it, so\n"
       "                       that no object slides into it and a search does not take it for clutter. auto: found\n"
@@ -128,7 +127,8 @@ printTrackHelp(const char* program)
       "                       with several objects each object's outline in its own colour (the summary names them)\n"
       "  -view                a PCLVisualizer window: the model, the raw points at the tracked pose coloured by\n"
       "                       residual (orange: beyond the distance gate), the trajectory, the state; space pauses,\n"
-      "                       n steps while paused, q closes (tracking goes on)\n"
+      "                       n steps while paused, q closes (tracking goes on); with several objects, the camera's\n"
+      "                       frame with each object in its own colour\n"
       "  -view_paused         start the viewer paused;  -view_screenshots DIR  save it as DIR/view_NNNNN.png\n"
       "Every argument must belong to an option: unknown options, stray arguments, repeated options and values that\n"
       "are not numbers are refused with exit status 2.\n",
@@ -191,7 +191,7 @@ readOutputOptions(CommandLine& command_line, OutputOptions& output)
 void
 refuseOptionsSeveralObjectsLack(const CommandLine& command_line)
 {
-  for (const char* alone : {"-view", "-corrected_gt", "-relocalize_uncertain",
+  for (const char* alone : {"-corrected_gt", "-relocalize_uncertain",
                             "-paper_histograms"})
     if (command_line.given(alone))
       command_line.fail(std::string(alone) + " is not available with -object (several objects) or -support_plane yet");

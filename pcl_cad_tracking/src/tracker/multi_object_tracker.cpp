@@ -216,6 +216,42 @@ struct MultiObjectTracker::Impl
   void holdLostObjectsInTheScene(std::vector<TrackingReport>& reports);
   void judgeProbation(std::vector<TrackingReport>& reports);
 
+  /** The render index of the object tracked confidently on this frame, and not on probation, with the most inliers
+   * (rendered_objects.size() for none): whose motion stands for the scene's when the scene is static. */
+  std::size_t mostConfidentObject(const std::vector<TrackingReport>& reports) const
+  {
+    std::size_t best = rendered_objects.size(), best_inliers = 0;
+    for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
+      const std::size_t k = rendered_objects[r];
+      const TrackingReport& report = reports[k];
+      if (probation[k] || report.state != TrackingState::tracking || report.icp.levels.empty())
+        continue;
+      if (report.icp.levels.back().inliers > best_inliers) {
+        best_inliers = report.icp.levels.back().inliers;
+        best = r;
+      }
+    }
+    return best;
+  }
+
+  /** How render index r's object moved in the camera this frame: for an object static in the scene, the scene's
+   * motion (new camera_from_object times the old one's inverse). */
+  Eigen::Isometry3d sceneMotion(std::size_t r) const
+  {
+    return camera_from_object[rendered_objects[r]] * render_poses[r].inverse();
+  }
+
+  /** Whether render index r's object moved with `scene_motion` this frame: compared where the object is, the two
+   * motions move its centre to within kSceneAgreementM and turn it alike to within kSceneAgreementRad. */
+  bool movesWith(const Eigen::Isometry3d& scene_motion, std::size_t r) const
+  {
+    const Eigen::Vector3d centre = camera_from_object[rendered_objects[r]].translation();
+    const Eigen::Isometry3d own = sceneMotion(r);
+    const Eigen::Vector3d at_centre = scene_motion * (own.inverse() * centre);
+    const double angle_rad = Eigen::AngleAxisd(scene_motion.linear() * own.linear().transpose()).angle();
+    return (at_centre - centre).norm() <= kSceneAgreementM && angle_rad <= kSceneAgreementRad;
+  }
+
   // Per object: on probation (resetUnconfirmed()), and the frames in a row it moved with / against the scene.
   std::vector<bool> probation;
   std::vector<int> probation_agreeing, probation_disagreeing;
@@ -603,18 +639,9 @@ MultiObjectTracker::Impl::updateSupportPlane(const std::vector<TrackingReport>& 
   // Where the scene motion puts the plane (a static table under a moving camera): that of the confidently tracked
   // object with the most inliers.
   Eigen::Vector4d predicted = plane_camera;
-  std::size_t best = rendered_objects.size(), best_inliers = 0;
-  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
-    const TrackingReport& report = reports[rendered_objects[r]];
-    if (report.state == TrackingState::tracking && !report.icp.levels.empty() &&
-        report.icp.levels.back().inliers > best_inliers) {
-      best_inliers = report.icp.levels.back().inliers;
-      best = r;
-    }
-  }
+  const std::size_t best = mostConfidentObject(reports);
   if (best < rendered_objects.size())
-    predicted = transformPlane(plane_camera,
-                               (camera_from_object[rendered_objects[best]] * render_poses[best].inverse()).matrix());
+    predicted = transformPlane(plane_camera, sceneMotion(best).matrix());
   const bool moved = plane_report.update != SupportPlaneReport::Update::found;
   const SupportPlaneReport::Update fallback =
       best < rendered_objects.size() ? SupportPlaneReport::Update::moved_with_scene : SupportPlaneReport::Update::kept;
@@ -668,21 +695,9 @@ MultiObjectTracker::Impl::judgeProbation(std::vector<TrackingReport>& reports)
   if (std::find(probation.begin(), probation.end(), true) == probation.end())
     return;
   // The scene's motion this frame: the most confident object's not on probation (new pose times the old inverse).
-  std::size_t best = rendered_objects.size(), best_inliers = 0;
-  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
-    const std::size_t k = rendered_objects[r];
-    const TrackingReport& report = reports[k];
-    if (probation[k] || report.state != TrackingState::tracking || report.icp.levels.empty())
-      continue;
-    if (report.icp.levels.back().inliers > best_inliers) {
-      best_inliers = report.icp.levels.back().inliers;
-      best = r;
-    }
-  }
+  const std::size_t best = mostConfidentObject(reports);
   const bool have_scene = best < rendered_objects.size();
-  const Eigen::Isometry3d scene_motion =
-      have_scene ? Eigen::Isometry3d(camera_from_object[rendered_objects[best]] * render_poses[best].inverse())
-                 : Eigen::Isometry3d::Identity();
+  const Eigen::Isometry3d scene_motion = have_scene ? sceneMotion(best) : Eigen::Isometry3d::Identity();
   for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
     const std::size_t k = rendered_objects[r];
     TrackingReport& report = reports[k];
@@ -690,11 +705,7 @@ MultiObjectTracker::Impl::judgeProbation(std::vector<TrackingReport>& reports)
       continue;
     bool agrees = report.state == TrackingState::tracking;
     if (have_scene) {
-      const Eigen::Vector3d centre = camera_from_object[k].translation();
-      const Eigen::Isometry3d own = camera_from_object[k] * render_poses[r].inverse();
-      const Eigen::Vector3d at_centre = scene_motion * (own.inverse() * centre);
-      const double angle_rad = Eigen::AngleAxisd(scene_motion.linear() * own.linear().transpose()).angle();
-      agrees = (at_centre - centre).norm() <= kSceneAgreementM && angle_rad <= kSceneAgreementRad;
+      agrees = movesWith(scene_motion, r);
       probation_disagreeing[k] = agrees ? 0 : probation_disagreeing[k] + 1;
     }
     probation_agreeing[k] = agrees ? probation_agreeing[k] + 1 : 0;
@@ -724,32 +735,14 @@ MultiObjectTracker::Impl::holdLostObjectsInTheScene(std::vector<TrackingReport>&
   // How the scene moved in the camera frame this frame, as the confidently tracked objects measured it: for an
   // object static in the scene, new camera_from_object * old camera_from_object^-1. The one with the most inliers
   // gives it, if every other confident one agrees (else objects moved against each other, and nothing is assumed).
-  std::size_t best = rendered_objects.size();
-  std::size_t best_inliers = 0;
-  for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
-    const TrackingReport& report = reports[rendered_objects[r]];
-    if (report.state != TrackingState::tracking || report.icp.levels.empty())
-      continue;
-    if (report.icp.levels.back().inliers > best_inliers) {
-      best_inliers = report.icp.levels.back().inliers;
-      best = r;
-    }
-  }
+  const std::size_t best = mostConfidentObject(reports);
   if (best == rendered_objects.size())
     return;
-  const auto sceneMotion = [&](std::size_t r) {
-    return camera_from_object[rendered_objects[r]] * render_poses[r].inverse();
-  };
   const Eigen::Isometry3d scene_motion = sceneMotion(best);
   for (std::size_t r = 0; r < rendered_objects.size(); ++r) {
     if (r == best || reports[rendered_objects[r]].state != TrackingState::tracking)
       continue;
-    // Compared where the object is: the two motions moved its centre by the same amount, to a few millimetres.
-    const Eigen::Vector3d centre = camera_from_object[rendered_objects[r]].translation();
-    const Eigen::Isometry3d other = sceneMotion(r);
-    const Eigen::Vector3d at_centre = scene_motion * (other.inverse() * centre);
-    const double angle_rad = Eigen::AngleAxisd(scene_motion.linear() * other.linear().transpose()).angle();
-    if ((at_centre - centre).norm() > kSceneAgreementM || angle_rad > kSceneAgreementRad)
+    if (!movesWith(scene_motion, r))
       return;
   }
   for (std::size_t r = 0; r < rendered_objects.size(); ++r) {

@@ -14,8 +14,10 @@
 #include <vtkRenderWindowInteractor.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace pcl {
@@ -33,26 +35,39 @@ struct TrackingViewer::Impl
   bool step = false;
   bool first_frame = true;
   int screenshots = 0;
+  std::vector<std::string> object_names; // a viewer of several objects (in the camera's frame); empty: one model
+
+  void openWindow();
+  void addModel(const TriangleMesh& model, const std::string& id, const std::uint8_t rgb[3], double opacity);
+  void colourRawPoints(const DepthFrame& raw_depth, const DepthFrame& model_depth,
+                       const Eigen::Isometry3d& shown_from_camera);
+  void placeViewOnFirstFrame(const Eigen::Isometry3d& shown_from_camera);
+  bool finishFrame(int frame);
 };
 
-TrackingViewer::TrackingViewer(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
-                               const TrackingViewerOptions& options)
-    : impl_(std::make_unique<Impl>())
+void
+TrackingViewer::Impl::openWindow()
 {
-  intrinsics.validate("TrackingViewer");
-  impl_->intrinsics = intrinsics;
-  impl_->options = options;
-  impl_->paused = options.start_paused;
-  impl_->display = OffscreenDisplay::acquire();
+  paused = options.start_paused;
+  // Held for the rest of the process, not only for this window: a PCLVisualizer window leaves an X connection of its
+  // own open after it is destroyed, and a private Xvfb stopped under it ends the process through Xlib's I/O error
+  // handler ("X connection to :0 broken") at the next window's first event (a second viewer in one process did).
+  static const OffscreenDisplay::Ptr kept_for_the_process = OffscreenDisplay::acquire();
+  display = kept_for_the_process;
   // PCL 1.13's visualizer still calls shader setters VTK 9 deprecated: 70 warnings per run that say nothing about
   // the tracking. VTK's errors still print.
   vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_ERROR);
-  impl_->viewer = std::make_unique<pcl::visualization::PCLVisualizer>("pcl_cad_track");
-  pcl::visualization::PCLVisualizer& v = *impl_->viewer;
+  viewer = std::make_unique<pcl::visualization::PCLVisualizer>("pcl_cad_track");
+  pcl::visualization::PCLVisualizer& v = *viewer;
   v.setSize(options.width_px, options.height_px);
   v.setBackgroundColor(0.08, 0.08, 0.1);
   v.setShowFPS(false);
+}
 
+void
+TrackingViewer::Impl::addModel(const TriangleMesh& model, const std::string& id, const std::uint8_t rgb[3],
+                               double opacity)
+{
   pcl::PolygonMesh mesh;
   pcl::PointCloud<pcl::PointXYZ> vertices;
   for (const Eigen::Vector3f& p : model.vertices_model_m)
@@ -64,16 +79,57 @@ TrackingViewer::TrackingViewer(const TriangleMesh& model, const CameraIntrinsics
                      static_cast<pcl::index_t>(t[2])};
     mesh.polygons.push_back(face);
   }
-  v.addPolygonMesh(mesh, "model");
-  v.setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_COLOR, 0.55, 0.55, 0.58, "model");
-  v.setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, 0.5, "model");
+  viewer->addPolygonMesh(mesh, id);
+  viewer->setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_COLOR, rgb[0] / 255.0, rgb[1] / 255.0,
+                                           rgb[2] / 255.0, id);
+  viewer->setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, opacity, id);
+}
+
+TrackingViewer::TrackingViewer(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
+                               const TrackingViewerOptions& options)
+    : impl_(std::make_unique<Impl>())
+{
+  intrinsics.validate("TrackingViewer");
+  impl_->intrinsics = intrinsics;
+  impl_->options = options;
+  impl_->openWindow();
+  const std::uint8_t grey[3] = {140, 140, 148};
+  impl_->addModel(model, "model", grey, 0.5);
+  finishSetUp();
+}
+
+TrackingViewer::TrackingViewer(const std::vector<TrackingViewerObject>& objects, const CameraIntrinsics& intrinsics,
+                               const TrackingViewerOptions& options)
+    : impl_(std::make_unique<Impl>())
+{
+  intrinsics.validate("TrackingViewer");
+  if (objects.empty())
+    throw std::invalid_argument("TrackingViewer: no objects to show");
+  impl_->intrinsics = intrinsics;
+  impl_->options = options;
+  impl_->openWindow();
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    if (objects[k].model.empty())
+      throw std::invalid_argument("TrackingViewer: object \"" + objects[k].name + "\" has an empty model");
+    std::uint8_t rgb[3];
+    objectOverlayColour(k, rgb);
+    impl_->addModel(objects[k].model, "model_" + std::to_string(k), rgb, 0.45);
+    impl_->object_names.push_back(objects[k].name);
+  }
+  finishSetUp();
+}
+
+void
+TrackingViewer::finishSetUp()
+{
+  pcl::visualization::PCLVisualizer& v = *impl_->viewer;
   // The RGB field's handler explicitly: the template overload without one draws every point white.
   v.addPointCloud<pcl::PointXYZRGB>(
       impl_->raw_model, pcl::visualization::PointCloudColorHandlerRGBField<pcl::PointXYZRGB>(impl_->raw_model), "raw");
   v.setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_POINT_SIZE, 2.0, "raw");
   v.addText("", 10, 10, 16, 1.0, 1.0, 1.0, "status");
-  v.addText("space: pause / resume   n: next frame (paused)   q: quit", 10, options.height_px - 26, 13, 0.7, 0.7, 0.7,
-            "keys");
+  v.addText("space: pause / resume   n: next frame (paused)   q: quit", 10, impl_->options.height_px - 26, 13, 0.7,
+            0.7, 0.7, "keys");
   Impl* impl = impl_.get();
   v.registerKeyboardCallback([impl](const pcl::visualization::KeyboardEvent& event) {
     if (!event.keyDown())
@@ -115,30 +171,20 @@ TrackingViewer::paused() const
   return impl_->paused;
 }
 
-bool
-TrackingViewer::show(int frame, const DepthFrame& raw_depth, const DepthFrame& model_depth,
-                     const Eigen::Isometry3d& camera_from_model, TrackingState state, const std::string& note)
+void
+TrackingViewer::Impl::colourRawPoints(const DepthFrame& raw_depth, const DepthFrame& model_depth,
+                                      const Eigen::Isometry3d& shown_from_camera)
 {
-  Impl& s = *impl_;
-  pcl::visualization::PCLVisualizer& v = *s.viewer;
-  if (v.wasStopped())
-    return false;
-  const CameraIntrinsics& k = s.intrinsics;
-  if (raw_depth.width != k.width || raw_depth.height != k.height || model_depth.width != k.width ||
-      model_depth.height != k.height)
-    throw std::invalid_argument("TrackingViewer::show: frames must be " + std::to_string(k.width) + " x " +
-                                std::to_string(k.height));
-  const Eigen::Isometry3d model_from_camera = camera_from_model.inverse();
-
   // Each raw point with its projective pair at the tracked pose: the model pixel it falls on.
-  s.raw_model->clear();
-  const double max_distance_mm = s.options.max_distance_m * 1000.0;
+  const CameraIntrinsics& k = intrinsics;
+  raw_model->clear();
+  const double max_distance_mm = options.max_distance_m * 1000.0;
   for (int row = 0; row < k.height; row += 2)
     for (int col = 0; col < k.width; col += 2) {
       const float z = raw_depth.at(col, row);
       if (!std::isfinite(z))
         continue;
-      const Eigen::Vector3d p = model_from_camera * k.backProject(col, row, z);
+      const Eigen::Vector3d p = shown_from_camera * k.backProject(col, row, z);
       pcl::PointXYZRGB point;
       point.x = static_cast<float>(p.x());
       point.y = static_cast<float>(p.y());
@@ -154,16 +200,82 @@ TrackingViewer::show(int frame, const DepthFrame& raw_depth, const DepthFrame& m
           point.b = 0;
         } else {
           std::uint8_t rgb[3];
-          residualColour(residual_mm, s.options.residual_range_mm, rgb);
+          residualColour(residual_mm, options.residual_range_mm, rgb);
           point.r = rgb[0];
           point.g = rgb[1];
           point.b = rgb[2];
         }
       }
-      s.raw_model->push_back(point);
+      raw_model->push_back(point);
     }
-  v.updatePointCloud<pcl::PointXYZRGB>(
-      s.raw_model, pcl::visualization::PointCloudColorHandlerRGBField<pcl::PointXYZRGB>(s.raw_model), "raw");
+  viewer->updatePointCloud<pcl::PointXYZRGB>(
+      raw_model, pcl::visualization::PointCloudColorHandlerRGBField<pcl::PointXYZRGB>(raw_model), "raw");
+}
+
+void
+TrackingViewer::Impl::placeViewOnFirstFrame(const Eigen::Isometry3d& shown_from_camera)
+{
+  if (!first_frame || raw_model->empty())
+    return;
+  // Start behind the sensor, looking at the middle of what it sees, image-up as up: the view a user expects, with
+  // the sensor's axes in sight.
+  const Eigen::Vector3d centre = shown_from_camera.translation();
+  Eigen::Vector3d middle = Eigen::Vector3d::Zero();
+  for (const pcl::PointXYZRGB& point : raw_model->points)
+    middle += Eigen::Vector3d(point.x, point.y, point.z);
+  middle /= static_cast<double>(raw_model->size());
+  const Eigen::Vector3d up = shown_from_camera.linear() * -Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d eye = centre + (centre - middle) * 0.4 + up * (0.15 * (middle - centre).norm());
+  viewer->setCameraPosition(eye.x(), eye.y(), eye.z(), middle.x(), middle.y(), middle.z(), up.x(), up.y(), up.z());
+  viewer->setCameraFieldOfView(2.0 * std::atan(0.5 * intrinsics.height / intrinsics.fy));
+  viewer->getRendererCollection()->GetFirstRenderer()->ResetCameraClippingRange();
+  first_frame = false;
+}
+
+bool
+TrackingViewer::Impl::finishFrame(int frame)
+{
+  pcl::visualization::PCLVisualizer& v = *viewer;
+  v.spinOnce(1, true);
+  if (!options.screenshot_dir.empty()) {
+    char name[64];
+    std::snprintf(name, sizeof(name), "/view_%05d.png", frame);
+    v.saveScreenshot(options.screenshot_dir + name);
+    ++screenshots;
+  }
+  while (paused && !step && !v.wasStopped())
+    v.spinOnce(20);
+  step = false;
+  return !v.wasStopped();
+}
+
+namespace {
+
+void
+checkFrameSizes(const CameraIntrinsics& k, const DepthFrame& raw_depth, const DepthFrame& model_depth,
+                const char* who)
+{
+  if (raw_depth.width != k.width || raw_depth.height != k.height || model_depth.width != k.width ||
+      model_depth.height != k.height)
+    throw std::invalid_argument(std::string(who) + ": frames must be " + std::to_string(k.width) + " x " +
+                                std::to_string(k.height));
+}
+
+} // namespace
+
+bool
+TrackingViewer::show(int frame, const DepthFrame& raw_depth, const DepthFrame& model_depth,
+                     const Eigen::Isometry3d& camera_from_model, TrackingState state, const std::string& note)
+{
+  Impl& s = *impl_;
+  if (!s.object_names.empty())
+    throw std::logic_error("TrackingViewer::show: this viewer shows several objects: use showObjects()");
+  pcl::visualization::PCLVisualizer& v = *s.viewer;
+  if (v.wasStopped())
+    return false;
+  checkFrameSizes(s.intrinsics, raw_depth, model_depth, "TrackingViewer::show");
+  const Eigen::Isometry3d model_from_camera = camera_from_model.inverse();
+  s.colourRawPoints(raw_depth, model_depth, model_from_camera);
 
   const Eigen::Vector3d centre = model_from_camera.translation();
   if (!s.trajectory_model_m.empty()) {
@@ -182,32 +294,49 @@ TrackingViewer::show(int frame, const DepthFrame& raw_depth, const DepthFrame& m
                 note.substr(0, 120).c_str(), s.paused ? "  [paused]" : "");
   v.updateText(text, 10, 10, 16, state == TrackingState::tracking ? 0.6 : 1.0,
                state == TrackingState::lost ? 0.3 : 1.0, state == TrackingState::tracking ? 0.6 : 0.3, "status");
+  s.placeViewOnFirstFrame(model_from_camera);
+  return s.finishFrame(frame);
+}
 
-  if (s.first_frame && !s.raw_model->empty()) {
-    // Start behind the sensor, looking at the middle of what it sees, image-up as up: the view a user expects,
-    // with the sensor's axes in sight.
-    Eigen::Vector3d middle = Eigen::Vector3d::Zero();
-    for (const pcl::PointXYZRGB& point : s.raw_model->points)
-      middle += Eigen::Vector3d(point.x, point.y, point.z);
-    middle /= static_cast<double>(s.raw_model->size());
-    const Eigen::Vector3d up = model_from_camera.linear() * -Eigen::Vector3d::UnitY();
-    const Eigen::Vector3d eye = centre + (centre - middle) * 0.4 + up * (0.15 * (middle - centre).norm());
-    v.setCameraPosition(eye.x(), eye.y(), eye.z(), middle.x(), middle.y(), middle.z(), up.x(), up.y(), up.z());
-    v.setCameraFieldOfView(2.0 * std::atan(0.5 * k.height / k.fy));
-    v.getRendererCollection()->GetFirstRenderer()->ResetCameraClippingRange();
-    s.first_frame = false;
+bool
+TrackingViewer::showObjects(int frame, const DepthFrame& raw_depth, const DepthFrame& model_depth,
+                            const std::vector<Eigen::Isometry3d>& camera_from_objects,
+                            const std::vector<bool>& has_pose, const std::vector<TrackingState>& states)
+{
+  Impl& s = *impl_;
+  const std::size_t n = s.object_names.size();
+  if (n == 0)
+    throw std::logic_error("TrackingViewer::showObjects: this viewer shows one model: use show()");
+  if (camera_from_objects.size() != n || has_pose.size() != n || states.size() != n)
+    throw std::invalid_argument("TrackingViewer::showObjects: " + std::to_string(n) +
+                                " objects, but poses, pose flags and states for " +
+                                std::to_string(camera_from_objects.size()) + ", " + std::to_string(has_pose.size()) +
+                                " and " + std::to_string(states.size()));
+  pcl::visualization::PCLVisualizer& v = *s.viewer;
+  if (v.wasStopped())
+    return false;
+  checkFrameSizes(s.intrinsics, raw_depth, model_depth, "TrackingViewer::showObjects");
+  // In the camera's frame: the objects at their poses, the raw points where the sensor saw them.
+  s.colourRawPoints(raw_depth, model_depth, Eigen::Isometry3d::Identity());
+  std::string text = "frame " + std::to_string(frame);
+  int lost = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::string id = "model_" + std::to_string(k);
+    v.setPointCloudRenderingProperties(pcl::visualization::PCL_VISUALIZER_OPACITY, has_pose[k] ? 0.45 : 0.0, id);
+    if (has_pose[k])
+      v.updatePointCloudPose(id, Eigen::Affine3f(camera_from_objects[k].cast<float>().matrix()));
+    text += "  " + s.object_names[k] + ": " + trackingStateName(states[k]);
+    lost += states[k] == TrackingState::lost ? 1 : 0;
   }
-  v.spinOnce(1, true);
-  if (!s.options.screenshot_dir.empty()) {
-    char name[64];
-    std::snprintf(name, sizeof(name), "/view_%05d.png", frame);
-    v.saveScreenshot(s.options.screenshot_dir + name);
-    ++s.screenshots;
+  if (s.paused)
+    text += "  [paused]";
+  v.updateText(text.substr(0, 500), 10, 10, 16, 1.0, lost > 0 ? 0.6 : 1.0, lost > 0 ? 0.4 : 1.0, "status");
+  if (s.first_frame) {
+    v.removeCoordinateSystem("camera");
+    v.addCoordinateSystem(0.03, "camera");
   }
-  while (s.paused && !s.step && !v.wasStopped())
-    v.spinOnce(20);
-  s.step = false;
-  return !v.wasStopped();
+  s.placeViewOnFirstFrame(Eigen::Isometry3d::Identity());
+  return s.finishFrame(frame);
 }
 
 } // namespace cad_tracking

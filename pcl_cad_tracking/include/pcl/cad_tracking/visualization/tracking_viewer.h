@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace pcl {
 namespace cad_tracking {
@@ -24,11 +25,22 @@ struct TrackingViewerOptions
   double residual_range_mm = 10.0; ///< the residual colour map saturates at +/- this
 };
 
+/** \brief One object of a viewer of several (TrackingViewer(objects, ...)). */
+struct TrackingViewerObject
+{
+  std::string name;
+  TriangleMesh model; ///< metres, its own frame
+};
+
 /** \brief A pcl::visualization::PCLVisualizer window for watching the tracker (pcl_cad_track -view), in the model's
  * frame: the model as a grey surface, the raw frame's points at the tracked pose coloured by their projective pair's
  * signed residual (raw - model along the ray: blue in front, white on, red behind the model; orange where the pair is
  * rejected beyond the distance gate; grey where the model does not cover the pixel), the camera's trajectory so far
  * as a line with the current camera as axes, and the frame number, state and failure as text.
+ *
+ * With several objects (the second constructor, showObjects()) the window shows the camera's frame instead: each
+ * object's model in its own colour (objectOverlayColour(), as the overlays outline it) at its pose, hidden while it
+ * has none, the raw points coloured by their pair with the objects' joint render, and each object's state as text.
  *
  * Keys: space pauses and resumes, n steps one frame while paused, q (PCLVisualizer's own) closes. Without a DISPLAY
  * the window opens on the library's private Xvfb (OffscreenDisplay), where only screenshots show it. */
@@ -37,6 +49,10 @@ class TrackingViewer
 public:
   /** \throws std::runtime_error when no X display can be had; std::invalid_argument for invalid intrinsics */
   TrackingViewer(const TriangleMesh& model, const CameraIntrinsics& intrinsics,
+                 const TrackingViewerOptions& options = TrackingViewerOptions());
+  /** \brief A viewer of several objects (showObjects()).
+   * \throws as the first constructor, and std::invalid_argument for no objects or an empty model */
+  TrackingViewer(const std::vector<TrackingViewerObject>& objects, const CameraIntrinsics& intrinsics,
                  const TrackingViewerOptions& options = TrackingViewerOptions());
   ~TrackingViewer();
   TrackingViewer(const TrackingViewer&) = delete;
@@ -50,6 +66,16 @@ public:
   bool show(int frame, const DepthFrame& raw_depth, const DepthFrame& model_depth,
             const Eigen::Isometry3d& camera_from_model, TrackingState state, const std::string& note);
 
+  /** \brief Several objects: shows one frame in the camera's frame, then handles the window's events.
+   * \param[in] model_depth the objects rendered jointly at `camera_from_objects` (the raw frame's size)
+   * \param[in] camera_from_objects, has_pose, states one per object, in the constructor's order; an object without a
+   *  pose is not drawn
+   * \return false once the window was closed
+   * \throws std::logic_error on a viewer of one model; std::invalid_argument for lists or frames of the wrong size */
+  bool showObjects(int frame, const DepthFrame& raw_depth, const DepthFrame& model_depth,
+                   const std::vector<Eigen::Isometry3d>& camera_from_objects, const std::vector<bool>& has_pose,
+                   const std::vector<TrackingState>& states);
+
   /** \brief Screenshots written so far. */
   int screenshotsWritten() const;
 
@@ -62,6 +88,8 @@ public:
   bool paused() const;
 
 private:
+  void finishSetUp();
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
