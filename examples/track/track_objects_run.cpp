@@ -11,11 +11,12 @@
 #include <pcl/cad_tracking/common/progress_bar.h>
 #include <pcl/cad_tracking/evaluation/object_pose_metrics.h>
 #include <pcl/cad_tracking/evaluation/pose_errors.h>
-#include <pcl/cad_tracking/initialization/global_pose_search.h>
+#include <pcl/cad_tracking/initialization/object_relocalization.h>
 #include <pcl/cad_tracking/io/oni_io.h>
 #include <pcl/cad_tracking/model/cad_model_io.h>
 #include <pcl/cad_tracking/renderer/depth_renderer.h>
 #include <pcl/cad_tracking/tracker/multi_object_tracker.h>
+#include <pcl/cad_tracking/tracker/scene_tracking_loop.h>
 #include <pcl/cad_tracking/visualization/image_export.h>
 #include <pcl/cad_tracking/visualization/tracking_overlay.h>
 #include <pcl/cad_tracking/visualization/tracking_viewer.h>
@@ -29,6 +30,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <limits>
 #include <map>
@@ -45,11 +47,6 @@ namespace examples {
 
 namespace {
 
-/** Frames between two searches for an object that the last search did not find: a search costs up to a second
- * (GlobalPoseSearchOptions::max_time_ms), and an object out of view would otherwise cost one every frame; at 30 Hz
- * this is a sixth of a second. */
-constexpr int kSearchBackoffFrames = 5;
-
 /** What the summary says of one object, gathered frame by frame. */
 struct ObjectTally
 {
@@ -64,7 +61,6 @@ struct ObjectTally
   int found_on_frame = -1; // the first search that found it
   int searches = 0, searches_found = 0;
   double search_ms = 0.0;
-  int frames_since_search = kSearchBackoffFrames;
   // Against ground truth, on the frames it was not lost on:
   std::vector<double> adds_mm, add_mm, translation_mm, rotation_deg;
   /** Frames reported `tracking` while beyond 10 mm / 5 deg of the truth (ADD-S beyond 10 mm for a symmetric object,
@@ -128,52 +124,6 @@ struct PlaneTally
   }
 };
 
-/** The objects rendered jointly at the poses a frame ended with, for -overlay and -view (the tracker's own render is
- * at the poses the frame started from), by a software renderer of its own; an object without a pose is placed behind
- * the camera, where it owns no pixel. */
-class ObjectsAtTheirPoses
-{
-public:
-  ObjectsAtTheirPoses(const std::vector<MultiObjectTracker::Object>& objects, const CameraIntrinsics& intrinsics)
-      : renderer_(DepthRendererBackend::SOFTWARE)
-      , poses_(objects.size())
-      , has_pose_(objects.size())
-      , states_(objects.size())
-  {
-    std::vector<TriangleMesh> meshes;
-    for (const MultiObjectTracker::Object& object : objects)
-      meshes.push_back(object.model);
-    renderer_.setIntrinsics(intrinsics);
-    renderer_.setModels(meshes);
-  }
-
-  void render(const MultiObjectTracker& tracker, const std::vector<TrackingReport>& reports)
-  {
-    std::vector<Eigen::Isometry3d> placed(poses_.size());
-    for (std::size_t k = 0; k < poses_.size(); ++k) {
-      has_pose_[k] = tracker.hasPose(k);
-      poses_[k] = tracker.pose(k);
-      states_[k] = reports[k].state;
-      placed[k] = has_pose_[k] ? poses_[k] : Eigen::Isometry3d(Eigen::Translation3d(0.0, 0.0, -1e3));
-    }
-    renderer_.render(placed, depth_, ids_);
-  }
-
-  const DepthFrame& depth() const { return depth_; }
-  const ObjectIdImage& ids() const { return ids_; }
-  const std::vector<Eigen::Isometry3d>& poses() const { return poses_; }
-  const std::vector<bool>& hasPose() const { return has_pose_; }
-  const std::vector<TrackingState>& states() const { return states_; }
-
-private:
-  DepthRenderer renderer_;
-  std::vector<Eigen::Isometry3d> poses_;
-  std::vector<bool> has_pose_;
-  std::vector<TrackingState> states_;
-  DepthFrame depth_;
-  ObjectIdImage ids_;
-};
-
 /** "bunny white, castle red, ...": the colours of objectOverlayColour(), named. */
 std::string
 outlineLegend(const MultiObjectTracker& tracker)
@@ -197,14 +147,14 @@ public:
       boost::filesystem::create_directories(folder_);
   }
 
-  void write(const SequenceFrame& frame, const ObjectsAtTheirPoses& rendered)
+  void write(const SequenceFrame& frame, const DepthFrame& rendered_depth, const ObjectIdImage& rendered_ids,
+             std::size_t num_objects)
   {
     char name[32];
     std::snprintf(name, sizeof(name), "%05d.png", frame.index);
-    saveRgbPng(folder_ + "/overlay_" + name,
-               trackingOverlay(frame.depth, rendered.depth(), rendered.ids(), rendered.poses().size()));
+    saveRgbPng(folder_ + "/overlay_" + name, trackingOverlay(frame.depth, rendered_depth, rendered_ids, num_objects));
     double range_mm = 0.0;
-    saveRgbPng(folder_ + "/residual_" + name, signedResidualImage(frame.depth, rendered.depth(), range_mm));
+    saveRgbPng(folder_ + "/residual_" + name, signedResidualImage(frame.depth, rendered_depth, range_mm));
     ++pairs_written_;
   }
 
@@ -214,6 +164,24 @@ public:
 private:
   std::string folder_;
   int pairs_written_ = 0;
+};
+
+/** An observer of the loop that calls a function: the run's bookkeeping shares its state with the summary. */
+class CallableObserver : public SceneTrackingObserver
+{
+public:
+  explicit CallableObserver(std::function<void(const SceneLoopFrame&)> on_frame)
+      : on_frame_(std::move(on_frame))
+  {}
+
+  void onFrame(const SceneLoopFrame& frame, SceneLoopRequests& requests) override
+  {
+    (void)requests;
+    on_frame_(frame);
+  }
+
+private:
+  std::function<void(const SceneLoopFrame&)> on_frame_;
 };
 
 /** The ground truth of one object, where the sequence knows it: its fixed pose in the sequence's world. */
@@ -354,9 +322,6 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   else if (options.support_plane.mode == SupportPlaneChoice::Mode::automatic)
     tracker.findSupportPlane();
   PlaneTally plane_tally;
-  std::optional<ObjectsAtTheirPoses> at_their_poses;
-  if (!options.output.overlay_dir.empty() || options.output.view)
-    at_their_poses.emplace(objects, intrinsics);
   std::optional<ObjectOverlays> overlays;
   if (!options.output.overlay_dir.empty())
     overlays.emplace(options.output.overlay_dir);
@@ -376,33 +341,30 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
     viewer = std::make_unique<TrackingViewer>(shown, intrinsics, viewer_options);
     viewer_open = true;
   }
-  // One search per object, made when it is first needed (its views cost a fraction of a second to render).
-  const bool start_by_search = options.initialization.auto_init;
-  // A lost object is searched for again only when asked (-relocalize): on objects3 (D435) the search found the small
-  // cube three times at wrong poses that then tracked "confidently" (docs/ACCURACY.md), while the object held in the
-  // scene comes back by itself when it reappears.
-  const bool relocalize = command_line.given("-relocalize");
-  std::vector<std::unique_ptr<GlobalPoseSearch>> searches(tracker.numObjects());
-  const auto searchFor = [&](std::size_t k) -> GlobalPoseSearch& {
-    if (!searches[k]) {
-      TrackerOptions search_options = tracker_options;
-      search_options.renderer_backend = DepthRendererBackend::SOFTWARE; // its own renderer; needs no display
-      try {
-        searches[k] = std::make_unique<GlobalPoseSearch>(objects[k].model, intrinsics, search_options);
-      } catch (const std::invalid_argument& error) {
-        std::string files;
-        for (const CadModelPart& part : scene[k].parts)
-          files += (files.empty() ? "" : ", ") + part.path;
-        throw InputError(files, 0,
-                         "object " + tracker.name(k) +
-                             ": this model cannot serve the global pose search, which starts an object without "
-                             "-initial_pose and recovers a lost one (-no_auto_init runs none): " +
-                             error.what());
-      }
-    }
-    return *searches[k];
-  };
-  DepthFrame unexplained; // the frame without the pixels of the objects tracked on it
+  // Start (an object without -initial_pose) and recovery: a search per object on the pixels the others do not
+  // explain (SceneTrackingLoop). A lost object is searched for again only when asked (-relocalize): on objects3 (D435)
+  // the search found the small cube three times at wrong poses that then tracked "confidently" (docs/ACCURACY.md),
+  // while the object held in the scene comes back by itself when it reappears.
+  ObjectSearchTriggers search_triggers;
+  search_triggers.start_without_pose = options.initialization.auto_init;
+  search_triggers.relocalize_lost = command_line.given("-relocalize");
+  GlobalPoseSearchObjectRelocalization global_search(objects, intrinsics, tracker_options, search_triggers);
+  CallableObjectRelocalization relocalization(
+      [&](std::size_t k, const DepthFrame& unexplained) {
+        try {
+          return global_search.search(k, unexplained);
+        } catch (const std::invalid_argument& error) {
+          std::string files;
+          for (const CadModelPart& part : scene[k].parts)
+            files += (files.empty() ? "" : ", ") + part.path;
+          throw InputError(files, 0,
+                           "object " + tracker.name(k) +
+                               ": this model cannot serve the global pose search, which starts an object without "
+                               "-initial_pose and recovers a lost one (-no_auto_init runs none): " +
+                               error.what());
+        }
+      },
+      search_triggers);
 
   // Ground truth for the objects the sequence knows by name: the frame's camera_from_world times the object's pose.
   std::vector<ObjectTruth> truths(tracker.numObjects());
@@ -446,64 +408,30 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   if (length)
     progress.emplace("tracking " + std::to_string(tracker.numObjects()) + " objects in " + source.name(), *length);
   std::vector<ObjectTally> tallies(tracker.numObjects());
-  std::vector<TrackingReport> reports(tracker.numObjects());
   std::vector<ObjectErrors> errors(tracker.numObjects());
   std::vector<double> track_ms;
-  SequenceFrame frame;
-  int num_frames = 0;
-  while ((!options.source.frames || num_frames < *options.source.frames) && source.next(frame)) {
-    double frame_ms = std::nan("");
+  // The run's bookkeeping, one observer of the loop: per object its errors against the truth, states, searches,
+  // trajectory and frames.csv columns.
+  CallableObserver record([&](const SceneLoopFrame& loop_frame) {
+    const SequenceFrame& frame = *loop_frame.frame;
+    const std::vector<TrackingReport>& reports = *loop_frame.reports;
     if (frame.readable()) {
-      const auto start = std::chrono::steady_clock::now();
-      tracker.track(frame.depth, reports);
-      frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-      track_ms.push_back(frame_ms);
-    } else {
-      // Every object keeps its pose over a frame that could not be read, and is lost on it.
-      for (TrackingReport& report : reports) {
-        report.tracked = false;
-        report.state = TrackingState::lost;
-        report.failure_reason = "frame not readable: " + frame.read_error;
-      }
-    }
-    // Start and recovery: an object without a pose (when searching starts it) or lost on this frame (when
-    // relocalizing) is searched for on the pixels that no object tracked on this frame explains, and tracked from
-    // the pose found from the next frame on (the others' frame is not tracked again for it).
-    for (std::size_t k = 0; k < reports.size() && frame.readable(); ++k) {
-      ObjectTally& tally = tallies[k];
-      ++tally.frames_since_search;
-      const bool wanted = tracker.hasPose(k) ? relocalize && reports[k].state == TrackingState::lost : start_by_search;
-      if (!wanted || tally.frames_since_search < kSearchBackoffFrames)
-        continue;
-      unexplained = frame.depth;
-      const std::vector<std::uint16_t>& ids = tracker.lastRenderedIds().id;
-      // The support plane's pixels stay: within a few centimetres of the table are the lowest parts of the objects
-      // searched for (the castle's floor plate), and taking them out kept the castle of objects3 from being found
-      // (docs/ACCURACY.md).
-      for (std::size_t i = 0; i < ids.size() && i < unexplained.depth_m.size(); ++i) {
-        const std::uint16_t owner = ids[i];
-        if (owner != ObjectIdImage::kNone && owner != k && owner != tracker.supportPlaneId() &&
-            reports[owner].state != TrackingState::lost)
-          unexplained.depth_m[i] = std::numeric_limits<float>::quiet_NaN();
-      }
-      const GlobalPoseSearchResult result = searchFor(k).search(unexplained);
-      ++tally.searches;
-      tally.search_ms += result.time_ms;
-      tally.frames_since_search = 0;
-      if (result.found) {
-        // On probation until it has moved with the scene on a few frames: searches find look-alikes.
-        tracker.resetUnconfirmed(k, result.camera_from_model);
-        ++tally.searches_found;
-        if (tally.found_on_frame < 0)
-          tally.found_on_frame = frame.index;
-        tally.frames_since_search = kSearchBackoffFrames; // found: a later loss is searched at once
-      }
-    }
-    if (frame.readable())
+      track_ms.push_back(loop_frame.track_ms);
       plane_tally.add(tracker.lastSupportPlaneReport(), frame.index);
+    }
     for (std::size_t k = 0; k < reports.size(); ++k) {
       const TrackingReport& report = reports[k];
       ObjectTally& tally = tallies[k];
+      const ObjectSearchRecord& search = (*loop_frame.searches)[k];
+      if (search.searched) {
+        ++tally.searches;
+        tally.search_ms += search.outcome.time_ms;
+        if (search.found) {
+          ++tally.searches_found;
+          if (tally.found_on_frame < 0)
+            tally.found_on_frame = frame.index;
+        }
+      }
       errors[k] = ObjectErrors();
       if (truths[k].known && frame.ground_truth_camera_from_model) {
         const Eigen::Isometry3d truth = *frame.ground_truth_camera_from_model * truths[k].world_from_object;
@@ -546,22 +474,47 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
           ++tally.tracking_while_wrong;
       }
     }
-    writeFramesCsvLine(frames_csv, frame, frame_ms, reports, tracker, errors);
-    if (at_their_poses && frame.readable() && (overlays || viewer_open)) {
-      at_their_poses->render(tracker, reports);
-      if (overlays)
-        overlays->write(frame, *at_their_poses);
-      if (viewer_open && !viewer->showObjects(frame.index, frame.depth, at_their_poses->depth(),
-                                              at_their_poses->poses(), at_their_poses->hasPose(),
-                                              at_their_poses->states())) {
-        viewer_open = false; // closed by the user: tracking goes on
-        pcl::console::print_info("pcl_cad_track: the viewer was closed on frame %d; tracking goes on\n", frame.index);
-      }
+    writeFramesCsvLine(frames_csv, frame, loop_frame.track_ms, reports, tracker, errors);
+  });
+  // -overlay and -view: the objects at the poses the frame ended with, rendered once by the loop for both.
+  std::vector<Eigen::Isometry3d> shown_poses(tracker.numObjects());
+  std::vector<bool> shown_has_pose(tracker.numObjects());
+  std::vector<TrackingState> shown_states(tracker.numObjects());
+  CallableObserver show([&](const SceneLoopFrame& loop_frame) {
+    const SequenceFrame& frame = *loop_frame.frame;
+    if (loop_frame.final_depth == nullptr)
+      return;
+    if (overlays)
+      overlays->write(frame, *loop_frame.final_depth, *loop_frame.final_ids, tracker.numObjects());
+    if (!viewer_open)
+      return;
+    for (std::size_t k = 0; k < tracker.numObjects(); ++k) {
+      shown_poses[k] = tracker.pose(k);
+      shown_has_pose[k] = tracker.hasPose(k);
+      shown_states[k] = (*loop_frame.reports)[k].state;
     }
-    ++num_frames;
+    if (!viewer->showObjects(frame.index, frame.depth, *loop_frame.final_depth, shown_poses, shown_has_pose,
+                             shown_states)) {
+      viewer_open = false; // closed by the user: tracking goes on
+      pcl::console::print_info("pcl_cad_track: the viewer was closed on frame %d; tracking goes on\n", frame.index);
+    }
+  });
+  int frames_done = 0;
+  CallableObserver show_progress([&](const SceneLoopFrame&) {
     if (progress)
-      progress->update(num_frames);
-  }
+      progress->update(++frames_done);
+  });
+
+  SceneTrackingLoop loop(source, tracker);
+  loop.setRelocalization(&relocalization);
+  loop.setRenderFinalPoses(overlays.has_value() || viewer_open);
+  if (options.source.frames)
+    loop.setMaxFrames(*options.source.frames);
+  loop.addObserver(record);
+  loop.addObserver(show);
+  loop.addObserver(show_progress);
+  const SceneLoopResult loop_result = loop.run();
+  const int num_frames = loop_result.num_frames;
   if (progress)
     progress->finish();
   for (std::ofstream& file : trajectories)

@@ -309,6 +309,12 @@ MultiObjectTracker::name(std::size_t object) const
   return impl_->objects.at(object).name;
 }
 
+const MultiObjectTracker::Object&
+MultiObjectTracker::object(std::size_t object) const
+{
+  return impl_->objects.at(object);
+}
+
 std::size_t
 MultiObjectTracker::find(const std::string& name) const
 {

@@ -81,6 +81,9 @@ public:
 
   std::size_t numObjects() const;
   const std::string& name(std::size_t object) const;
+  /** \brief The object as given to the constructor: its name and model.
+   * \throws std::out_of_range for an index beyond numObjects() */
+  const Object& object(std::size_t object) const;
   /** \brief The index of the object called `name`; numObjects() when there is none. */
   std::size_t find(const std::string& name) const;
 
