@@ -1,7 +1,7 @@
 // Time per frame of MultiObjectTracker against CadModelTracker, side by side in one run (runs alternating), and each
-// object's error: one object (Castle-simu's real frames and model) through both trackers, and a synthetic scene of
-// three objects (a 30 cm box, a sphere in front of it, the Stanford bunny beside them, moving) tracked together and
-// each alone. With -scene FOLDER (a TUM scene folder with objects.txt, as pcl_cad_simulate writes objects3): every
+// object's error: one object (Castle-simu's frames and model; castel's real SR300 frames) through both trackers, and a
+// synthetic scene of three objects (a 30 cm box, a sphere in front of it, the Stanford bunny beside them, moving)
+// tracked together and each alone. With -scene FOLDER (a TUM scene folder with objects.txt, as pcl_cad_simulate writes objects3): every
 // object tracked together on the raw frames against the same object tracked alone on frames whose other objects'
 // pixels the ground truth masks out (the ideal segmentation), by ADD-S, and the frames reported tracking while wrong.
 // Prints tables; asserts nothing.
@@ -47,6 +47,7 @@ struct Scene
   std::vector<MultiObjectTracker::Object> objects;
   std::vector<DepthFrame> frames;
   std::vector<std::vector<Eigen::Isometry3d>> truth; // [frame][object]
+  bool truth_per_frame = true; // false: truth[0] is the known start, the later entries copies of it (castel)
 };
 
 Scene
@@ -61,6 +62,24 @@ castleSimu()
     SequenceFrame frame = sequence->frame(i);
     scene.frames.push_back(std::move(frame.depth));
     scene.truth.push_back({*frame.ground_truth_camera_from_model});
+  }
+  return scene;
+}
+
+/** castel's 30 real SR300 frames from ViSP's initial pose (no ground truth after frame 0). */
+Scene
+castel()
+{
+  const std::unique_ptr<DepthSequence> sequence = openDepthSequence("castel");
+  Scene scene;
+  scene.name = "castel";
+  scene.intrinsics = sequence->intrinsics();
+  scene.objects.push_back({"castle", loadCadModel(sequence->modelParts())});
+  scene.truth_per_frame = false;
+  for (int i = 0; i < sequence->size(); ++i) {
+    SequenceFrame frame = sequence->frame(i);
+    scene.frames.push_back(std::move(frame.depth));
+    scene.truth.push_back({*sequence->initialCameraFromModel()});
   }
   return scene;
 }
@@ -116,6 +135,7 @@ struct Run
   std::vector<double> frame_ms;           // per frame: the track() call(s)
   std::vector<double> mean_error_mm;      // per object
   std::vector<int> tracking_frames;       // per object
+  Eigen::Isometry3d final_pose = Eigen::Isometry3d::Identity(); // the first object's, after the last frame
 };
 
 double
@@ -152,6 +172,7 @@ runTogether(const Scene& scene, const std::vector<std::size_t>& objects, const T
   }
   for (double& error : run.mean_error_mm)
     error /= static_cast<double>(scene.frames.size() - 1);
+  run.final_pose = tracker.pose(0);
   return run;
 }
 
@@ -173,6 +194,7 @@ runAlone(const Scene& scene, std::size_t object, const TrackerOptions& options)
     run.tracking_frames[0] += report.state == TrackingState::tracking ? 1 : 0;
   }
   run.mean_error_mm[0] /= static_cast<double>(scene.frames.size() - 1);
+  run.final_pose = tracker.pose();
   return run;
 }
 
@@ -427,8 +449,9 @@ main(int argc, char** argv)
 {
   examples::CommandLine command_line(argc, argv, "pcl_cad_benchmark_multi_object");
   if (command_line.helpRequested()) {
-    std::printf("Time per frame of MultiObjectTracker against CadModelTracker (Castle-simu, one object) and of three\n"
-                "objects tracked together against one and each alone (a synthetic scene), with each object's error.\n"
+    std::printf("Time per frame of MultiObjectTracker against CadModelTracker (Castle-simu and castel, one object)\n"
+                "and of three objects tracked together against one and each alone (a synthetic scene), with each\n"
+                "object's error.\n"
                 "With -scene FOLDER (a TUM folder with objects.txt, e.g. pcl_cad_simulate -sequences objects3): each\n"
                 "object tracked together against alone on frames the ground truth segments ideally, by ADD-S.\n"
                 "Usage: %s [-runs N (default 5)] [-threads N] [-renderer software|vtk (default software)]\n"
@@ -473,20 +496,26 @@ main(int argc, char** argv)
     return 0;
   }
 
-  const Scene castle = castleSimu();
-  std::vector<Run> alone_runs, together_runs;
-  for (int r = 0; r < runs; ++r) {
-    alone_runs.push_back(runAlone(castle, 0, options));
-    together_runs.push_back(runTogether(castle, {0}, options));
+  // One object through both trackers: the new path must cost no more than CadModelTracker (issue 26).
+  for (const Scene& one : {castleSimu(), castel()}) {
+    std::vector<Run> alone_runs, together_runs;
+    for (int r = 0; r < runs; ++r) {
+      alone_runs.push_back(runAlone(one, 0, options));
+      together_runs.push_back(runTogether(one, {0}, options));
+    }
+    const char* error_column = one.truth_per_frame ? "mean error mm" : "final pose, mm from CadModelTracker's";
+    std::printf("\n| %s, one object | median ms/frame | %s | tracking frames |\n|---|---:|---:|---:|\n",
+                one.name.c_str(), error_column);
+    const double apart_mm = 1e3 * (together_runs[0].final_pose.translation() -
+                                   alone_runs[0].final_pose.translation()).norm();
+    std::printf("| CadModelTracker | %.2f | %.4f | %d |\n", medianOfMedians(alone_runs),
+                one.truth_per_frame ? alone_runs[0].mean_error_mm[0] : 0.0, alone_runs[0].tracking_frames[0]);
+    std::printf("| MultiObjectTracker | %.2f | %.4f | %d |\n", medianOfMedians(together_runs),
+                one.truth_per_frame ? together_runs[0].mean_error_mm[0] : apart_mm,
+                together_runs[0].tracking_frames[0]);
+    std::printf("ratio MultiObjectTracker / CadModelTracker: %.3f\n",
+                medianOfMedians(together_runs) / medianOfMedians(alone_runs));
   }
-  std::printf("\n| %s, one object | median ms/frame | mean error mm | tracking frames |\n|---|---:|---:|---:|\n",
-              castle.name.c_str());
-  std::printf("| CadModelTracker | %.2f | %.4f | %d |\n", medianOfMedians(alone_runs),
-              alone_runs[0].mean_error_mm[0], alone_runs[0].tracking_frames[0]);
-  std::printf("| MultiObjectTracker | %.2f | %.4f | %d |\n", medianOfMedians(together_runs),
-              together_runs[0].mean_error_mm[0], together_runs[0].tracking_frames[0]);
-  std::printf("ratio MultiObjectTracker / CadModelTracker: %.3f\n",
-              medianOfMedians(together_runs) / medianOfMedians(alone_runs));
 
   const Scene three = threeObjects();
   std::vector<Run> one_runs, three_runs;

@@ -21,6 +21,26 @@ namespace test {
 
 using PointNormalCloud = pcl::PointCloud<pcl::PointNormal>;
 
+/** camera_from_object at `translation_m`, turned by `yaw_rad` about the camera's y axis after `pitch_rad` about x: the
+ * placements of the scenes the tests render themselves. */
+inline Eigen::Isometry3d
+yawPitchPose(const Eigen::Vector3d& translation_m, double yaw_rad, double pitch_rad)
+{
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  pose.translation() = translation_m;
+  return pose;
+}
+
+/** The distance between two poses' translations, millimetres. */
+inline double
+translationErrorMm(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth)
+{
+  return (estimate.translation() - truth.translation()).norm() * 1e3;
+}
+
 /** A 640 x 480 pinhole camera with f = 525 px and the principal point at the image centre (the Kinect-like camera of
  * the scenes the tests render themselves). */
 inline CameraIntrinsics

@@ -24,6 +24,7 @@
 
 using namespace pcl::cad_tracking;
 using pcl::cad_tracking::test::rotationErrorDeg;
+using pcl::cad_tracking::test::translationErrorMm;
 
 namespace {
 
@@ -39,23 +40,6 @@ softwareOptions()
   TrackerOptions options;
   options.renderer_backend = DepthRendererBackend::SOFTWARE;
   return options;
-}
-
-Eigen::Isometry3d
-poseAt(const Eigen::Vector3d& translation_m, double yaw_rad, double pitch_rad)
-{
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
-                      .toRotationMatrix();
-  pose.translation() = translation_m;
-  return pose;
-}
-
-double
-translationErrorMm(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth)
-{
-  return (estimate.translation() - truth.translation()).norm() * 1e3;
 }
 
 /** A scene's objects and their true poses per frame; frames rendered jointly by a renderer of its own. */
@@ -90,7 +74,7 @@ occlusionScene()
   scene.objects.push_back(
       {"block", makeBoxMesh(Eigen::Vector3d(-0.06, -0.06, -0.015), Eigen::Vector3d(0.06, 0.06, 0.015))});
   for (int f = 0; f < 20; ++f) {
-    const Eigen::Isometry3d box = poseAt(Eigen::Vector3d(0.001 * f, 0.0, 0.8), 0.5 + 0.002 * f, -0.4);
+    const Eigen::Isometry3d box = test::yawPitchPose(Eigen::Vector3d(0.001 * f, 0.0, 0.8), 0.5 + 0.002 * f, -0.4);
     const Eigen::Isometry3d block = box * Eigen::Translation3d(-0.06 + 0.006 * f, -0.02, -0.07);
     scene.truth.push_back({box, block});
   }
@@ -148,7 +132,7 @@ TEST(MultiObjectTracker, TouchingObjectsDoNotSlideOntoEachOther)
   scene.objects.push_back({"left", box});
   scene.objects.push_back({"right", makeBoxMesh(Eigen::Vector3d(-0.08, -0.04, -0.05), Eigen::Vector3d(0.08, 0.04, 0.05))});
   for (int f = 0; f < 15; ++f) {
-    const Eigen::Isometry3d left = poseAt(Eigen::Vector3d(-0.06 + 0.002 * f, 0.01, 0.7), 0.4, -0.35);
+    const Eigen::Isometry3d left = test::yawPitchPose(Eigen::Vector3d(-0.06 + 0.002 * f, 0.01, 0.7), 0.4, -0.35);
     const Eigen::Isometry3d right = left * Eigen::Translation3d(0.05 + 0.08, 0.0, 0.0); // touching at x = 0.05
     scene.truth.push_back({left, right});
   }
@@ -192,12 +176,12 @@ TEST(MultiObjectTracker, AModelThatNeverAppearsIsLostAndNeverGivesAPose)
   for (std::size_t k = 0; k < 2; ++k)
     tracker.reset(k, scene.truth[0][k]);
   // Started where the scene has nothing: beside the view, and (second half) behind the camera.
-  const Eigen::Isometry3d beside = poseAt(Eigen::Vector3d(2.0, 0.0, 0.8), 0.0, 0.0);
+  const Eigen::Isometry3d beside = test::yawPitchPose(Eigen::Vector3d(2.0, 0.0, 0.8), 0.0, 0.0);
   tracker.reset(2, beside);
   std::vector<TrackingReport> reports;
   for (std::size_t f = 1; f < scene.truth.size(); ++f) {
     if (f == 3)
-      tracker.reset(2, poseAt(Eigen::Vector3d(0.0, 0.0, -0.5), 0.0, 0.0));
+      tracker.reset(2, test::yawPitchPose(Eigen::Vector3d(0.0, 0.0, -0.5), 0.0, 0.0));
     tracker.track(scene.render(f), reports);
     ASSERT_EQ(reports.size(), 3u);
     EXPECT_TRUE(reports[0].tracked) << reports[0].failure_reason;
@@ -206,7 +190,7 @@ TEST(MultiObjectTracker, AModelThatNeverAppearsIsLostAndNeverGivesAPose)
     EXPECT_EQ(reports[2].state, TrackingState::lost);
     EXPECT_FALSE(reports[2].failure_reason.empty());
   }
-  EXPECT_TRUE(tracker.pose(2).isApprox(poseAt(Eigen::Vector3d(0.0, 0.0, -0.5), 0.0, 0.0)));
+  EXPECT_TRUE(tracker.pose(2).isApprox(test::yawPitchPose(Eigen::Vector3d(0.0, 0.0, -0.5), 0.0, 0.0)));
   // An object without a pose reports why, and is not rendered.
   tracker.clearPose(2);
   tracker.track(scene.render(5), reports);
@@ -223,8 +207,8 @@ TEST(MultiObjectTracker, TwoObjectsOfOneModelAndOneLostAndRestartedWhileTheOther
   scene.objects.push_back({"cube_a", cube});
   scene.objects.push_back({"cube_b", cube});
   for (int f = 0; f < 16; ++f) {
-    scene.truth.push_back({poseAt(Eigen::Vector3d(-0.12 + 0.002 * f, 0.0, 0.75), 0.5 + 0.01 * f, -0.4),
-                           poseAt(Eigen::Vector3d(0.12, 0.03 - 0.002 * f, 0.7), -0.3, 0.45 + 0.01 * f)});
+    scene.truth.push_back({test::yawPitchPose(Eigen::Vector3d(-0.12 + 0.002 * f, 0.0, 0.75), 0.5 + 0.01 * f, -0.4),
+                           test::yawPitchPose(Eigen::Vector3d(0.12, 0.03 - 0.002 * f, 0.7), -0.3, 0.45 + 0.01 * f)});
   }
   MultiObjectTracker tracker(scene.objects, camera(), softwareOptions());
   for (std::size_t k = 0; k < 2; ++k)
@@ -271,10 +255,10 @@ TEST(MultiObjectTracker, ALostObjectIsHeldWhereItWasInTheSceneAndTrackedAgainWhe
   scene.objects.push_back(
       {"cube", makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05))});
   const Eigen::Isometry3d world_from_box = Eigen::Isometry3d::Identity();
-  const Eigen::Isometry3d world_from_cube = poseAt(Eigen::Vector3d(0.27, 0.0, 0.0), 0.4, 0.2);
+  const Eigen::Isometry3d world_from_cube = test::yawPitchPose(Eigen::Vector3d(0.27, 0.0, 0.0), 0.4, 0.2);
   for (int f = 0; f < 22; ++f) {
     const Eigen::Isometry3d camera_from_world =
-        poseAt(Eigen::Vector3d(-0.08 + 0.01 * f, 0.02, 0.95), 0.2 + 0.03 * f, -0.45);
+        test::yawPitchPose(Eigen::Vector3d(-0.08 + 0.01 * f, 0.02, 0.95), 0.2 + 0.03 * f, -0.45);
     scene.truth.push_back({camera_from_world * world_from_box, camera_from_world * world_from_cube});
   }
   const auto frameWithCubeHidden = [&](std::size_t f) {
@@ -344,11 +328,11 @@ TEST(MultiObjectTracker, APoseNobodyConfirmedIsUncertainUntilItMovesWithTheScene
       {"cube", makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05))});
   scene.objects.push_back(
       {"block", makeBoxMesh(Eigen::Vector3d(-0.03, -0.03, -0.03), Eigen::Vector3d(0.03, 0.03, 0.03))});
-  const Eigen::Isometry3d world_from_cube = poseAt(Eigen::Vector3d(0.27, 0.0, 0.0), 0.4, 0.2);
+  const Eigen::Isometry3d world_from_cube = test::yawPitchPose(Eigen::Vector3d(0.27, 0.0, 0.0), 0.4, 0.2);
   for (int f = 0; f < 10; ++f) {
     const Eigen::Isometry3d camera_from_world =
-        poseAt(Eigen::Vector3d(-0.08 + 0.01 * f, 0.02, 0.95), 0.2 + 0.03 * f, -0.45);
-    const Eigen::Isometry3d world_from_block = poseAt(Eigen::Vector3d(-0.05 + 0.015 * f, -0.25, -0.1), 0.3, 0.3);
+        test::yawPitchPose(Eigen::Vector3d(-0.08 + 0.01 * f, 0.02, 0.95), 0.2 + 0.03 * f, -0.45);
+    const Eigen::Isometry3d world_from_block = test::yawPitchPose(Eigen::Vector3d(-0.05 + 0.015 * f, -0.25, -0.1), 0.3, 0.3);
     scene.truth.push_back(
         {camera_from_world, camera_from_world * world_from_cube, camera_from_world * world_from_block});
   }
@@ -401,7 +385,7 @@ TEST(MultiObjectTracker, RefusesBadObjectsAndPoses)
   // A frame of another size fails every object with the reason.
   const DepthFrame small(320, 240);
   std::vector<TrackingReport> reports;
-  tracker.reset(0, poseAt(Eigen::Vector3d(0, 0, 0.7), 0.3, 0.3));
+  tracker.reset(0, test::yawPitchPose(Eigen::Vector3d(0, 0, 0.7), 0.3, 0.3));
   tracker.track(small, reports);
   ASSERT_EQ(reports.size(), 2u);
   for (const TrackingReport& report : reports) {

@@ -29,25 +29,9 @@
 
 using namespace pcl::cad_tracking;
 using pcl::cad_tracking::test::softwareRendering;
+using pcl::cad_tracking::test::translationErrorMm;
 
 namespace {
-
-Eigen::Isometry3d
-poseAt(const Eigen::Vector3d& translation_m, double yaw_rad, double pitch_rad)
-{
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitX()))
-                      .toRotationMatrix();
-  pose.translation() = translation_m;
-  return pose;
-}
-
-double
-translationErrorMm(const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth)
-{
-  return (estimate.translation() - truth.translation()).norm() * 1e3;
-}
 
 /** Frames of several objects rendered jointly at their true poses ([frame][object]); a frame listed in `unreadable`
  * comes out as a read failure. */
@@ -175,7 +159,8 @@ struct BoxAndCube
     objects.push_back({"box", makeBoxMesh(Eigen::Vector3d(-0.15, -0.15, -0.05), Eigen::Vector3d(0.15, 0.15, 0.05))});
     objects.push_back({"cube", makeBoxMesh(Eigen::Vector3d(-0.05, -0.05, -0.05), Eigen::Vector3d(0.05, 0.05, 0.05))});
     for (int f = 0; f < frames; ++f) {
-      const Eigen::Isometry3d box = poseAt(Eigen::Vector3d(-0.1 + 0.001 * f, 0.0, 0.9), 0.5 + 0.002 * f, -0.4);
+      const Eigen::Isometry3d box =
+          test::yawPitchPose(Eigen::Vector3d(-0.1 + 0.001 * f, 0.0, 0.9), 0.5 + 0.002 * f, -0.4);
       const Eigen::Isometry3d cube = box * Eigen::Translation3d(0.28, 0.0, 0.0);
       truth.push_back({box, cube});
     }
@@ -199,34 +184,33 @@ TEST(SceneTrackingLoop, SearchesAnObjectOnlyWhenItsTriggersSayOnThePixelsTheOthe
   box_alone.setIntrinsics(camera);
   box_alone.setModel(scene.objects[0].model);
   Recorder recorder;
-  CallableObjectRelocalization policy(
-      [&](std::size_t object, const DepthFrame& unexplained) {
-        EXPECT_EQ(object, 1u);
-        frame_index = static_cast<int>(recorder.frames.size());
-        searched_on.push_back(frame_index);
-        const DepthFrame box_depth = box_alone.render(scene.truth[static_cast<std::size_t>(frame_index)][0]);
-        std::size_t valid = 0, on_box = 0;
-        for (std::size_t i = 0; i < unexplained.depth_m.size(); ++i) {
-          valid += std::isfinite(unexplained.depth_m[i]) ? 1 : 0;
-          on_box += std::isfinite(unexplained.depth_m[i]) && std::isfinite(box_depth.depth_m[i]) &&
-                            std::abs(unexplained.depth_m[i] - box_depth.depth_m[i]) < 0.002f
-                        ? 1
-                        : 0;
-        }
-        std::size_t box_pixels = 0;
-        for (const float z : box_depth.depth_m)
-          box_pixels += std::isfinite(z) ? 1 : 0;
-        valid_pixels.push_back(valid);
-        valid_on_the_box.push_back(on_box);
-        box_pixels_seen.push_back(box_pixels);
-        ObjectSearchOutcome outcome;
-        outcome.time_ms = 1.0;
-        if (frame_index >= 5)
-          outcome.camera_from_object = scene.truth[static_cast<std::size_t>(frame_index)][1];
-        else
-          outcome.failure_reason = "not yet";
-        return outcome;
-      });
+  CallableObjectRelocalization policy([&](std::size_t object, const DepthFrame& unexplained) {
+    EXPECT_EQ(object, 1u);
+    frame_index = static_cast<int>(recorder.frames.size());
+    searched_on.push_back(frame_index);
+    const DepthFrame box_depth = box_alone.render(scene.truth[static_cast<std::size_t>(frame_index)][0]);
+    std::size_t valid = 0, on_box = 0;
+    for (std::size_t i = 0; i < unexplained.depth_m.size(); ++i) {
+      valid += std::isfinite(unexplained.depth_m[i]) ? 1 : 0;
+      on_box += std::isfinite(unexplained.depth_m[i]) && std::isfinite(box_depth.depth_m[i]) &&
+                        std::abs(unexplained.depth_m[i] - box_depth.depth_m[i]) < 0.002f
+                    ? 1
+                    : 0;
+    }
+    std::size_t box_pixels = 0;
+    for (const float z : box_depth.depth_m)
+      box_pixels += std::isfinite(z) ? 1 : 0;
+    valid_pixels.push_back(valid);
+    valid_on_the_box.push_back(on_box);
+    box_pixels_seen.push_back(box_pixels);
+    ObjectSearchOutcome outcome;
+    outcome.time_ms = 1.0;
+    if (frame_index >= 5)
+      outcome.camera_from_object = scene.truth[static_cast<std::size_t>(frame_index)][1];
+    else
+      outcome.failure_reason = "not yet";
+    return outcome;
+  });
   SceneTrackingLoop loop(source, tracker);
   loop.setRelocalization(&policy);
   loop.setRenderFinalPoses(true);

@@ -61,6 +61,7 @@ struct ObjectTally
   int found_on_frame = -1; // the first search that found it
   int searches = 0, searches_found = 0;
   double search_ms = 0.0;
+  std::string last_search_failure; // why the last search that found nothing found nothing
   // Against ground truth, on the frames it was not lost on:
   std::vector<double> adds_mm, add_mm, translation_mm, rotation_deg;
   /** Frames reported `tracking` while beyond 10 mm / 5 deg of the truth (ADD-S beyond 10 mm for a symmetric object,
@@ -430,6 +431,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
           ++tally.searches_found;
           if (tally.found_on_frame < 0)
             tally.found_on_frame = frame.index;
+        } else {
+          tally.last_search_failure = search.outcome.failure_reason;
         }
       }
       errors[k] = ObjectErrors();
@@ -553,8 +556,11 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
                                              .c_str()
                                        : "never found by the search");
     if (tally.searches > 0)
-      std::printf("  searches (GlobalPoseSearch): %d, found %d, %.0f ms in all\n", tally.searches, tally.searches_found,
-                  tally.search_ms);
+      std::printf("  searches (GlobalPoseSearch): %d, found %d, %.0f ms in all%s\n", tally.searches,
+                  tally.searches_found, tally.search_ms,
+                  tally.last_search_failure.empty() ? ""
+                                                    : ("; the last that found nothing: " + tally.last_search_failure)
+                                                          .c_str());
     written.push_back("trajectory_" + name + "_tum.txt");
     if (tracked > 0)
       std::printf("  mean coverage of its visible surface on tracked frames: %.3f\n", tally.inlier_ratio_sum / tracked);

@@ -153,13 +153,11 @@ SceneTrackingLoop::run()
     } else {
       const auto start = std::chrono::steady_clock::now();
       d.tracker.track(frame.depth, reports);
-      loop_frame.track_ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      loop_frame.track_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
       for (std::size_t k = 0; k < num_objects && d.relocalization != nullptr; ++k) {
         ++frames_since_search[k];
-        const bool wanted = d.tracker.hasPose(k)
-                                ? triggers.relocalize_lost && reports[k].state == TrackingState::lost
-                                : triggers.start_without_pose;
+        const bool wanted = d.tracker.hasPose(k) ? triggers.relocalize_lost && reports[k].state == TrackingState::lost
+                                                 : triggers.start_without_pose;
         if (!wanted || frames_since_search[k] < triggers.backoff_frames)
           continue;
         d.maskExplainedPixels(frame.depth, k, reports);
