@@ -639,7 +639,7 @@ TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGr
 
   // Without -initial_pose, each object is searched for on the pixels the others do not explain: the castle is found
   // on the first frame and then tracked as from the ground truth; the box, never in view, is never given a pose
-  // (searched every kSearchBackoffFrames frames).
+  // (searched every ObjectSearchTriggers::backoff_frames frames).
   // Named as in objects.txt, both are still scored against its ground truth.
   const ProgramRun searched =
       run("pcl_cad_track", {"-sequence", folder, "-renderer", "software", "-object", "castle=" + folder + "/castle.ply",
@@ -663,6 +663,34 @@ TEST_F(CommandLines, TrackReadsTheObjectsOfASceneFolderAndScoresEachAgainstItsGr
   EXPECT_LT(std::stod(searched_errors.substr(searched_errors.find("ADD-S mean ") + 11)), 0.5) << searched_errors;
   EXPECT_TRUE(contains(searched.out, "reported tracking while beyond 10 mm / 5 deg of the truth: 0 frame(s)"))
       << searched.out;
+  // searches.csv: every search, the castle's one that found it scored against the truth, the box's (frames 0, 5,
+  // 10: the backoff) with the reason nothing was found.
+  EXPECT_TRUE(contains(searched.out, "searches.csv (4 searches)")) << searched.out;
+  std::istringstream searches(readFile(path("searched") + "/searches.csv"));
+  std::string header, search_line;
+  std::getline(searches, header);
+  EXPECT_EQ(header, "frame,object,found,search_ms,adds_mm_of_found,failure");
+  std::vector<std::string> box_frames;
+  while (std::getline(searches, search_line)) {
+    std::vector<std::string> fields;
+    std::istringstream cells(search_line);
+    for (std::string cell; std::getline(cells, cell, ',');)
+      fields.push_back(cell);
+    if (!search_line.empty() && search_line.back() == ',')
+      fields.emplace_back(); // an empty last field: getline gives none
+    ASSERT_EQ(fields.size(), 6u) << search_line;
+    if (fields[1] == "castle") {
+      EXPECT_EQ(fields[0], "0");
+      EXPECT_EQ(fields[2], "1");
+      EXPECT_LT(std::stod(fields[4]), 0.5) << search_line;
+    } else {
+      EXPECT_EQ(fields[1], "far_box");
+      EXPECT_EQ(fields[2], "0");
+      EXPECT_FALSE(fields[5].empty()) << search_line;
+      box_frames.push_back(fields[0]);
+    }
+  }
+  EXPECT_EQ(box_frames, (std::vector<std::string>{"0", "5", "10"}));
 
   // A model given on the command line still tracks one object, the folder's objects.txt notwithstanding (placed in
   // the ground truth's world, as a one-object model is).

@@ -398,6 +398,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   }
   std::ofstream frames_csv(out_dir + "/frames.csv");
   writeFramesCsvHeader(frames_csv, tracker);
+  // Every search, one line each: why an object did not start is there, not only in the summary's last reason.
+  std::ofstream searches_csv;
+  int searches_written = 0;
   for (const std::ofstream& file : trajectories)
     if (!file)
       throw std::runtime_error("cannot write to " + out_dir);
@@ -425,6 +428,11 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       ObjectTally& tally = tallies[k];
       const ObjectSearchRecord& search = (*loop_frame.searches)[k];
       if (search.searched) {
+        if (!searches_csv.is_open()) {
+          searches_csv.open(out_dir + "/searches.csv");
+          searches_csv << "frame,object,found,search_ms,adds_mm_of_found,failure\n";
+        }
+        ++searches_written;
         ++tally.searches;
         tally.search_ms += search.outcome.time_ms;
         if (search.found) {
@@ -443,6 +451,11 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
         errors[k] = {1e3 * error.translation_m, error.rotation_deg, 1e3 * model_points[k]->addS(truth, tracker.pose(k)),
                      1e3 * model_points[k]->add(truth, tracker.pose(k))};
       }
+      if (search.searched)
+        searches_csv << frame.index << ',' << tracker.name(k) << ',' << (search.found ? 1 : 0) << ','
+                     << std::fixed << std::setprecision(1) << search.outcome.time_ms << ','
+                     << (search.found ? optionalNumber(errors[k].adds_mm, 3) : std::string()) << ','
+                     << csvTextField(search.outcome.failure_reason) << '\n';
       switch (report.state) {
       case TrackingState::tracking:
         ++tally.tracking;
@@ -479,6 +492,7 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
     }
     writeFramesCsvLine(frames_csv, frame, loop_frame.track_ms, reports, tracker, errors);
   });
+  SceneTrackingLoop loop(source, tracker);
   // -overlay and -view: the objects at the poses the frame ended with, rendered once by the loop for both.
   std::vector<Eigen::Isometry3d> shown_poses(tracker.numObjects());
   std::vector<bool> shown_has_pose(tracker.numObjects());
@@ -498,7 +512,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
     }
     if (!viewer->showObjects(frame.index, frame.depth, *loop_frame.final_depth, shown_poses, shown_has_pose,
                              shown_states)) {
-      viewer_open = false; // closed by the user: tracking goes on
+      viewer_open = false; // closed by the user: tracking goes on, without the render the viewer needed
+      loop.setRenderFinalPoses(overlays.has_value());
       pcl::console::print_info("pcl_cad_track: the viewer was closed on frame %d; tracking goes on\n", frame.index);
     }
   });
@@ -508,7 +523,6 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
       progress->update(++frames_done);
   });
 
-  SceneTrackingLoop loop(source, tracker);
   loop.setRelocalization(&relocalization);
   loop.setRenderFinalPoses(overlays.has_value() || viewer_open);
   if (options.source.frames)
@@ -526,6 +540,8 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
     if (file.is_open())
       file.close();
   frames_csv.close();
+  if (searches_csv.is_open())
+    searches_csv.close();
 
   std::printf("\npcl_cad_track: %s, %zu objects tracked together (MultiObjectTracker%s), %d frames, %s renderer, "
               "iterations %d %d %d\n",
@@ -605,7 +621,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   std::string written_list;
   for (const std::string& name : written)
     written_list += name + ", ";
-  std::printf("wrote %s/{%sframes.csv}\n", out_dir.c_str(), written_list.c_str());
+  std::printf("wrote %s/{%sframes.csv%s}\n", out_dir.c_str(), written_list.c_str(),
+              searches_written > 0 ? (", searches.csv (" + std::to_string(searches_written) + " searches)").c_str()
+                                   : "");
   if (overlays)
     std::printf("wrote %d overlay_NNNNN.png and residual_NNNNN.png pairs to %s (object outlines: %s)\n",
                 overlays->pairsWritten(), overlays->folder().c_str(), outlineLegend(tracker).c_str());

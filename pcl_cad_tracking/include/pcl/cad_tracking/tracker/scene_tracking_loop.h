@@ -195,7 +195,7 @@ public:
 
   /** \brief Render the objects at the poses each frame ended with for the observers (SceneLoopFrame::final_depth),
    * with a software renderer of the loop's own: what overlays and a viewer draw. Off by default (it costs a render
-   * per frame). */
+   * per frame). An observer may turn it off during the run (a viewer closed), from the next frame on. */
   void setRenderFinalPoses(bool render);
 
   /** \brief Processes at most `max_frames` frames; negative (the default): until the source ends. */
