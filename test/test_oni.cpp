@@ -479,6 +479,106 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
   }
 }
 
+TEST_F(OniRoundTrip, PclCadTrackTracksSeveralObjectsOnTheLiveCamera)
+{
+  if (!castleSimuInstalled())
+    GTEST_SKIP() << "visp-images-data is not installed";
+  // Castle-simu's two model files as two objects of one scene (the cube stands in the castle's frame), both given
+  // frame 0's pose, the virtual camera at 10 fps: the several-object run takes the newest frame as the one-object run
+  // does and says what it dropped; a pose that a jump over dropped frames spoils is flagged, never `tracking`.
+  const std::unique_ptr<DepthSequence> source = openCastleSimuSequence();
+  const std::filesystem::path program = std::filesystem::read_symlink("/proc/self/exe").parent_path() / "pcl_cad_track";
+  const Eigen::Matrix4d start = source->frame(0).ground_truth_camera_from_model->matrix();
+  std::string initial_pose;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      char number[32];
+      std::snprintf(number, sizeof(number), "%.17g", start(r, c));
+      initial_pose += (initial_pose.empty() ? "" : ",") + std::string(number);
+    }
+  const std::string models = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu/Models/";
+  const std::string out = path("live_objects");
+  const std::string log = out + ".log";
+  const std::string command =
+      std::string(oniVirtualCameraEnvironmentVariable()) + "=" + oniVirtualCameraUri("castle-simu", 10) + " " +
+      program.string() + " -sequence openni2 -object castle=" + models + "chateau.cao -object cube=" + models +
+      "cube.cao@-1,0,0,-0.2,0,0,1,0.12,0,1,0,-0.15,0,0,0,1 -initial_pose castle=" + initial_pose +
+      " -initial_pose cube=" + initial_pose + " -no_auto_init -renderer software -intrinsics " +
+      PCL_CAD_TRACKING_DATASETS_DIR + "/castle_simu/depth_camera.yaml -out " + out + " > " + log + " 2>&1";
+  const int status = std::system(command.c_str());
+  std::ifstream log_file(log);
+  const std::string output((std::istreambuf_iterator<char>(log_file)), std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << output;
+  EXPECT_NE(output.find("2 objects tracked together"), std::string::npos) << output;
+  const std::size_t line_at = output.find("live camera: tracked ");
+  ASSERT_NE(line_at, std::string::npos) << output;
+  const std::string line = output.substr(line_at, output.find('\n', line_at) - line_at);
+  std::printf("several objects, 10 fps: %s\n", line.c_str());
+  int tracked = 0;
+  long long delivered = 0;
+  ASSERT_EQ(std::sscanf(line.c_str(), "live camera: tracked %d of the %lld frames it delivered meanwhile", &tracked,
+                        &delivered),
+            2)
+      << line;
+  const std::size_t dropped_at = line.find("dropped ");
+  ASSERT_NE(dropped_at, std::string::npos);
+  EXPECT_EQ(tracked + std::atoi(line.c_str() + dropped_at + 8), delivered) << line;
+  EXPECT_GT(tracked, 0);
+  EXPECT_NE(line.find("the camera stopped"), std::string::npos) << line;
+
+  // Each object's states by Castle-simu frame (frames.csv, by timestamp), and its poses against the ground truth.
+  std::map<int, std::map<std::string, std::string>> state_of_frame;
+  {
+    std::ifstream csv(out + "/frames.csv");
+    std::string header, record;
+    std::getline(csv, header);
+    const std::vector<std::string> names = pcl::cad_tracking::test::csvFields(header);
+    const auto column = [&](const std::string& name) {
+      return static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+    };
+    int rows = 0;
+    while (std::getline(csv, record)) {
+      const std::vector<std::string> fields = pcl::cad_tracking::test::csvFields(record);
+      ASSERT_GT(fields.size(), column("cube_state")) << record;
+      const int frame = static_cast<int>(std::lround(std::stod(fields[column("timestamp_s")]) * 30.0));
+      state_of_frame[frame]["castle"] = fields[column("castle_state")];
+      state_of_frame[frame]["cube"] = fields[column("cube_state")];
+      ++rows;
+    }
+    EXPECT_EQ(rows, tracked); // one row per frame taken
+  }
+  for (const std::string object : {"castle", "cube"}) {
+    std::ifstream trajectory(out + "/trajectory_" + object + "_tum.txt");
+    std::string row;
+    int poses = 0, within_1mm = 0;
+    while (std::getline(trajectory, row)) {
+      if (row.empty() || row[0] == '#')
+        continue;
+      std::istringstream fields(row);
+      double t, x, y, z, qx, qy, qz, qw;
+      ASSERT_TRUE(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << row;
+      const int frame = static_cast<int>(std::lround(t * 30.0));
+      ASSERT_GE(frame, 0);
+      ASSERT_LT(frame, source->size());
+      Eigen::Isometry3d object_from_camera = Eigen::Isometry3d::Identity();
+      object_from_camera.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+      object_from_camera.translation() = Eigen::Vector3d(x, y, z);
+      const PoseError error =
+          computePoseError(*source->frame(frame).ground_truth_camera_from_model, object_from_camera.inverse());
+      within_1mm += error.translation_m < 1e-3 ? 1 : 0;
+      if (error.translation_m > 0.01) {
+        EXPECT_NE(state_of_frame[frame][object], "tracking")
+            << object << ", frame " << frame << ": " << error.translation_m * 1e3 << " mm off, reported as tracking";
+      }
+      ++poses;
+    }
+    std::printf("several objects, 10 fps: %s %d poses, %d within 1 mm of the ground truth of their frame\n",
+                object.c_str(), poses, within_1mm);
+    EXPECT_GT(poses, 0) << object;
+    EXPECT_GT(within_1mm, 0) << object; // the first frame at least, tracked from its ground truth
+  }
+}
+
 TEST_F(OniRoundTrip, BadFilesAreInputErrorsNamingThem)
 {
   expectInputError([&] { openOniSequence(path("missing.oni")); }, path("missing.oni"));

@@ -552,7 +552,9 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
               tracker_options.icp.iterations_per_level.size() > 1 ? tracker_options.icp.iterations_per_level[1] : 0,
               tracker_options.icp.iterations_per_level.size() > 2 ? tracker_options.icp.iterations_per_level[2] : 0);
   if (const std::optional<LiveCameraCounts> counts = liveCameraCounts(source))
-    std::printf("live camera: %d frames taken, %d dropped\n", counts->taken_frames, counts->dropped_frames);
+    printLiveCameraLine(*counts, loop_result.end == LoopEnd::max_frames
+                                     ? "stopped after -frames " + std::to_string(num_frames)
+                                     : loop_result.end_reason);
   std::vector<std::string> written;
   for (std::size_t k = 0; k < tracker.numObjects(); ++k) {
     const ObjectTally& tally = tallies[k];

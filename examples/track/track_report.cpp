@@ -214,6 +214,17 @@ median(std::vector<double> values)
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
+void
+printLiveCameraLine(const LiveCameraCounts& counts, const std::string& end)
+{
+  // Real time: the frames the camera delivered while the tracker was busy are gone, and said so.
+  const long long delivered = counts.taken_frames > 0 ? counts.last_device_index - counts.first_device_index + 1 : 0;
+  std::printf("live camera: tracked %d of the %lld frames it delivered meanwhile (device frames %lld-%lld), "
+              "dropped %d (%.1f %%): %s\n",
+              counts.taken_frames, delivered, counts.first_device_index, counts.last_device_index,
+              counts.dropped_frames, delivered > 0 ? 100.0 * counts.dropped_frames / delivered : 0.0, end.c_str());
+}
+
 std::string
 csvTextField(std::string text)
 {
@@ -383,18 +394,10 @@ printSummary(const RunDescription& run, const TrackingEvaluation& evaluation, co
   std::printf("frames tracked: %d of %d, failures: %d, resets (20 cm / 10 deg): %d\n",
               evaluated_frames - evaluation.num_failed_frames, evaluated_frames, evaluation.num_failed_frames,
               evaluation.num_resets);
-  if (run.live_counts) {
-    // Real time: the frames the camera delivered while the tracker was busy are gone, and said so.
-    const LiveCameraCounts& counts = *run.live_counts;
-    const long long delivered = counts.taken_frames > 0 ? counts.last_device_index - counts.first_device_index + 1 : 0;
-    std::printf("live camera: tracked %d of the %lld frames it delivered meanwhile (device frames %lld-%lld), "
-                "dropped %d (%.1f %%): %s\n",
-                counts.taken_frames, delivered, counts.first_device_index, counts.last_device_index,
-                counts.dropped_frames, delivered > 0 ? 100.0 * counts.dropped_frames / delivered : 0.0,
-                evaluation.end_of_sequence.empty()
-                    ? ("stopped after -frames " + std::to_string(run.frames_asked)).c_str()
-                    : evaluation.end_of_sequence.c_str());
-  }
+  if (run.live_counts)
+    printLiveCameraLine(*run.live_counts, evaluation.end_of_sequence.empty()
+                                              ? "stopped after -frames " + std::to_string(run.frames_asked)
+                                              : evaluation.end_of_sequence);
   const std::array<int, 3>& state_counts = evaluation.num_frames_in_state;
   std::string relocalization;
   if (run.relocalize)

@@ -146,6 +146,10 @@ private:
 /** \brief The median of `values` (the mean of the two middle ones for an even count); NaN for none. */
 double median(std::vector<double> values);
 
+/** \brief The summary's line for a live camera: the frames tracked of those it delivered meanwhile, their device
+ * indices, the frames dropped, and `end` (why the run ended). */
+void printLiveCameraLine(const LiveCameraCounts& counts, const std::string& end);
+
 /** \brief `text` as one frames.csv field: commas become ';' and line breaks spaces (failure reasons hold both). */
 std::string csvTextField(std::string text);
 
