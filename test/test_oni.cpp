@@ -61,6 +61,48 @@ expectSameMillimetres(const DepthFrame& source, const DepthFrame& played, const 
   EXPECT_EQ(mismatches, 0u) << what;
 }
 
+/** A pose as -initial_pose's 16 comma-separated numbers, exactly (17 significant digits). */
+std::string
+poseArgument(const Eigen::Matrix4d& camera_from_model)
+{
+  std::string text;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      char number[32];
+      std::snprintf(number, sizeof(number), "%.17g", camera_from_model(r, c));
+      text += (text.empty() ? "" : ",") + std::string(number);
+    }
+  return text;
+}
+
+/** One pose of a TUM trajectory pcl_cad_track wrote: its Castle-simu frame (timestamps are frame / 30 s) and
+ * camera_from_model (the file holds model_from_camera). */
+struct TumPose
+{
+  int frame = 0;
+  Eigen::Isometry3d camera_from_model = Eigen::Isometry3d::Identity();
+};
+
+std::vector<TumPose>
+readTumPoses(const std::string& path)
+{
+  std::vector<TumPose> poses;
+  std::ifstream trajectory(path);
+  std::string row;
+  while (std::getline(trajectory, row)) {
+    if (row.empty() || row[0] == '#')
+      continue;
+    std::istringstream fields(row);
+    double t, x, y, z, qx, qy, qz, qw;
+    EXPECT_TRUE(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << row;
+    Eigen::Isometry3d model_from_camera = Eigen::Isometry3d::Identity();
+    model_from_camera.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+    model_from_camera.translation() = Eigen::Vector3d(x, y, z);
+    poses.push_back({static_cast<int>(std::lround(t * 30.0)), model_from_camera.inverse()});
+  }
+  return poses;
+}
+
 class OniRoundTrip : public ScratchDirectoryTest
 {
 };
@@ -363,14 +405,7 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
   const std::unique_ptr<DepthSequence> source = openCastleSimuSequence();
   const std::filesystem::path program = std::filesystem::read_symlink("/proc/self/exe").parent_path() / "pcl_cad_track";
   ASSERT_TRUE(std::filesystem::exists(program)) << program;
-  const Eigen::Matrix4d start = source->frame(0).ground_truth_camera_from_model->matrix();
-  std::string initial_pose;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) {
-      char number[32];
-      std::snprintf(number, sizeof(number), "%.17g", start(r, c));
-      initial_pose += (initial_pose.empty() ? "" : ",") + std::string(number);
-    }
+  const std::string initial_pose = poseArgument(source->frame(0).ground_truth_camera_from_model->matrix());
   const std::string models = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu/Models/";
   const std::string common = " -model " + models + "chateau.cao -model " + models +
                              "cube.cao@-1,0,0,-0.2,0,0,1,0.12,0,1,0,-0.15,0,0,0,1 -intrinsics " +
@@ -435,24 +470,14 @@ TEST_F(OniRoundTrip, PclCadTrackTracksTheLiveCameraItFindsAndReportsWhatItDroppe
       }
     }
     // Each pose of the trajectory is that of the frame the camera delivered at its timestamp.
-    std::ifstream trajectory(out + "/trajectory_tum.txt");
-    std::string row;
     int poses = 0;
     double worst_mm = 0.0;
-    while (std::getline(trajectory, row)) {
-      if (row.empty() || row[0] == '#')
-        continue;
-      std::istringstream fields(row);
-      double t, x, y, z, qx, qy, qz, qw;
-      ASSERT_TRUE(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << row;
-      const int frame = static_cast<int>(std::lround(t * 30.0)); // Castle-simu's timestamps: frame / 30 s
+    for (const TumPose& pose : readTumPoses(out + "/trajectory_tum.txt")) {
+      const int frame = pose.frame;
       ASSERT_GE(frame, 0);
       ASSERT_LT(frame, source->size());
-      Eigen::Isometry3d model_from_camera = Eigen::Isometry3d::Identity();
-      model_from_camera.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
-      model_from_camera.translation() = Eigen::Vector3d(x, y, z);
       const PoseError error =
-          computePoseError(*source->frame(frame).ground_truth_camera_from_model, model_from_camera.inverse());
+          computePoseError(*source->frame(frame).ground_truth_camera_from_model, pose.camera_from_model);
       worst_mm = std::max(worst_mm, error.translation_m * 1e3);
       if (error.translation_m > 0.01) { // lost over a jump of many frames: it must say so
         EXPECT_NE(state_of_frame[frame], "tracking")
@@ -488,14 +513,7 @@ TEST_F(OniRoundTrip, PclCadTrackTracksSeveralObjectsOnTheLiveCamera)
   // does and says what it dropped; a pose that a jump over dropped frames spoils is flagged, never `tracking`.
   const std::unique_ptr<DepthSequence> source = openCastleSimuSequence();
   const std::filesystem::path program = std::filesystem::read_symlink("/proc/self/exe").parent_path() / "pcl_cad_track";
-  const Eigen::Matrix4d start = source->frame(0).ground_truth_camera_from_model->matrix();
-  std::string initial_pose;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) {
-      char number[32];
-      std::snprintf(number, sizeof(number), "%.17g", start(r, c));
-      initial_pose += (initial_pose.empty() ? "" : ",") + std::string(number);
-    }
+  const std::string initial_pose = poseArgument(source->frame(0).ground_truth_camera_from_model->matrix());
   const std::string models = std::string(PCL_CAD_TRACKING_VISP_DATA_DIR) + "/mbt-depth/Castle-simu/Models/";
   const std::string out = path("live_objects");
   const std::string log = out + ".log";
@@ -548,23 +566,13 @@ TEST_F(OniRoundTrip, PclCadTrackTracksSeveralObjectsOnTheLiveCamera)
     EXPECT_EQ(rows, tracked); // one row per frame taken
   }
   for (const std::string object : {"castle", "cube"}) {
-    std::ifstream trajectory(out + "/trajectory_" + object + "_tum.txt");
-    std::string row;
     int poses = 0, within_1mm = 0;
-    while (std::getline(trajectory, row)) {
-      if (row.empty() || row[0] == '#')
-        continue;
-      std::istringstream fields(row);
-      double t, x, y, z, qx, qy, qz, qw;
-      ASSERT_TRUE(fields >> t >> x >> y >> z >> qx >> qy >> qz >> qw) << row;
-      const int frame = static_cast<int>(std::lround(t * 30.0));
+    for (const TumPose& pose : readTumPoses(out + "/trajectory_" + object + "_tum.txt")) {
+      const int frame = pose.frame;
       ASSERT_GE(frame, 0);
       ASSERT_LT(frame, source->size());
-      Eigen::Isometry3d object_from_camera = Eigen::Isometry3d::Identity();
-      object_from_camera.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
-      object_from_camera.translation() = Eigen::Vector3d(x, y, z);
       const PoseError error =
-          computePoseError(*source->frame(frame).ground_truth_camera_from_model, object_from_camera.inverse());
+          computePoseError(*source->frame(frame).ground_truth_camera_from_model, pose.camera_from_model);
       within_1mm += error.translation_m < 1e-3 ? 1 : 0;
       if (error.translation_m > 0.01) {
         EXPECT_NE(state_of_frame[frame][object], "tracking")
