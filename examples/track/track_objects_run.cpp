@@ -329,13 +329,7 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
   std::unique_ptr<TrackingViewer> viewer;
   bool viewer_open = false;
   if (options.output.view) {
-    if (!options.output.view_screenshot_dir.empty() &&
-        !boost::filesystem::is_directory(options.output.view_screenshot_dir))
-      boost::filesystem::create_directories(options.output.view_screenshot_dir);
-    TrackingViewerOptions viewer_options;
-    viewer_options.screenshot_dir = options.output.view_screenshot_dir;
-    viewer_options.start_paused = options.output.view_paused;
-    viewer_options.max_distance_m = tracker_options.icp.max_distance_m;
+    const TrackingViewerOptions viewer_options = viewerOptions(options);
     std::vector<TrackingViewerObject> shown;
     for (const MultiObjectTracker::Object& object : objects)
       shown.push_back({object.name, object.model});

@@ -113,6 +113,19 @@ openSource(const TrackOptions& options, CommandLine& command_line)
   return opened;
 }
 
+TrackingViewerOptions
+viewerOptions(const TrackOptions& options)
+{
+  if (!options.output.view_screenshot_dir.empty() &&
+      !boost::filesystem::is_directory(options.output.view_screenshot_dir))
+    boost::filesystem::create_directories(options.output.view_screenshot_dir);
+  TrackingViewerOptions viewer_options;
+  viewer_options.screenshot_dir = options.output.view_screenshot_dir;
+  viewer_options.start_paused = options.output.view_paused;
+  viewer_options.max_distance_m = options.tracker.options.icp.max_distance_m;
+  return viewer_options;
+}
+
 int
 runTrack(const TrackOptions& options, CommandLine& command_line)
 {
@@ -229,13 +242,7 @@ runTrack(const TrackOptions& options, CommandLine& command_line)
   std::unique_ptr<TrackingViewer> viewer;
   std::optional<TrackingViewerObserver> viewer_observer;
   if (options.output.view) {
-    if (!options.output.view_screenshot_dir.empty() &&
-        !boost::filesystem::is_directory(options.output.view_screenshot_dir))
-      boost::filesystem::create_directories(options.output.view_screenshot_dir);
-    TrackingViewerOptions viewer_options;
-    viewer_options.screenshot_dir = options.output.view_screenshot_dir;
-    viewer_options.start_paused = options.output.view_paused;
-    viewer_options.max_distance_m = tracker_options.icp.max_distance_m;
+    const TrackingViewerOptions viewer_options = viewerOptions(options);
     viewer = std::make_unique<TrackingViewer>(model, intrinsics, viewer_options);
     viewer_observer.emplace(*viewer);
     loop.addObserver(*viewer_observer);

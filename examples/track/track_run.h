@@ -9,6 +9,7 @@
 
 #include <pcl/cad_tracking/depth/frame_source.h>
 #include <pcl/cad_tracking/io/depth_sequence.h>
+#include <pcl/cad_tracking/visualization/tracking_viewer.h>
 
 #include <memory>
 
@@ -47,6 +48,10 @@ int runTrackObjects(const TrackOptions& options, CommandLine& command_line, cons
 
 /** \brief Refuses, as a usage error, the options that several objects do not have yet. */
 void refuseOptionsSeveralObjectsLack(const CommandLine& command_line);
+
+/** \brief The viewer's options as -view, -view_paused and -view_screenshots ask (the screenshot folder created), its
+ * colour scale the ICP's distance gate: the same for one object and for several. */
+TrackingViewerOptions viewerOptions(const TrackOptions& options);
 
 } // namespace examples
 } // namespace cad_tracking
