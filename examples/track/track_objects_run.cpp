@@ -352,11 +352,11 @@ runTrackObjects(const TrackOptions& options, CommandLine& command_line, const Op
           std::string files;
           for (const CadModelPart& part : scene[k].parts)
             files += (files.empty() ? "" : ", ") + part.path;
+          // The policy's message names the object and the problem; what the search is for is the program's to say.
           throw InputError(files, 0,
-                           "object " + tracker.name(k) +
-                               ": this model cannot serve the global pose search, which starts an object without "
-                               "-initial_pose and recovers a lost one (-no_auto_init runs none): " +
-                               error.what());
+                           std::string(error.what()) +
+                               " (the search starts an object without -initial_pose and recovers a lost one; "
+                               "-no_auto_init runs none)");
         }
       },
       search_triggers);
